@@ -1,0 +1,164 @@
+#include "storage/database.h"
+
+#include <utility>
+
+namespace autogyro::storage {
+
+Database::Database(const std::string& path, OpenMode mode) : path_(path) {
+  const int flags = mode == OpenMode::kReadOnly ? SQLITE_OPEN_READONLY
+                                                : (SQLITE_OPEN_READWRITE | SQLITE_OPEN_CREATE);
+  if (sqlite3_open_v2(path.c_str(), &connection_, flags | SQLITE_OPEN_NOMUTEX, nullptr) != SQLITE_OK) {
+    const std::string message = connection_ ? sqlite3_errmsg(connection_) : "out of memory";
+    sqlite3_close(connection_);
+    connection_ = nullptr;
+    throw StorageError("cannot open database '" + path + "': " + message);
+  }
+  sqlite3_extended_result_codes(connection_, 1);
+  sqlite3_busy_timeout(connection_, 5000);
+  try {
+    // Reading the schema detects a file that is not a database before anything is written.
+    execute("SELECT count(*) FROM sqlite_master");
+    if (mode == OpenMode::kReadWrite) {
+      execute("PRAGMA journal_mode=WAL");
+      execute("PRAGMA synchronous=NORMAL");
+      execute("PRAGMA foreign_keys=ON");
+      execute("PRAGMA journal_size_limit=67108864");
+    }
+  } catch (...) {
+    sqlite3_close(connection_);
+    connection_ = nullptr;
+    throw;
+  }
+}
+
+Database::~Database() {
+  if (connection_ != nullptr) sqlite3_close(connection_);
+}
+
+void Database::fail(std::string_view operation) const {
+  throw StorageError("database '" + path_ + "': " + std::string(operation) + " failed: " +
+                     sqlite3_errmsg(connection_));
+}
+
+void Database::execute(std::string_view sql) {
+  char* message = nullptr;
+  const std::string text(sql);
+  if (sqlite3_exec(connection_, text.c_str(), nullptr, nullptr, &message) != SQLITE_OK) {
+    const std::string reason = message ? message : sqlite3_errmsg(connection_);
+    sqlite3_free(message);
+    throw StorageError("database '" + path_ + "': '" + text.substr(0, 60) + "' failed: " + reason);
+  }
+}
+
+std::int64_t Database::user_version() {
+  Statement statement(*this, "PRAGMA user_version");
+  statement.step();
+  return statement.column_int(0);
+}
+
+std::string Database::pragma_text(std::string_view pragma_name) {
+  Statement statement(*this, "PRAGMA " + std::string(pragma_name));
+  if (!statement.step()) return {};
+  return statement.column_text(0);
+}
+
+std::int64_t Database::last_insert_rowid() const { return sqlite3_last_insert_rowid(connection_); }
+
+void Database::migrate(const std::vector<std::string>& migrations) {
+  const std::int64_t version = user_version();
+  if (version > static_cast<std::int64_t>(migrations.size())) {
+    throw StorageError("database '" + path_ + "' has schema version " + std::to_string(version) +
+                       ", newer than this program's " + std::to_string(migrations.size()) +
+                       "; use a newer autogyro");
+  }
+  for (std::size_t k = static_cast<std::size_t>(version); k < migrations.size(); ++k) {
+    ImmediateTransaction transaction(*this);
+    execute(migrations[k]);
+    execute("PRAGMA user_version=" + std::to_string(k + 1));
+    transaction.commit();
+  }
+}
+
+Statement::Statement(Database& database, std::string_view sql) : database_(&database) {
+  if (sqlite3_prepare_v3(database.handle(), sql.data(), static_cast<int>(sql.size()),
+                         SQLITE_PREPARE_PERSISTENT, &statement_, nullptr) != SQLITE_OK) {
+    database.fail("preparing '" + std::string(sql.substr(0, 60)) + "'");
+  }
+}
+
+Statement::~Statement() { sqlite3_finalize(statement_); }
+
+Statement::Statement(Statement&& other) noexcept
+    : database_(other.database_), statement_(std::exchange(other.statement_, nullptr)) {}
+
+Statement& Statement::bind(int index, std::int64_t value) {
+  if (sqlite3_bind_int64(statement_, index, value) != SQLITE_OK) database_->fail("bind");
+  return *this;
+}
+Statement& Statement::bind(int index, double value) {
+  if (sqlite3_bind_double(statement_, index, value) != SQLITE_OK) database_->fail("bind");
+  return *this;
+}
+Statement& Statement::bind(int index, std::string_view text) {
+  if (sqlite3_bind_text(statement_, index, text.data(), static_cast<int>(text.size()), SQLITE_TRANSIENT) != SQLITE_OK) {
+    database_->fail("bind");
+  }
+  return *this;
+}
+Statement& Statement::bind_blob(int index, const void* data, std::size_t bytes) {
+  if (sqlite3_bind_blob64(statement_, index, data, bytes, SQLITE_TRANSIENT) != SQLITE_OK) database_->fail("bind");
+  return *this;
+}
+Statement& Statement::bind_null(int index) {
+  if (sqlite3_bind_null(statement_, index) != SQLITE_OK) database_->fail("bind");
+  return *this;
+}
+
+bool Statement::step() {
+  const int code = sqlite3_step(statement_);
+  if (code == SQLITE_ROW) return true;
+  if (code == SQLITE_DONE) return false;
+  const std::string sql = sqlite3_sql(statement_) ? sqlite3_sql(statement_) : "";
+  database_->fail("'" + sql.substr(0, 60) + "'");
+}
+
+void Statement::run() {
+  while (step()) {
+  }
+  reset();
+}
+
+void Statement::reset() {
+  sqlite3_reset(statement_);
+  sqlite3_clear_bindings(statement_);
+}
+
+std::int64_t Statement::column_int(int index) const { return sqlite3_column_int64(statement_, index); }
+double Statement::column_double(int index) const { return sqlite3_column_double(statement_, index); }
+std::string Statement::column_text(int index) const {
+  const unsigned char* text = sqlite3_column_text(statement_, index);
+  return text ? std::string(reinterpret_cast<const char*>(text)) : std::string();
+}
+std::vector<unsigned char> Statement::column_blob(int index) const {
+  const auto* data = static_cast<const unsigned char*>(sqlite3_column_blob(statement_, index));
+  const int bytes = sqlite3_column_bytes(statement_, index);
+  return data ? std::vector<unsigned char>(data, data + bytes) : std::vector<unsigned char>();
+}
+bool Statement::column_is_null(int index) const { return sqlite3_column_type(statement_, index) == SQLITE_NULL; }
+
+ImmediateTransaction::ImmediateTransaction(Database& database) : database_(database) {
+  database_.execute("BEGIN IMMEDIATE");
+}
+
+ImmediateTransaction::~ImmediateTransaction() {
+  if (open_) sqlite3_exec(database_.handle(), "ROLLBACK", nullptr, nullptr, nullptr);
+}
+
+void ImmediateTransaction::commit() {
+  database_.execute("COMMIT");
+  open_ = false;
+}
+
+std::string sqlite_version() { return sqlite3_libversion(); }
+
+}  // namespace autogyro::storage
