@@ -6,6 +6,8 @@
 #include <map>
 #include <ostream>
 
+#include "core/parameters.h"
+#include "jobs/equilibrium_command.h"
 #include "jobs/provenance.h"
 
 namespace autogyro::jobs {
@@ -17,7 +19,6 @@ struct PlannedCommand {
   const char* description;
 };
 constexpr PlannedCommand kPlanned[] = {
-    {"equilibrium", "equilibrium map over wind speeds and pitch angles (trim or time-marched)"},
     {"simulate", "run one closed-loop simulation from a scenario file"},
     {"run", "submit a job spec and work it to the end"},
     {"submit", "store a job spec in the database and print its id"},
@@ -38,6 +39,12 @@ int run_cli(const std::vector<std::string>& arguments, std::ostream& out, std::o
   app.add_flag("--version", show_version, "Print the version, git commit and library versions");
 
   std::map<std::string, std::function<int()>> actions;
+
+  EquilibriumArguments equilibrium;
+  CLI::App* equilibrium_command = app.add_subcommand(
+      "equilibrium", "Equilibrium map over wind speeds and pitch angles (quasi-static trim or time-marched)");
+  add_equilibrium_options(*equilibrium_command, equilibrium);
+  actions["equilibrium"] = [&] { return run_equilibrium(equilibrium, out, err); };
   for (const PlannedCommand& planned : kPlanned) {
     CLI::App* command = app.add_subcommand(planned.name, planned.description);
     command->allow_extras();

@@ -1,0 +1,317 @@
+#include "core/autogyro_model.h"
+
+#include <cmath>
+#include <numbers>
+
+namespace autogyro::core {
+namespace {
+
+using Jacobian = Eigen::Matrix<double, 3, 5>;  // columns: x_c, z_c, beta, psi_i, theta_j
+using Reduced = Eigen::Matrix<double, 5, 1>;
+using ReducedMatrix = Eigen::Matrix<double, 5, 5>;
+
+const Vector3 kUnitX(1, 0, 0);
+const Vector3 kUnitY(0, 1, 0);
+const Vector3 kUnitZ(0, 0, 1);
+
+// Y x v for v = (vx, vy, vz): (vz, 0, -vx).
+inline Vector3 y_cross(const Vector3& v) { return {v.z(), 0.0, -v.x()}; }
+
+// Frame axes and the rotor hub of one rotor.
+struct RotorFrame {
+  Vector3 x_f, z_f;
+  Vector3 hub_offset;    // r_A - r_C
+  Vector3 hub_velocity;  // r_A'
+  Vector3 frame_velocity;  // r_C'
+  double pitch_rate;
+  double spin_rate;
+};
+
+RotorFrame rotor_frame(const AutogyroParameters& p, const double* q, const double* q_dot, int rotor) {
+  RotorFrame frame;
+  const double cb = std::cos(q[kPitch]);
+  const double sb = std::sin(q[kPitch]);
+  frame.x_f = Vector3(cb, 0, -sb);
+  frame.z_f = Vector3(sb, 0, cb);
+  const double side = rotor == 0 ? -1.0 : 1.0;
+  frame.hub_offset = side * 0.5 * p.hub_separation * frame.x_f + p.mast_height * frame.z_f;
+  frame.pitch_rate = q_dot[kPitch];
+  frame.spin_rate = q_dot[azimuth_index(rotor)];
+  frame.frame_velocity = Vector3(q_dot[kHorizontalPosition], 0, q_dot[kAltitude]);
+  frame.hub_velocity = frame.frame_velocity + frame.pitch_rate * y_cross(frame.hub_offset);
+  return frame;
+}
+
+// Kinematics of one blade as an affine function of the distance s from its hinge:
+// position r_hinge + s b_x, Jacobian J0 + s J1, velocity v0 + s v1, bias acceleration a0 + s a1.
+struct BladeKinematics {
+  Vector3 e_r, e_t, b_x, z_b;
+  Jacobian j0, j1;
+  Vector3 v0, v1;
+  Vector3 a0, a1;
+  int columns[5];
+};
+
+BladeKinematics blade_kinematics(const AutogyroParameters& p, const RotorFrame& frame, const double* q,
+                                 const double* q_dot, int rotor, int blade, bool with_bias) {
+  BladeKinematics k;
+  const int psi = azimuth_index(rotor);
+  const int theta = flap_index(rotor, blade);
+  k.columns[0] = kHorizontalPosition;
+  k.columns[1] = kAltitude;
+  k.columns[2] = kPitch;
+  k.columns[3] = psi;
+  k.columns[4] = theta;
+
+  const double azimuth = q[psi] + blade * (std::numbers::pi / 2.0);
+  const double ca = std::cos(azimuth), sa = std::sin(azimuth);
+  const double ct = std::cos(q[theta]), st = std::sin(q[theta]);
+  k.e_r = ca * frame.x_f + sa * kUnitY;
+  k.e_t = -sa * frame.x_f + ca * kUnitY;
+  k.b_x = ct * k.e_r + st * frame.z_f;
+  k.z_b = -st * k.e_r + ct * frame.z_f;
+
+  const Vector3 hinge_offset = frame.hub_offset + p.hub_radius * k.e_r;  // r_hinge - r_C
+  k.j0.col(0) = kUnitX;
+  k.j0.col(1) = kUnitZ;
+  k.j0.col(2) = y_cross(hinge_offset);
+  k.j0.col(3) = p.hub_radius * k.e_t;
+  k.j0.col(4).setZero();
+  k.j1.col(0).setZero();
+  k.j1.col(1).setZero();
+  k.j1.col(2) = y_cross(k.b_x);
+  k.j1.col(3) = ct * k.e_t;
+  k.j1.col(4) = k.z_b;
+
+  Reduced rates;
+  rates << q_dot[kHorizontalPosition], q_dot[kAltitude], q_dot[kPitch], q_dot[psi], q_dot[theta];
+  k.v0 = k.j0 * rates;
+  k.v1 = k.j1 * rates;
+
+  if (with_bias) {
+    const double beta_dot = frame.pitch_rate;
+    const double psi_dot = frame.spin_rate;
+    const double theta_dot = q_dot[theta];
+    const Vector3 z_f_dot = beta_dot * y_cross(frame.z_f);
+    const Vector3 blade_rate = beta_dot * kUnitY + psi_dot * frame.z_f - theta_dot * k.e_t;
+    k.a0 = beta_dot * y_cross(k.v0 - frame.frame_velocity) +
+           psi_dot * (z_f_dot.cross(p.hub_radius * k.e_r) + frame.z_f.cross(k.v0 - frame.hub_velocity));
+    k.a1 = beta_dot * y_cross(k.v1) + psi_dot * (z_f_dot.cross(k.b_x) + frame.z_f.cross(k.v1)) +
+           theta_dot * blade_rate.cross(k.z_b);
+  }
+  return k;
+}
+
+}  // namespace
+
+AutogyroModel::AutogyroModel(const AutogyroParameters& parameters) : parameters_(parameters) {
+  validate(parameters_);
+  const AutogyroParameters& p = parameters_;
+  blade_length_ = p.rotor_radius - p.hub_radius;
+  blade_first_moment_ = p.blade_mass * blade_length_ / 2.0;
+  blade_second_moment_ = p.blade_mass * blade_length_ * blade_length_ / 3.0;
+  frame_pitch_inertia_ = p.frame_mass * p.hub_separation * p.hub_separation / 12.0;
+  hub_transverse_inertia_ = p.hub_mass * p.hub_radius * p.hub_radius / 4.0;
+  hub_polar_inertia_ = p.hub_mass * p.hub_radius * p.hub_radius / 2.0;
+  total_mass_ = p.frame_mass + kRotorCount * (p.hub_mass + kBladesPerRotor * p.blade_mass);
+  rotor_polar_inertia_ = kBladesPerRotor * p.blade_mass *
+                             (std::pow(p.rotor_radius, 3) - std::pow(p.hub_radius, 3)) / (3.0 * blade_length_) +
+                         hub_polar_inertia_;
+  element_span_ = blade_length_ / p.elements_per_blade;
+  apparent_mass_ = p.inflow == InflowModel::kDynamicPittPeters ? 128.0 / (75.0 * std::numbers::pi)
+                                                                : 8.0 / (3.0 * std::numbers::pi);
+  tip_loss_radius_ = p.tip_loss_factor * p.rotor_radius;
+  stall_angle_ = p.stall_angle;
+  inverse_blend_width_ = 1.0 / p.stall_blend_width;
+  sin_pitch_ = std::sin(p.blade_pitch);
+  cos_pitch_ = std::cos(p.blade_pitch);
+}
+
+double AutogyroModel::lock_number() const {
+  const AutogyroParameters& p = parameters_;
+  return p.air_density * p.lift_slope * p.chord * std::pow(p.rotor_radius, 4) / blade_second_moment_;
+}
+
+double AutogyroModel::air_density(double altitude_m) const {
+  if (parameters_.atmosphere == AtmosphereModel::kConstant) return parameters_.air_density;
+  const double base = std::max(1.0 - 2.25577e-5 * altitude_m, 0.05);
+  return parameters_.air_density * std::pow(base, 4.2559);
+}
+
+Vector3 AutogyroModel::hub_position(const double* q, int rotor) const {
+  const double zero[kCoordinateCount] = {};
+  const RotorFrame frame = rotor_frame(parameters_, q, zero, rotor);
+  return Vector3(q[kHorizontalPosition], 0, q[kAltitude]) + frame.hub_offset;
+}
+
+void AutogyroModel::mass_matrix_and_bias(const double* q, const double* q_dot, MassMatrix& mass,
+                                         CoordinateVector& bias) const {
+  const AutogyroParameters& p = parameters_;
+  const double g = p.gravity;
+  mass.setZero();
+  bias.setZero();
+  // Frame: point mass at C and a slender rod about C.
+  mass(kHorizontalPosition, kHorizontalPosition) += p.frame_mass;
+  mass(kAltitude, kAltitude) += p.frame_mass;
+  mass(kPitch, kPitch) += frame_pitch_inertia_;
+  bias(kAltitude) += p.frame_mass * g;
+
+  for (int rotor = 0; rotor < kRotorCount; ++rotor) {
+    const RotorFrame frame = rotor_frame(p, q, q_dot, rotor);
+    const int psi = azimuth_index(rotor);
+    // Hub: point mass at A plus a disc (transverse inertia about Y, polar about z_F).
+    Eigen::Matrix<double, 3, 3> hub_jacobian;
+    hub_jacobian.col(0) = kUnitX;
+    hub_jacobian.col(1) = kUnitZ;
+    hub_jacobian.col(2) = y_cross(frame.hub_offset);
+    const Vector3 hub_bias_acceleration = frame.pitch_rate * y_cross(frame.hub_velocity - frame.frame_velocity);
+    mass.topLeftCorner<3, 3>() += p.hub_mass * hub_jacobian.transpose() * hub_jacobian;
+    bias.head<3>() += p.hub_mass * hub_jacobian.transpose() * (hub_bias_acceleration + g * kUnitZ);
+    mass(kPitch, kPitch) += hub_transverse_inertia_;
+    mass(psi, psi) += hub_polar_inertia_;
+
+    for (int blade = 0; blade < kBladesPerRotor; ++blade) {
+      const BladeKinematics k = blade_kinematics(p, frame, q, q_dot, rotor, blade, true);
+      const ReducedMatrix j0tj1 = k.j0.transpose() * k.j1;
+      const ReducedMatrix block = p.blade_mass * k.j0.transpose() * k.j0 +
+                                  blade_first_moment_ * (j0tj1 + j0tj1.transpose()) +
+                                  blade_second_moment_ * k.j1.transpose() * k.j1;
+      const Reduced reduced_bias =
+          k.j0.transpose() * (p.blade_mass * (k.a0 + g * kUnitZ) + blade_first_moment_ * k.a1) +
+          k.j1.transpose() * (blade_first_moment_ * (k.a0 + g * kUnitZ) + blade_second_moment_ * k.a1);
+      for (int row = 0; row < 5; ++row) {
+        bias(k.columns[row]) += reduced_bias(row);
+        for (int column = 0; column < 5; ++column) mass(k.columns[row], k.columns[column]) += block(row, column);
+      }
+    }
+  }
+}
+
+double AutogyroModel::flap_bias(int rotor, int blade, const double* q, const double* q_dot) const {
+  const RotorFrame frame = rotor_frame(parameters_, q, q_dot, rotor);
+  const BladeKinematics k = blade_kinematics(parameters_, frame, q, q_dot, rotor, blade, true);
+  return k.z_b.dot(blade_first_moment_ * (k.a0 + parameters_.gravity * kUnitZ) + blade_second_moment_ * k.a1);
+}
+
+SectionCoefficients AutogyroModel::section_coefficients(double alpha) const {
+  const AutogyroParameters& p = parameters_;
+  const double magnitude = std::abs(alpha);
+  const double exponent = (magnitude - stall_angle_) * inverse_blend_width_;
+  const double attached_weight = exponent > 50 ? 0.0 : 1.0 / (1.0 + std::exp(exponent));
+  const double s = std::sin(alpha), c = std::cos(alpha);
+  const double lift_attached = p.lift_slope * alpha;
+  const double drag_attached = p.drag_coefficient_0 + p.drag_coefficient_1 * magnitude + p.drag_coefficient_2 * alpha * alpha;
+  const double lift_plate = p.flat_plate_drag_max * s * c;
+  const double drag_plate = 0.02 + p.flat_plate_drag_max * s * s;
+  return {attached_weight * lift_attached + (1 - attached_weight) * lift_plate,
+          attached_weight * drag_attached + (1 - attached_weight) * drag_plate};
+}
+
+void AutogyroModel::blade_aerodynamics(int rotor, int blade, const double* q, const double* q_dot,
+                                       double inflow_m_s, const Vector3& wind_m_s, double air_density_kg_m3,
+                                       CoordinateVector& generalized_force, RotorLoads& blade_loads) const {
+  const AutogyroParameters& p = parameters_;
+  const RotorFrame frame = rotor_frame(p, q, q_dot, rotor);
+  const BladeKinematics k = blade_kinematics(p, frame, q, q_dot, rotor, blade, false);
+  const Vector3 air = wind_m_s - inflow_m_s * frame.z_f;
+  // Section velocities are affine in s: U_T = -(air - v0 - s v1).e_t, U_P = (air - v0 - s v1).z_b.
+  const Vector3 relative_at_hinge = air - k.v0;
+  const double tangential_0 = -relative_at_hinge.dot(k.e_t);
+  const double tangential_1 = k.v1.dot(k.e_t);
+  const double normal_0 = relative_at_hinge.dot(k.z_b);
+  const double normal_1 = -k.v1.dot(k.z_b);
+  const double half_rho_c_ds = 0.5 * air_density_kg_m3 * p.chord * element_span_;
+
+  double normal_force = 0, normal_moment = 0, tangential_force = 0, tangential_moment = 0;
+  for (int element = 0; element < p.elements_per_blade; ++element) {
+    const double s = (element + 0.5) * element_span_;
+    const double u_t = tangential_0 + s * tangential_1;
+    const double u_p = normal_0 + s * normal_1;
+    const double speed_squared = u_t * u_t + u_p * u_p;
+    if (speed_squared < 1e-24) continue;
+    const double speed = std::sqrt(speed_squared);
+    double alpha = p.blade_pitch + std::atan2(u_p, u_t);
+    if (alpha > std::numbers::pi) alpha -= 2.0 * std::numbers::pi;
+    SectionCoefficients coefficients = section_coefficients(alpha);
+    if (p.hub_radius + s > tip_loss_radius_) coefficients.lift = 0.0;
+    // Force along z_b and e_t: (1/2) rho c ds U [C_l (U_T, U_P) + C_d (U_P, -U_T)] rotated.
+    const double scale = half_rho_c_ds * speed;
+    const double f_normal = scale * (coefficients.lift * u_t + coefficients.drag * u_p);
+    const double f_tangential = scale * (coefficients.lift * u_p - coefficients.drag * u_t);
+    normal_force += f_normal;
+    normal_moment += s * f_normal;
+    tangential_force += f_tangential;
+    tangential_moment += s * f_tangential;
+  }
+  const Vector3 force = normal_force * k.z_b + tangential_force * k.e_t;
+  const Vector3 moment_weighted = normal_moment * k.z_b + tangential_moment * k.e_t;
+  const Reduced reduced = k.j0.transpose() * force + k.j1.transpose() * moment_weighted;
+  generalized_force.setZero();
+  for (int row = 0; row < 5; ++row) generalized_force(k.columns[row]) = reduced(row);
+  blade_loads = RotorLoads{};
+  blade_loads.thrust_n = force.dot(frame.z_f);
+  blade_loads.h_force_n = force.dot(frame.x_f);
+  blade_loads.shaft_torque_nm = reduced(3);
+}
+
+void AutogyroModel::aerodynamics(const double* q, const double* q_dot, const double* inflow_m_s,
+                                 const Vector3& wind_m_s, double air_density_kg_m3, AerodynamicLoads& loads) const {
+  const AutogyroParameters& p = parameters_;
+  loads.generalized_force.setZero();
+  CoordinateVector blade_force;
+  for (int rotor = 0; rotor < kRotorCount; ++rotor) {
+    RotorLoads& rotor_loads = loads.rotor[rotor];
+    rotor_loads = RotorLoads{};
+    for (int blade = 0; blade < kBladesPerRotor; ++blade) {
+      RotorLoads blade_loads;
+      blade_aerodynamics(rotor, blade, q, q_dot, inflow_m_s[rotor], wind_m_s, air_density_kg_m3, blade_force,
+                         blade_loads);
+      loads.generalized_force += blade_force;
+      rotor_loads.thrust_n += blade_loads.thrust_n;
+      rotor_loads.h_force_n += blade_loads.h_force_n;
+      rotor_loads.shaft_torque_nm += blade_loads.shaft_torque_nm;
+    }
+    // Glauert momentum inflow with first-order dynamics (model.md 2.5).
+    const RotorFrame frame = rotor_frame(p, q, q_dot, rotor);
+    const Vector3 hub_wind = wind_m_s - frame.hub_velocity;
+    const double normal = hub_wind.dot(frame.z_f);
+    const double in_plane = (hub_wind - normal * frame.z_f).norm();
+    const double through_disc = normal - inflow_m_s[rotor];
+    const double resultant = std::max(std::sqrt(in_plane * in_plane + through_disc * through_disc), 0.1);
+    const double disc_area = std::numbers::pi * p.rotor_radius * p.rotor_radius;
+    rotor_loads.quasi_steady_inflow_m_s = rotor_loads.thrust_n / (2.0 * air_density_kg_m3 * disc_area * resultant);
+    const double time_constant = 0.5 * apparent_mass_ * p.rotor_radius / resultant;
+    rotor_loads.inflow_rate_m_s2 = (rotor_loads.quasi_steady_inflow_m_s - inflow_m_s[rotor]) / time_constant;
+    const double tip_speed = frame.spin_rate * p.rotor_radius;
+    const double safe_tip_speed = std::abs(tip_speed) > 1e-9 ? tip_speed : 1e-9;
+    rotor_loads.advance_ratio = in_plane / safe_tip_speed;
+    rotor_loads.inflow_ratio = through_disc / safe_tip_speed;
+  }
+}
+
+double AutogyroModel::kinetic_energy(const double* q, const double* q_dot) const {
+  MassMatrix mass;
+  CoordinateVector bias;
+  mass_matrix_and_bias(q, q_dot, mass, bias);
+  const Eigen::Map<const CoordinateVector> rates(q_dot);
+  return 0.5 * rates.dot(mass * rates);
+}
+
+double AutogyroModel::potential_energy(const double* q) const {
+  const AutogyroParameters& p = parameters_;
+  const double zero[kCoordinateCount] = {};
+  double height_weighted = p.frame_mass * q[kAltitude];
+  for (int rotor = 0; rotor < kRotorCount; ++rotor) {
+    const RotorFrame frame = rotor_frame(p, q, zero, rotor);
+    const double hub_height = q[kAltitude] + frame.hub_offset.z();
+    height_weighted += p.hub_mass * hub_height;
+    for (int blade = 0; blade < kBladesPerRotor; ++blade) {
+      const BladeKinematics k = blade_kinematics(p, frame, q, zero, rotor, blade, false);
+      const double hinge_height = hub_height + p.hub_radius * k.e_r.z();
+      height_weighted += p.blade_mass * (hinge_height + 0.5 * blade_length_ * k.b_x.z());
+    }
+  }
+  return p.gravity * height_weighted;
+}
+
+}  // namespace autogyro::core

@@ -1,0 +1,75 @@
+// The plant as an ODE: the 28 states [q, q', v_1, v_2] of the autogyro under aerodynamics, the
+// elastic catenary tether, brake torques and gravity, q'' = A^{-1}(Q - B) by Cholesky.
+//
+// Brake torques are zero-order-hold inputs set between integrator calls (set_brake_torques);
+// they enter only the psi_i equations (seed eq. EOM_con). Parts can be switched off for
+// verification (energy conservation runs with aerodynamics and tether off), and the frame can be
+// locked (x_c, z_c, beta held) for isolated-rotor tests.
+//
+// Thread safety: a plant owns mutable per-run state (the tether solver's warm start, the inputs);
+// one plant per simulation. It only reads the shared AutogyroModel and WindField.
+#pragma once
+
+#include <Eigen/Cholesky>
+#include <array>
+#include <optional>
+
+#include "core/autogyro_model.h"
+#include "core/integrator.h"
+#include "core/tether.h"
+#include "core/wind.h"
+
+namespace autogyro::core {
+
+struct PlantConfiguration {
+  bool aerodynamics = true;
+  bool tether = true;
+  bool lock_frame = false;  // hold x_c, z_c, beta: their accelerations are zero
+};
+
+// Everything the plant computes at one state, for recording and metrics.
+struct PlantOutputs {
+  AerodynamicLoads aerodynamics;
+  TetherSolution tether{};
+  Vector3 wind_m_s = Vector3::Zero();
+  double air_density_kg_m3 = 0;
+  std::array<double, kRotorCount> brake_torque_nm{};
+  std::array<double, kRotorCount> regenerated_power_w{};  // -u_i psi_i' >= 0
+};
+
+// Why the last right-hand side failed (kNone when it did not).
+enum class PlantFailure { kNone, kTetherNotConverged, kMassMatrixNotPositiveDefinite };
+const char* to_string(PlantFailure failure);
+
+class AutogyroPlant final : public OdeSystem {
+ public:
+  AutogyroPlant(const AutogyroModel& model, const WindField& wind, PlantConfiguration configuration = {});
+
+  int dimension() const override { return kStateCount; }
+  // Returns 0, or 1 (recoverable: the tether did not converge at a trial state), or -1 (A is
+  // not positive definite). Never throws; no allocation.
+  int right_hand_side(double time_s, const double* state, double* derivative) noexcept override;
+
+  // Zero-order-hold brake torques u_i [N m], applied as given (the controller clamps them).
+  void set_brake_torques(double rotor_1_nm, double rotor_2_nm);
+
+  // Evaluates the plant at a state and fills every output (not used in the hot path).
+  void evaluate(double time_s, const double* state, double* derivative, PlantOutputs& outputs) noexcept;
+
+  PlantFailure last_failure() const { return last_failure_; }
+  const AutogyroModel& model() const { return model_; }
+
+ private:
+  const AutogyroModel& model_;
+  const WindField& wind_;
+  PlantConfiguration configuration_;
+  std::optional<TetherSolver> tether_solver_;  // only with the tether on
+  std::array<double, kRotorCount> brake_torque_nm_{};
+  PlantOutputs scratch_;
+  MassMatrix mass_;
+  CoordinateVector bias_;
+  Eigen::LLT<MassMatrix> cholesky_;
+  PlantFailure last_failure_ = PlantFailure::kNone;
+};
+
+}  // namespace autogyro::core

@@ -1,0 +1,160 @@
+#include "core/simulation.h"
+
+#include <chrono>
+#include <cmath>
+#include <stdexcept>
+
+namespace autogyro::core {
+
+const char* to_string(RunStatus status) {
+  switch (status) {
+    case RunStatus::kCompleted: return "completed";
+    case RunStatus::kStopped: return "stopped";
+    case RunStatus::kGroundStrike: return "ground_strike";
+    case RunStatus::kSolverFailure: return "solver_failure";
+    case RunStatus::kNonFiniteState: return "non_finite_state";
+  }
+  return "unknown";
+}
+
+IntegratorOptions default_integrator_options(IntegratorMethod method) {
+  IntegratorOptions options;
+  options.method = method;
+  options.relative_tolerance = 1e-6;
+  options.absolute_tolerances.assign(kStateCount, 0.0);
+  options.no_relative_tolerance.assign(kStateCount, false);
+  double* atol = options.absolute_tolerances.data();
+  atol[kHorizontalPosition] = atol[kAltitude] = 1e-4;
+  atol[kPitch] = 1e-7;
+  atol[kCoordinateCount + kHorizontalPosition] = atol[kCoordinateCount + kAltitude] = 1e-5;
+  atol[kCoordinateCount + kPitch] = 1e-6;
+  for (int rotor = 0; rotor < kRotorCount; ++rotor) {
+    atol[azimuth_index(rotor)] = 1e-6;
+    options.no_relative_tolerance[azimuth_index(rotor)] = true;
+    atol[kCoordinateCount + azimuth_index(rotor)] = 1e-5;
+    for (int blade = 0; blade < kBladesPerRotor; ++blade) {
+      atol[flap_index(rotor, blade)] = 1e-7;
+      atol[kCoordinateCount + flap_index(rotor, blade)] = 1e-5;
+    }
+    atol[inflow_state_index(rotor)] = 1e-6;
+  }
+  return options;
+}
+
+namespace {
+
+void check_options(const SimulationOptions& options) {
+  auto refuse = [](const char* field, double value, const char* allowed) {
+    throw std::invalid_argument(std::string(field) + " = " + std::to_string(value) + " is not allowed: expected " +
+                                allowed);
+  };
+  if (!(options.duration_s > 0) || !std::isfinite(options.duration_s)) refuse("duration_s", options.duration_s, "a finite time > 0");
+  if (!(options.controller_period_s > 0) || options.controller_period_s > options.duration_s) {
+    refuse("controller_period_s", options.controller_period_s, "a period > 0 and not longer than the duration");
+  }
+  if (!(options.record_period_s >= 0)) refuse("record_period_s", options.record_period_s, "a period >= 0");
+  validate(options.braking);
+}
+
+TimeSample make_sample(double time_s, const double* state, double pitch_reference, const PlantOutputs& outputs,
+                       const AutogyroModel& model) {
+  TimeSample sample{};
+  sample.time_s = time_s;
+  sample.x_m = state[kHorizontalPosition];
+  sample.z_m = state[kAltitude];
+  sample.pitch_rad = state[kPitch];
+  sample.pitch_reference_rad = pitch_reference;
+  const double radius = model.parameters().rotor_radius;
+  for (int rotor = 0; rotor < kRotorCount; ++rotor) {
+    const double speed = state[kCoordinateCount + azimuth_index(rotor)];
+    sample.rotor_speed_rad_s[rotor] = speed;
+    sample.advance_ratio[rotor] = outputs.wind_m_s.x() * std::cos(state[kPitch]) / (speed * radius);
+    sample.thrust_n[rotor] = outputs.aerodynamics.rotor[rotor].thrust_n;
+    sample.inflow_m_s[rotor] = state[inflow_state_index(rotor)];
+    sample.brake_torque_nm[rotor] = outputs.brake_torque_nm[rotor];
+  }
+  sample.tension_n = outputs.tether.tension_at_vehicle_n;
+  sample.wind_m_s = outputs.wind_m_s.x();
+  return sample;
+}
+
+}  // namespace
+
+SimulationResult simulate(const AutogyroModel& model, const WindField& wind, const PlantState& initial_state,
+                          const SimulationOptions& options) {
+  check_options(options);
+  const auto wall_start = std::chrono::steady_clock::now();
+  SimulationResult result;
+  IntegratorOptions integrator_options = options.integrator;
+  if (integrator_options.absolute_tolerances.empty()) {
+    const IntegratorOptions defaults = default_integrator_options(integrator_options.method);
+    integrator_options.absolute_tolerances = defaults.absolute_tolerances;
+    integrator_options.no_relative_tolerance = defaults.no_relative_tolerance;
+  }
+
+  AutogyroPlant plant(model, wind, options.plant);
+  BrakingController controller(options.braking);
+  controller.reset(options.initial_brake_integral_rad_s);
+  Integrator integrator(plant, integrator_options, 0.0, initial_state.data());
+
+  const long sample_count = static_cast<long>(std::ceil(options.duration_s / options.controller_period_s - 1e-9));
+  const long record_every =
+      options.record_period_s > 0
+          ? std::max(1L, static_cast<long>(std::llround(options.record_period_s / options.controller_period_s)))
+          : 0;
+  if (record_every > 0) result.samples.reserve(static_cast<std::size_t>(sample_count / record_every + 2));
+
+  const double initial_pitch = initial_state[kPitch];
+  PlantOutputs outputs;
+  std::array<double, kStateCount> derivative{};
+  auto record = [&](double time_s, const double* state, double reference) {
+    plant.evaluate(time_s, state, derivative.data(), outputs);
+    result.samples.push_back(make_sample(time_s, state, reference, outputs, model));
+    return options.stop_when && options.stop_when(result.samples.back());
+  };
+
+  double pitch_reference = initial_pitch;
+  for (long k = 0; k < sample_count; ++k) {
+    const double time_s = k * options.controller_period_s;
+    const double* state = integrator.state();
+    pitch_reference = options.pitch_reference ? options.pitch_reference(time_s, state) : initial_pitch;
+    BrakeCommand command;
+    if (options.braking_enabled) {
+      command = controller.update(pitch_reference, state[kPitch], k == 0 ? 0.0 : options.controller_period_s);
+    }
+    plant.set_brake_torques(command.torque_nm[0], command.torque_nm[1]);
+    if (record_every > 0 && k % record_every == 0 && record(time_s, state, pitch_reference)) {
+      result.status = RunStatus::kStopped;
+      break;
+    }
+    const double azimuth_before[kRotorCount] = {state[azimuth_index(0)], state[azimuth_index(1)]};
+    const double stop_time = std::min((k + 1) * options.controller_period_s, options.duration_s);
+    const IntegrationStatus status = integrator.advance_to(stop_time);
+    state = integrator.state();
+    if (status != IntegrationStatus::kOk) {
+      result.status = status == IntegrationStatus::kNonFiniteState ? RunStatus::kNonFiniteState : RunStatus::kSolverFailure;
+      result.reason = std::string(to_string(status)) + " at t = " + std::to_string(integrator.time_s()) + " s: " +
+                      integrator.failure_message();
+      if (plant.last_failure() != PlantFailure::kNone) result.reason += std::string(" (") + to_string(plant.last_failure()) + ")";
+      break;
+    }
+    for (int rotor = 0; rotor < kRotorCount; ++rotor) {
+      result.harvested_energy_j[rotor] -= command.torque_nm[rotor] * (state[azimuth_index(rotor)] - azimuth_before[rotor]);
+    }
+    if (state[kAltitude] <= 0.0) {
+      result.status = RunStatus::kGroundStrike;
+      result.reason = "ground strike at t = " + std::to_string(stop_time) + " s";
+      break;
+    }
+  }
+  result.end_time_s = integrator.time_s();
+  for (int k = 0; k < kStateCount; ++k) result.final_state[k] = integrator.state()[k];
+  if (result.status == RunStatus::kCompleted && record_every > 0) {
+    record(result.end_time_s, integrator.state(), pitch_reference);
+  }
+  result.statistics = integrator.statistics();
+  result.wall_time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall_start).count();
+  return result;
+}
+
+}  // namespace autogyro::core

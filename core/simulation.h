@@ -1,0 +1,80 @@
+// One closed-loop flight: the plant integrated from controller sample to controller sample, the
+// brake torques held constant in between (zero-order hold), a pitch reference from a supplied
+// law, and decimated samples recorded for metrics and plots.
+//
+// A run that fails (solver failure, non-finite state, ground strike, tether failure) is a result
+// with a status and a reason, never an exception; simulate() throws only for invalid options.
+// A run is a pure function of its arguments: the same inputs give bit-identical results.
+//
+// Thread safety: simulate() may run concurrently on different threads with a shared model and
+// wind (each call owns its plant, controller, integrator and SUNDIALS context).
+#pragma once
+
+#include <array>
+#include <functional>
+#include <string>
+#include <vector>
+
+#include "core/autogyro_model.h"
+#include "core/braking_controller.h"
+#include "core/integrator.h"
+#include "core/plant.h"
+#include "core/wind.h"
+
+namespace autogyro::core {
+
+using PlantState = std::array<double, kStateCount>;
+
+enum class RunStatus { kCompleted, kStopped, kGroundStrike, kSolverFailure, kNonFiniteState };
+const char* to_string(RunStatus status);
+
+// One recorded instant (SI units, radians).
+struct TimeSample {
+  double time_s;
+  double x_m, z_m, pitch_rad, pitch_reference_rad;
+  std::array<double, kRotorCount> rotor_speed_rad_s;
+  std::array<double, kRotorCount> advance_ratio;  // seed definition: V_w cos(beta) / (psi' R)
+  std::array<double, kRotorCount> thrust_n;
+  std::array<double, kRotorCount> inflow_m_s;
+  std::array<double, kRotorCount> brake_torque_nm;
+  double tension_n;          // at the vehicle
+  double wind_m_s;           // horizontal wind at the vehicle
+};
+
+// The pitch reference beta_r [rad] at controller sample time t, from the state.
+using PitchReferenceLaw = std::function<double(double time_s, const double* state)>;
+
+struct SimulationOptions {
+  double duration_s = 600.0;
+  double controller_period_s = 0.01;   // the PI loop's sample time
+  double record_period_s = 0.1;        // 0: record nothing
+  IntegratorOptions integrator;        // default_integrator_options() if absolute_tolerances is empty
+  BrakingGains braking;
+  PlantConfiguration plant;
+  bool braking_enabled = true;
+  double initial_brake_integral_rad_s = 0.0;  // the PI integral at t = 0 (a warm start)
+  PitchReferenceLaw pitch_reference;   // empty: hold the initial pitch
+  // Optional: called at each recorded sample; returning true ends the run with kStopped.
+  std::function<bool(const TimeSample&)> stop_when;
+};
+
+struct SimulationResult {
+  RunStatus status = RunStatus::kCompleted;
+  std::string reason;
+  double end_time_s = 0;
+  PlantState final_state{};
+  IntegratorStatistics statistics;
+  double wall_time_s = 0;
+  std::array<double, kRotorCount> harvested_energy_j{};  // integral of -u_i psi_i' dt
+  std::vector<TimeSample> samples;
+};
+
+// model.md section 4: rtol 1e-6; x, z 1e-4 m; beta, theta 1e-7 rad; psi 1e-6 rad with no relative
+// part (it grows without bound); rates 1e-5 / 1e-6; inflow 1e-6 m/s.
+IntegratorOptions default_integrator_options(IntegratorMethod method = IntegratorMethod::kAdaptiveRungeKutta);
+
+// @throws std::invalid_argument naming the option for invalid durations, periods or gains.
+SimulationResult simulate(const AutogyroModel& model, const WindField& wind, const PlantState& initial_state,
+                          const SimulationOptions& options);
+
+}  // namespace autogyro::core

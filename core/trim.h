@@ -1,0 +1,72 @@
+// Quasi-static trim (model.md 3.3): the equilibrium of the vehicle for one (wind, beta) pair,
+// without time-marching the full model.
+//
+// For a rotor whose shaft is tilted by beta in a steady horizontal wind, the periodic blade-element
+// solution of the same blade model as the full plant (elements, polars, flap dynamics with gravity,
+// hinge offset) is found at 1 deg azimuth steps (RK4), with Glauert uniform inflow; the rotor speed
+// is the stable root of the mean shaft torque balance <Q> = -u (u = 0 unbraked). Both rotors see the
+// same air, so the vehicle carries 2 (T cos beta - H sin beta) - M g upward and 2 (T sin beta +
+// H cos beta) downwind on the tether, and the elastic catenary gives the drift and the altitude.
+//
+// Infeasible points (no autorotation root, or rotor lift below the weight) are returned with
+// feasible = false and a reason, never thrown.
+//
+// Thread safety: pure functions of their arguments; safe to call from several threads.
+#pragma once
+
+#include <array>
+#include <string>
+#include <vector>
+
+#include "core/autogyro_model.h"
+
+namespace autogyro::core {
+
+constexpr int kTrimAzimuthSteps = 360;
+
+struct TrimOptions {
+  double brake_torque_nm = 0.0;     // u on each rotor (<= 0)
+  double advance_ratio_guess = 0.0; // a nearby solution's mu to start from (0: scan from mu = 0.03)
+  double torque_tolerance_nm = 1e-7;
+};
+
+struct TrimPoint {
+  double wind_speed_m_s = 0;
+  double pitch_rad = 0;
+  bool feasible = false;
+  std::string reason;               // why not feasible
+  double advance_ratio = 0;         // mu = V cos(beta) / (Omega R), the seed's definition
+  double rotor_speed_rad_s = 0;     // Omega
+  double inflow_m_s = 0;            // uniform induced velocity v_i
+  double inflow_ratio = 0;          // (V sin(beta) - v_i) / (Omega R)
+  double thrust_n = 0;              // per rotor, along the shaft
+  double h_force_n = 0;             // per rotor, in the disc plane, downwind
+  double torque_residual_nm = 0;    // <Q> + u at the solution
+  double coning_rad = 0;            // a0 = <theta>
+  double longitudinal_flap_rad = 0; // a1 = -2 <theta cos psi>
+  double lateral_flap_rad = 0;      // b1 = -2 <theta sin psi>
+  double tether_horizontal_force_n = 0;
+  double tether_vertical_force_n = 0;
+  double tension_n = 0;             // at the vehicle
+  double anchor_tension_n = 0;
+  double x_m = 0;                   // drift of C from the anchor
+  double z_m = 0;                   // altitude of C
+  int torque_evaluations = 0;
+  // Periodic flap solution of a blade at azimuth k degrees, k = 0..359.
+  std::array<double, kTrimAzimuthSteps> flap_rad{};
+  std::array<double, kTrimAzimuthSteps> flap_rate_rad_s{};
+};
+
+TrimPoint solve_trim(const AutogyroModel& model, double wind_speed_m_s, double pitch_rad,
+                     const TrimOptions& options = {});
+
+// Trims over a grid of pitch angles at one wind speed, continuing each solution from the last.
+std::vector<TrimPoint> solve_trim_sweep(const AutogyroModel& model, double wind_speed_m_s,
+                                        const std::vector<double>& pitch_rad, const TrimOptions& options = {});
+
+// The full 28-state initial condition on the trimmed periodic orbit: x, z from the catenary,
+// psi_1 = psi_2 = 0, psi' = Omega, each blade's (theta, theta') from the periodic solution at its
+// azimuth, v_i from Glauert.
+std::array<double, kStateCount> initial_state_from_trim(const TrimPoint& trim);
+
+}  // namespace autogyro::core
