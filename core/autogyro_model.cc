@@ -193,18 +193,26 @@ double AutogyroModel::flap_bias(int rotor, int blade, const double* q, const dou
   return k.z_b.dot(blade_first_moment_ * (k.a0 + parameters_.gravity * kUnitZ) + blade_second_moment_ * k.a1);
 }
 
-SectionCoefficients AutogyroModel::section_coefficients(double alpha) const {
-  const AutogyroParameters& p = parameters_;
+namespace {
+
+// The blended polar with sin(alpha), cos(alpha) supplied (the element loop has them without trig).
+inline SectionCoefficients blended_polar(const AutogyroParameters& p, double stall_angle, double inverse_blend_width,
+                                         double alpha, double sin_alpha, double cos_alpha) {
   const double magnitude = std::abs(alpha);
-  const double exponent = (magnitude - stall_angle_) * inverse_blend_width_;
+  const double exponent = (magnitude - stall_angle) * inverse_blend_width;
   const double attached_weight = exponent > 50 ? 0.0 : 1.0 / (1.0 + std::exp(exponent));
-  const double s = std::sin(alpha), c = std::cos(alpha);
   const double lift_attached = p.lift_slope * alpha;
   const double drag_attached = p.drag_coefficient_0 + p.drag_coefficient_1 * magnitude + p.drag_coefficient_2 * alpha * alpha;
-  const double lift_plate = p.flat_plate_drag_max * s * c;
-  const double drag_plate = 0.02 + p.flat_plate_drag_max * s * s;
+  const double lift_plate = p.flat_plate_drag_max * sin_alpha * cos_alpha;
+  const double drag_plate = 0.02 + p.flat_plate_drag_max * sin_alpha * sin_alpha;
   return {attached_weight * lift_attached + (1 - attached_weight) * lift_plate,
           attached_weight * drag_attached + (1 - attached_weight) * drag_plate};
+}
+
+}  // namespace
+
+SectionCoefficients AutogyroModel::section_coefficients(double alpha) const {
+  return blended_polar(parameters_, stall_angle_, inverse_blend_width_, alpha, std::sin(alpha), std::cos(alpha));
 }
 
 void AutogyroModel::blade_aerodynamics(int rotor, int blade, const double* q, const double* q_dot,
@@ -232,7 +240,13 @@ void AutogyroModel::blade_aerodynamics(int rotor, int blade, const double* q, co
     const double speed = std::sqrt(speed_squared);
     double alpha = p.blade_pitch + std::atan2(u_p, u_t);
     if (alpha > std::numbers::pi) alpha -= 2.0 * std::numbers::pi;
-    SectionCoefficients coefficients = section_coefficients(alpha);
+    // alpha = theta_bp + phi with cos(phi) = U_T / U, sin(phi) = U_P / U.
+    const double inverse_speed = 1.0 / speed;
+    const double cos_phi = u_t * inverse_speed, sin_phi = u_p * inverse_speed;
+    const double sin_alpha = sin_pitch_ * cos_phi + cos_pitch_ * sin_phi;
+    const double cos_alpha = cos_pitch_ * cos_phi - sin_pitch_ * sin_phi;
+    SectionCoefficients coefficients =
+        blended_polar(p, stall_angle_, inverse_blend_width_, alpha, sin_alpha, cos_alpha);
     if (p.hub_radius + s > tip_loss_radius_) coefficients.lift = 0.0;
     // Force along z_b and e_t: (1/2) rho c ds U [C_l (U_T, U_P) + C_d (U_P, -U_T)] rotated.
     const double scale = half_rho_c_ds * speed;

@@ -503,8 +503,8 @@ struct Integrator::Impl {
   // ERKStepEvolve / CVode call. Take one throw-away step of y' = 0 from y = 0 here (the system is
   // not called), then re-initialise at the real initial condition: advance_to() never allocates,
   // and the results are bit-identical to those without this warm-up.
+  // Precondition: the solver was created at (t0, y = 0).
   void warm_up(double t0, const double* initial_state) {
-    std::fill(N_VGetArrayPointer(y), N_VGetArrayPointer(y) + n, 0.0);
     warming_up = true;
     sunrealtype reached = t0;
     const double stop = t0 + 1.0;
@@ -573,7 +573,7 @@ Integrator::Integrator(OdeSystem& system, const IntegratorOptions& options, doub
   }
   s.y = N_VNew_Serial(n, s.context);
   if (s.y == nullptr) throw std::runtime_error("Integrator: N_VNew_Serial failed");
-  std::copy(initial_state, initial_state + n, N_VGetArrayPointer(s.y));
+  std::fill(N_VGetArrayPointer(s.y), N_VGetArrayPointer(s.y) + n, 0.0);  // warm_up() starts from y = 0
   if (s.erk) {
     s.setup_erk(initial_time_s);
   } else {

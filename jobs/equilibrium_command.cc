@@ -103,8 +103,18 @@ int run_equilibrium(const EquilibriumArguments& arguments, std::ostream& out, st
 
   const auto wall_start = std::chrono::steady_clock::now();
   std::vector<std::vector<MapRow>> map(winds.size());
-  for (std::size_t w = 0; w < winds.size(); ++w) {
-    for (const core::TrimPoint& trim : core::solve_trim_sweep(model, winds[w], betas)) map[w].push_back({trim, false, {}});
+  std::vector<std::string> trim_errors(winds.size());
+  // Each wind's sweep continues from point to point; winds are independent, so they run in parallel.
+#pragma omp parallel for schedule(dynamic)
+  for (long w = 0; w < static_cast<long>(winds.size()); ++w) {
+    try {
+      for (const core::TrimPoint& trim : core::solve_trim_sweep(model, winds[w], betas)) map[w].push_back({trim, false, {}});
+    } catch (const std::exception& error) {
+      trim_errors[w] = error.what();
+    }
+  }
+  for (const std::string& error : trim_errors) {
+    if (!error.empty()) throw std::runtime_error("trim failed: " + error);
   }
   int unsettled = 0;
   double simulated_total = 0, marching_wall = 0;

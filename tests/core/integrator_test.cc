@@ -520,24 +520,47 @@ TEST_P(IntegratorEachMethod, ResetStateRestartsFromTheNewState) {
   EXPECT_LT(oscillator_error(integrator, 1.0, 1.0), 2e-6);
 }
 
-// advance_to must not touch the heap: neither our code nor SUNDIALS (after the solver's lazy
-// setup during the very first advance).
+// reset_state() is a restart: what follows is bit-identical to a fresh Integrator at that point.
+TEST_P(IntegratorEachMethod, ResetStateIsEquivalentToAFreshIntegrator) {
+  LinearChain system;
+  std::vector<double> y0(28, 0.1);
+  std::vector<double> jumped(28, -0.05);
+  const IntegratorOptions options = options_for(GetParam(), 28, 1e-7, 1e-9, 2e-3);
+  Integrator reset(system, options, 0.0, y0.data());
+  advance_in_intervals(reset, 0.0, 1.0, 0.01);
+  reset.reset_state(1.0, jumped.data());
+  Integrator fresh(system, options, 1.0, jumped.data());
+  advance_in_intervals(reset, 1.0, 2.0, 0.01);
+  advance_in_intervals(fresh, 1.0, 2.0, 0.01);
+  EXPECT_EQ(std::memcmp(reset.state(), fresh.state(), 28 * sizeof(double)), 0);
+  EXPECT_GT(reset.statistics().steps, fresh.statistics().steps);  // cumulative
+}
+
+// advance_to and reset_state must not touch the heap, not even in the first call (SUNDIALS' lazy
+// allocations happen in the constructor's warm-up), nor on failure paths.
 TEST_P(IntegratorEachMethod, AdvanceDoesNotAllocate) {
 #if defined(AUTOGYRO_INTEGRATOR_TEST_COUNTS_ALLOCATIONS)
   LinearChain system;
   std::vector<double> y0(28, 0.1);
   Integrator integrator(system, options_for(GetParam(), 28, 1e-7, 1e-9, 2e-3), 0.0, y0.data());
-  const long before_first = allocation_count;
-  ASSERT_EQ(integrator.advance_to(0.01), IntegrationStatus::kOk);
-  const long first_advance = allocation_count - before_first;
   const long before = allocation_count;
-  for (int k = 2; k <= 200; ++k) ASSERT_EQ(integrator.advance_to(0.01 * k), IntegrationStatus::kOk);
+  for (int k = 1; k <= 200; ++k) ASSERT_EQ(integrator.advance_to(0.01 * k), IntegrationStatus::kOk);
+  integrator.reset_state(2.0, y0.data());
+  for (int k = 201; k <= 300; ++k) ASSERT_EQ(integrator.advance_to(0.01 * k), IntegrationStatus::kOk);
+  const IntegratorStatistics statistics = integrator.statistics();
   EXPECT_EQ(allocation_count - before, 0);
+  EXPECT_GT(statistics.steps, 0);
   // Failure paths do not allocate either.
   const long before_failure = allocation_count;
   EXPECT_EQ(integrator.advance_to(1.0), IntegrationStatus::kSolverFailure);
-  EXPECT_EQ(allocation_count - before_failure, 0);
-  RecordProperty("allocations_in_first_advance", static_cast<int>(first_advance));
+  Oscillator inner;
+  Faulty faulty(inner, Faulty::Mode::kNaN, 0.5);
+  const double start[2] = {1.0, 0.0};
+  Integrator failing(faulty, options_for(GetParam(), 2, 1e-8, 1e-10), 0.0, start);
+  const long before_nan = allocation_count;
+  EXPECT_EQ(failing.advance_to(1.0), IntegrationStatus::kNonFiniteState);
+  EXPECT_EQ(allocation_count - before_nan, 0);
+  EXPECT_EQ(before_nan - before_failure > 0, true);  // constructing does allocate (sanity check)
 #else
   GTEST_SKIP() << "allocation counting needs glibc without sanitizers";
 #endif
@@ -557,6 +580,16 @@ TEST(IntegratorRecoverable, BdfRecoversFromOneRecoverableFailure) {
   advance_in_intervals(integrator, 0.0, 2.0, 0.01);
   EXPECT_EQ(system.recoverable_failures(), 1);
   EXPECT_LT(oscillator_error(integrator, 1.0, 2.0), 1e-5);
+}
+
+// SUNDIALS 6.4.1 ERKStep does not retry: a recoverable failure ends the advance.
+TEST(IntegratorRecoverable, ErkStepTreatsARecoverableFailureAsAFailure) {
+  Oscillator inner;
+  Faulty system(inner, Faulty::Mode::kRecoverableOnce, 0.5);
+  const double y0[2] = {1.0, 0.0};
+  Integrator integrator(system, options_for(kDormandPrince, 2, 1e-8, 1e-10), 0.0, y0);
+  EXPECT_EQ(integrator.advance_to(1.0), IntegrationStatus::kRightHandSideFailed);
+  EXPECT_NE(integrator.failure_message().find("recoverable"), std::string::npos) << integrator.failure_message();
 }
 
 // A right-hand side that keeps failing recoverably ends in a failure, never a hang.

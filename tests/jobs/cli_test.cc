@@ -59,3 +59,60 @@ TEST(Cli, TheInstalledExecutableBehavesTheSame) {
 
 }  // namespace
 }  // namespace autogyro::jobs
+
+namespace autogyro::jobs {
+namespace {
+
+TEST(CliEquilibrium, WritesOneRowPerPointAndTheMaximumTable) {
+  const std::string csv = ::testing::TempDir() + "/equilibrium.csv";
+  const CliOutcome outcome = run({"equilibrium", "--wind", "10", "--beta", "2:12:2", "--csv", csv});
+  ASSERT_EQ(outcome.exit_code, 0) << outcome.err;
+  EXPECT_NE(outcome.out.find("beta_zmax_deg"), std::string::npos) << outcome.out;
+  std::FILE* file = std::fopen(csv.c_str(), "r");
+  ASSERT_NE(file, nullptr);
+  char line[4096];
+  std::vector<std::string> lines;
+  while (std::fgets(line, sizeof line, file) != nullptr) lines.emplace_back(line);
+  std::fclose(file);
+  ASSERT_EQ(lines.size(), 7u);  // header + 6 points
+  EXPECT_EQ(lines[0].rfind("wind_mps,beta_deg,feasible,mu,rotor_speed_rad_s", 0), 0u) << lines[0];
+  // beta = 2 deg cannot carry the weight at 10 m/s: a row with feasible = 0 and the reason.
+  EXPECT_EQ(lines[1].rfind("10,2,0,", 0), 0u) << lines[1];
+  EXPECT_NE(lines[1].find("weight"), std::string::npos) << lines[1];
+  EXPECT_EQ(lines[5].rfind("10,10,1,", 0), 0u) << lines[5];
+}
+
+TEST(CliEquilibrium, BadInputNamesTheFieldAndExitsTwo) {
+  struct Case {
+    std::vector<std::string> arguments;
+    std::string expected;
+  };
+  const std::vector<Case> cases = {
+      {{"equilibrium", "--wind", "-3"}, "--wind: -3"},
+      {{"equilibrium", "--wind", "8,x"}, "'x' is not a finite number"},
+      {{"equilibrium", "--beta", "20:2:1"}, "inverted"},
+      {{"equilibrium", "--beta", "2:20:0"}, "step must be > 0"},
+      {{"equilibrium", "--beta", "95"}, "--beta: 95 deg"},
+      {{"equilibrium", "--set", "chord_m=-1"}, "chord_m"},
+      {{"equilibrium", "--set", "wingspan_m=3"}, "unknown parameter 'wingspan_m'"},
+      {{"equilibrium", "--method", "guess"}, "--method"},
+      {{"equilibrium", "--csv", "/nonexistent-dir/x.csv"}, "cannot write"},
+  };
+  for (const Case& c : cases) {
+    const CliOutcome outcome = run(c.arguments);
+    EXPECT_EQ(outcome.exit_code, 2) << c.expected;
+    EXPECT_NE(outcome.err.find(c.expected), std::string::npos) << "expected '" << c.expected << "' in: " << outcome.err;
+  }
+}
+
+TEST(CliEquilibrium, SetChangesTheModel) {
+  const CliOutcome base = run({"equilibrium", "--wind", "10", "--beta", "10"});
+  const CliOutcome wide = run({"equilibrium", "--wind", "10", "--beta", "10", "--set", "chord_m=0.3048"});
+  ASSERT_EQ(base.exit_code, 0);
+  ASSERT_EQ(wide.exit_code, 0) << wide.err;
+  EXPECT_NE(base.out.substr(base.out.find('\n')), wide.out.substr(wide.out.find('\n')));
+  EXPECT_NE(wide.out.find("chord 0.3048 m"), std::string::npos) << wide.out;
+}
+
+}  // namespace
+}  // namespace autogyro::jobs
