@@ -39,7 +39,8 @@ TimeMarchedEquilibrium time_march_equilibrium(const AutogyroModel& model, double
   SimulationOptions simulation = options.simulation;
   simulation.duration_s = options.max_duration_s;
   if (simulation.record_period_s <= 0) simulation.record_period_s = 0.05;
-  simulation.pitch_reference = [pitch_rad](double, const double*) { return pitch_rad; };
+  ConstantPitchReference hold(pitch_rad);
+  simulation.pitch_reference = &hold;
 
   // Probe: learn the steady brake torque from the last third of a short flight.
   if (options.probe_s > 0 && simulation.braking_enabled) {

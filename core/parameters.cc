@@ -1,6 +1,7 @@
 #include "core/parameters.h"
 
 #include <charconv>
+#include <cstdio>
 #include <cmath>
 #include <limits>
 #include <numbers>
@@ -202,6 +203,23 @@ std::string get_parameter_text(const AutogyroParameters& parameters, std::string
     default:
       return format_number(user_value(*entry, parameters));
   }
+}
+
+std::string parameters_fingerprint(const AutogyroParameters& parameters) {
+  std::string text;
+  for (const Entry& entry : kEntries) {
+    text += entry.name;
+    text += '=';
+    if (entry.kind == Kind::kInflow || entry.kind == Kind::kAtmosphere) {
+      text += get_parameter_text(parameters, entry.name);
+    } else {
+      char digits[32];
+      std::snprintf(digits, sizeof digits, "%.17g", user_value(entry, parameters));
+      text += digits;
+    }
+    text += ';';
+  }
+  return text;
 }
 
 }  // namespace autogyro::core

@@ -92,4 +92,8 @@ const std::vector<ParameterInfo>& parameter_catalogue();
 // @throws ParameterError for an unknown name.
 std::string get_parameter_text(const AutogyroParameters& parameters, std::string_view name);
 
+// A canonical text of every parameter ("name=value;" in catalogue order, full precision): equal
+// for equal parameter sets, used as a cache key and stored with results.
+std::string parameters_fingerprint(const AutogyroParameters& parameters);
+
 }  // namespace autogyro::core

@@ -1,6 +1,7 @@
 #include "core/simulation.h"
 
 #include <chrono>
+#include <limits>
 #include <cmath>
 #include <stdexcept>
 
@@ -57,8 +58,12 @@ void check_options(const SimulationOptions& options) {
 }
 
 TimeSample make_sample(double time_s, const double* state, double pitch_reference, const PlantOutputs& outputs,
-                       const AutogyroModel& model) {
+                       const AutogyroModel& model, const WindField& wind) {
   TimeSample sample{};
+  const double not_estimated = std::numeric_limits<double>::quiet_NaN();
+  sample.a_hat = sample.b_hat = sample.c_hat = not_estimated;
+  sample.pitch_at_max_rad = sample.estimator_error_m = not_estimated;
+  sample.mean_wind_m_s = wind.mean_speed_m_s(time_s);
   sample.time_s = time_s;
   sample.x_m = state[kHorizontalPosition];
   sample.z_m = state[kAltitude];
@@ -72,6 +77,7 @@ TimeSample make_sample(double time_s, const double* state, double pitch_referenc
     sample.thrust_n[rotor] = outputs.aerodynamics.rotor[rotor].thrust_n;
     sample.inflow_m_s[rotor] = state[inflow_state_index(rotor)];
     sample.brake_torque_nm[rotor] = outputs.brake_torque_nm[rotor];
+    sample.regenerated_power_w[rotor] = outputs.regenerated_power_w[rotor];
   }
   sample.tension_n = outputs.tether.tension_at_vehicle_n;
   sample.wind_m_s = outputs.wind_m_s.x();
@@ -109,7 +115,8 @@ SimulationResult simulate(const AutogyroModel& model, const WindField& wind, con
   std::array<double, kStateCount> derivative{};
   auto record = [&](double time_s, const double* state, double reference) {
     plant.evaluate(time_s, state, derivative.data(), outputs);
-    result.samples.push_back(make_sample(time_s, state, reference, outputs, model));
+    result.samples.push_back(make_sample(time_s, state, reference, outputs, model, wind));
+    if (options.pitch_reference != nullptr) options.pitch_reference->annotate(result.samples.back());
     return options.stop_when && options.stop_when(result.samples.back());
   };
 
@@ -117,7 +124,8 @@ SimulationResult simulate(const AutogyroModel& model, const WindField& wind, con
   for (long k = 0; k < sample_count; ++k) {
     const double time_s = k * options.controller_period_s;
     const double* state = integrator.state();
-    pitch_reference = options.pitch_reference ? options.pitch_reference(time_s, state) : initial_pitch;
+    pitch_reference =
+        options.pitch_reference != nullptr ? options.pitch_reference->pitch_reference(time_s, state) : initial_pitch;
     BrakeCommand command;
     if (options.braking_enabled) {
       command = controller.update(pitch_reference, state[kPitch], k == 0 ? 0.0 : options.controller_period_s);

@@ -39,10 +39,34 @@ struct TimeSample {
   std::array<double, kRotorCount> brake_torque_nm;
   double tension_n;          // at the vehicle
   double wind_m_s;           // horizontal wind at the vehicle
+  double mean_wind_m_s;      // the schedule's mean at this time
+  std::array<double, kRotorCount> regenerated_power_w;
+  // Filled by the pitch reference source (NaN when it has no estimator).
+  double a_hat, b_hat, c_hat;   // estimate of z ~ -a beta^2 + b beta + c (beta in rad)
+  double pitch_at_max_rad;      // beta|zmax = b_hat / (2 a_hat)
+  double estimator_error_m;     // e_zh on entry of the last estimator update
 };
 
-// The pitch reference beta_r [rad] at controller sample time t, from the state.
-using PitchReferenceLaw = std::function<double(double time_s, const double* state)>;
+// Supplies the pitch reference beta_r [rad] at each controller sample. Implementations hold their
+// own state (estimators, integrators) and belong to one simulation.
+class PitchReferenceSource {
+ public:
+  virtual ~PitchReferenceSource() = default;
+  // Called once per controller sample, in time order, with the state at that sample.
+  virtual double pitch_reference(double time_s, const double* state) = 0;
+  // Adds the source's own quantities (estimates) to a recorded sample.
+  virtual void annotate(TimeSample& /*sample*/) const {}
+};
+
+// Holds a fixed pitch.
+class ConstantPitchReference final : public PitchReferenceSource {
+ public:
+  explicit ConstantPitchReference(double pitch_rad) : pitch_rad_(pitch_rad) {}
+  double pitch_reference(double, const double*) override { return pitch_rad_; }
+
+ private:
+  double pitch_rad_;
+};
 
 struct SimulationOptions {
   double duration_s = 600.0;
@@ -53,7 +77,7 @@ struct SimulationOptions {
   PlantConfiguration plant;
   bool braking_enabled = true;
   double initial_brake_integral_rad_s = 0.0;  // the PI integral at t = 0 (a warm start)
-  PitchReferenceLaw pitch_reference;   // empty: hold the initial pitch
+  PitchReferenceSource* pitch_reference = nullptr;  // not owned; null: hold the initial pitch
   // Optional: called at each recorded sample; returning true ends the run with kStopped.
   std::function<bool(const TimeSample&)> stop_when;
 };

@@ -4,7 +4,8 @@
 
 namespace autogyro::storage {
 
-Database::Database(const std::string& path, OpenMode mode) : path_(path) {
+Database::Database(const std::string& path, OpenMode mode, int busy_timeout_ms)
+    : path_(path), busy_timeout_ms_(busy_timeout_ms) {
   const int flags = mode == OpenMode::kReadOnly ? SQLITE_OPEN_READONLY
                                                 : (SQLITE_OPEN_READWRITE | SQLITE_OPEN_CREATE);
   if (sqlite3_open_v2(path.c_str(), &connection_, flags | SQLITE_OPEN_NOMUTEX, nullptr) != SQLITE_OK) {
@@ -14,7 +15,7 @@ Database::Database(const std::string& path, OpenMode mode) : path_(path) {
     throw StorageError("cannot open database '" + path + "': " + message);
   }
   sqlite3_extended_result_codes(connection_, 1);
-  sqlite3_busy_timeout(connection_, 5000);
+  sqlite3_busy_timeout(connection_, busy_timeout_ms_);
   try {
     // Reading the schema detects a file that is not a database before anything is written.
     execute("SELECT count(*) FROM sqlite_master");
@@ -35,16 +36,33 @@ Database::~Database() {
   if (connection_ != nullptr) sqlite3_close(connection_);
 }
 
+std::string Database::describe_last_error() const {
+  std::string message = sqlite3_errmsg(connection_);
+  switch (sqlite3_errcode(connection_) & 0xff) {
+    case SQLITE_BUSY:
+      message += " (another connection held the lock longer than the busy timeout of " +
+                 std::to_string(busy_timeout_ms_) + " ms)";
+      break;
+    case SQLITE_READONLY:
+      message += " (the file, its directory or this connection is read-only)";
+      break;
+    default:
+      break;
+  }
+  return message;
+}
+
 void Database::fail(std::string_view operation) const {
   throw StorageError("database '" + path_ + "': " + std::string(operation) + " failed: " +
-                     sqlite3_errmsg(connection_));
+                     describe_last_error());
 }
 
 void Database::execute(std::string_view sql) {
   char* message = nullptr;
   const std::string text(sql);
   if (sqlite3_exec(connection_, text.c_str(), nullptr, nullptr, &message) != SQLITE_OK) {
-    const std::string reason = message ? message : sqlite3_errmsg(connection_);
+    std::string reason = describe_last_error();
+    if (message != nullptr && reason.rfind(message, 0) != 0) reason = message;
     sqlite3_free(message);
     throw StorageError("database '" + path_ + "': '" + text.substr(0, 60) + "' failed: " + reason);
   }
@@ -63,6 +81,7 @@ std::string Database::pragma_text(std::string_view pragma_name) {
 }
 
 std::int64_t Database::last_insert_rowid() const { return sqlite3_last_insert_rowid(connection_); }
+std::int64_t Database::changes() const { return sqlite3_changes64(connection_); }
 
 void Database::migrate(const std::vector<std::string>& migrations) {
   const std::int64_t version = user_version();
@@ -106,7 +125,10 @@ Statement& Statement::bind(int index, std::string_view text) {
   return *this;
 }
 Statement& Statement::bind_blob(int index, const void* data, std::size_t bytes) {
-  if (sqlite3_bind_blob64(statement_, index, data, bytes, SQLITE_TRANSIENT) != SQLITE_OK) database_->fail("bind");
+  // sqlite3_bind_blob64 with a null pointer binds NULL; an empty vector's data() may be null.
+  const int code = bytes == 0 ? sqlite3_bind_zeroblob(statement_, index, 0)
+                              : sqlite3_bind_blob64(statement_, index, data, bytes, SQLITE_TRANSIENT);
+  if (code != SQLITE_OK) database_->fail("bind");
   return *this;
 }
 Statement& Statement::bind_null(int index) {
@@ -119,7 +141,10 @@ bool Statement::step() {
   if (code == SQLITE_ROW) return true;
   if (code == SQLITE_DONE) return false;
   const std::string sql = sqlite3_sql(statement_) ? sqlite3_sql(statement_) : "";
-  database_->fail("'" + sql.substr(0, 60) + "'");
+  // Built by append: GCC 12 at -O3 warns falsely (-Wrestrict, GCC bug 105329) on "lit" + string&&.
+  std::string operation(1, '\'');
+  operation.append(sql, 0, 60).push_back('\'');
+  database_->fail(operation);
 }
 
 void Statement::run() {

@@ -37,6 +37,7 @@ class Statement {
   Statement& bind(int index, std::int64_t value);
   Statement& bind(int index, double value);
   Statement& bind(int index, std::string_view text);
+  // A zero-length blob (bytes == 0) is bound as an empty BLOB, never as NULL.
   Statement& bind_blob(int index, const void* data, std::size_t bytes);
   Statement& bind_null(int index);
 
@@ -63,9 +64,12 @@ enum class OpenMode { kReadWrite, kReadOnly };
 class Database {
  public:
   // Opens (creating in read-write mode) the file at path; ":memory:" for an in-memory database.
-  // Read-write: WAL, synchronous=NORMAL, busy_timeout 5 s, foreign keys on.
+  // Read-write: WAL, synchronous=NORMAL, foreign keys on. Both modes: busy_timeout_ms [ms], how
+  // long a statement waits for another connection's lock before failing with "database is locked".
   // @throws StorageError if the file cannot be opened, is not a database, or is locked.
-  explicit Database(const std::string& path, OpenMode mode = OpenMode::kReadWrite);
+  explicit Database(const std::string& path, OpenMode mode = OpenMode::kReadWrite,
+                    int busy_timeout_ms = kDefaultBusyTimeoutMs);
+  static constexpr int kDefaultBusyTimeoutMs = 5000;
   ~Database();
   Database(const Database&) = delete;
   Database& operator=(const Database&) = delete;
@@ -74,6 +78,8 @@ class Database {
   std::int64_t user_version();
   std::string pragma_text(std::string_view pragma_name);  // e.g. "journal_mode"
   std::int64_t last_insert_rowid() const;
+  std::int64_t changes() const;  // rows changed by the last INSERT, UPDATE or DELETE
+  int busy_timeout_ms() const { return busy_timeout_ms_; }
 
   // Applies migrations[k] for every k >= user_version, each in its own immediate transaction,
   // then bumps user_version to k + 1.
@@ -85,8 +91,12 @@ class Database {
   [[noreturn]] void fail(std::string_view operation) const;
 
  private:
+  // SQLite's message for the last error plus a hint for the common causes (locked, read-only).
+  std::string describe_last_error() const;
+
   sqlite3* connection_ = nullptr;
   std::string path_;
+  int busy_timeout_ms_ = kDefaultBusyTimeoutMs;
 };
 
 // BEGIN IMMEDIATE ... COMMIT, rolled back by the destructor unless commit() was called.

@@ -1,0 +1,94 @@
+#include "core/altitude_maximum.h"
+
+#include <cmath>
+#include <map>
+#include <mutex>
+#include <utility>
+
+#include "core/trim.h"
+
+namespace autogyro::core {
+
+AltitudeMaximum find_altitude_maximum(const AutogyroModel& model, double wind_speed_m_s, double min_pitch_rad,
+                                      double max_pitch_rad) {
+  AltitudeMaximum best;
+  best.wind_speed_m_s = wind_speed_m_s;
+  const double step = 0.5 * 3.141592653589793 / 180.0;
+  std::vector<double> grid;
+  for (double pitch = min_pitch_rad; pitch <= max_pitch_rad + 1e-12; pitch += step) grid.push_back(pitch);
+  const std::vector<TrimPoint> sweep = solve_trim_sweep(model, wind_speed_m_s, grid);
+  int best_index = -1;
+  for (int k = 0; k < static_cast<int>(sweep.size()); ++k) {
+    if (sweep[k].feasible && (best_index < 0 || sweep[k].z_m > sweep[best_index].z_m)) best_index = k;
+  }
+  if (best_index < 0) return best;
+  // Golden section on [beta_{k-1}, beta_{k+1}] (the sweep is unimodal near its maximum).
+  double low = grid[std::max(best_index - 1, 0)];
+  double high = grid[std::min(best_index + 1, static_cast<int>(grid.size()) - 1)];
+  TrimOptions options;
+  options.advance_ratio_guess = sweep[best_index].advance_ratio;
+  auto altitude = [&](double pitch) {
+    const TrimPoint point = solve_trim(model, wind_speed_m_s, pitch, options);
+    return point.feasible ? point.z_m : -1e9;
+  };
+  const double ratio = (std::sqrt(5.0) - 1.0) / 2.0;
+  double x1 = high - ratio * (high - low), x2 = low + ratio * (high - low);
+  double f1 = altitude(x1), f2 = altitude(x2);
+  while (high - low > 1e-4) {
+    if (f1 < f2) { low = x1; x1 = x2; f1 = f2; x2 = low + ratio * (high - low); f2 = altitude(x2); }
+    else { high = x2; x2 = x1; f2 = f1; x1 = high - ratio * (high - low); f1 = altitude(x1); }
+  }
+  const TrimPoint top = solve_trim(model, wind_speed_m_s, 0.5 * (low + high), options);
+  if (!top.feasible) return best;
+  best.found = true;
+  best.pitch_rad = top.pitch_rad;
+  best.altitude_m = top.z_m;
+  best.drift_m = top.x_m;
+  best.tension_n = top.tension_n;
+  best.advance_ratio = top.advance_ratio;
+  return best;
+}
+
+AltitudeMaximum cached_altitude_maximum(const AutogyroModel& model, double wind_speed_m_s) {
+  static std::mutex mutex;
+  static std::map<std::pair<std::string, double>, AltitudeMaximum> cache;
+  const auto key = std::make_pair(parameters_fingerprint(model.parameters()), wind_speed_m_s);
+  {
+    std::lock_guard<std::mutex> lock(mutex);
+    const auto found = cache.find(key);
+    if (found != cache.end()) return found->second;
+  }
+  const AltitudeMaximum computed = find_altitude_maximum(model, wind_speed_m_s);
+  std::lock_guard<std::mutex> lock(mutex);
+  cache.emplace(key, computed);
+  return computed;
+}
+
+AltitudeMaximumTable::AltitudeMaximumTable(const AutogyroModel& model, double lowest_m_s, double highest_m_s,
+                                           double step_m_s) {
+  const int count = std::max(2, static_cast<int>(std::ceil((highest_m_s - lowest_m_s) / step_m_s - 1e-9)) + 1);
+  const double spacing = count > 1 ? (highest_m_s - lowest_m_s) / (count - 1) : 0.0;
+  for (int k = 0; k < count; ++k) points_.push_back(cached_altitude_maximum(model, lowest_m_s + k * spacing));
+}
+
+AltitudeMaximum AltitudeMaximumTable::at(double wind_speed_m_s) const {
+  if (points_.size() == 1 || wind_speed_m_s <= points_.front().wind_speed_m_s) return points_.front();
+  if (wind_speed_m_s >= points_.back().wind_speed_m_s) return points_.back();
+  std::size_t upper = 1;
+  while (points_[upper].wind_speed_m_s < wind_speed_m_s) ++upper;
+  const AltitudeMaximum& a = points_[upper - 1];
+  const AltitudeMaximum& b = points_[upper];
+  const double weight = (wind_speed_m_s - a.wind_speed_m_s) / (b.wind_speed_m_s - a.wind_speed_m_s);
+  AltitudeMaximum mixed = a;
+  mixed.wind_speed_m_s = wind_speed_m_s;
+  mixed.found = a.found && b.found;
+  auto blend = [weight](double x, double y) { return x + weight * (y - x); };
+  mixed.pitch_rad = blend(a.pitch_rad, b.pitch_rad);
+  mixed.altitude_m = blend(a.altitude_m, b.altitude_m);
+  mixed.drift_m = blend(a.drift_m, b.drift_m);
+  mixed.tension_n = blend(a.tension_n, b.tension_n);
+  mixed.advance_ratio = blend(a.advance_ratio, b.advance_ratio);
+  return mixed;
+}
+
+}  // namespace autogyro::core

@@ -1,0 +1,46 @@
+// The true maximum altitude at a mean wind speed, and the pitch where it occurs, from the
+// quasi-static trim: the reference against which the estimator's vertex (e_zmax) and the flown
+// altitude (altitude deficit) are measured. Results are cached in-process per (parameters, wind).
+//
+// Thread safety: find_altitude_maximum() is pure; the cache behind cached_altitude_maximum() is
+// guarded by a mutex, so it may be called from many threads.
+#pragma once
+
+#include <string>
+#include <vector>
+
+#include "core/autogyro_model.h"
+
+namespace autogyro::core {
+
+struct AltitudeMaximum {
+  double wind_speed_m_s = 0;
+  bool found = false;          // false: no feasible equilibrium between the pitch bounds
+  double pitch_rad = 0;        // beta at maximum altitude
+  double altitude_m = 0;       // z_max
+  double drift_m = 0;          // x at the maximum
+  double tension_n = 0;
+  double advance_ratio = 0;
+};
+
+// A coarse sweep (0.5 deg) between the bounds, then golden-section refinement to 1e-4 rad.
+AltitudeMaximum find_altitude_maximum(const AutogyroModel& model, double wind_speed_m_s,
+                                      double min_pitch_rad = 0.0349065850398866, double max_pitch_rad = 0.4363323129985824);
+
+// As find_altitude_maximum(), remembered per (parameters_fingerprint, wind speed).
+AltitudeMaximum cached_altitude_maximum(const AutogyroModel& model, double wind_speed_m_s);
+
+// z_max against mean wind, tabulated on a grid and interpolated linearly between grid points.
+class AltitudeMaximumTable {
+ public:
+  // Tabulates every `step_m_s` from the lowest to the highest speed (inclusive, at least 2 points).
+  AltitudeMaximumTable(const AutogyroModel& model, double lowest_m_s, double highest_m_s, double step_m_s = 0.25);
+  // Interpolated maximum at a wind speed inside the table (clamped at its ends).
+  AltitudeMaximum at(double wind_speed_m_s) const;
+  const std::vector<AltitudeMaximum>& points() const { return points_; }
+
+ private:
+  std::vector<AltitudeMaximum> points_;
+};
+
+}  // namespace autogyro::core
