@@ -1,0 +1,150 @@
+#include "core/closed_loop.h"
+
+#include <algorithm>
+#include <cmath>
+#include <stdexcept>
+
+namespace autogyro::core {
+
+void validate(const ClosedLoopScenario& scenario) {
+  auto refuse = [](const char* field, double value, const std::string& allowed) {
+    throw std::invalid_argument(std::string(field) + " = " + std::to_string(value) + " is not allowed: expected " + allowed);
+  };
+  validate(scenario.parameters);
+  scenario.wind.validate();
+  if (!(scenario.duration_s > 0) || !std::isfinite(scenario.duration_s)) refuse("duration_s", scenario.duration_s, "a finite time > 0");
+  if (!(scenario.pi_period_s > 0) || scenario.pi_period_s > 1.0) refuse("pi_period_s", scenario.pi_period_s, "a period in (0, 1] s");
+  if (!(scenario.record_period_s >= scenario.pi_period_s) && scenario.record_period_s != 0) {
+    refuse("record.period_s", scenario.record_period_s, "0 (none) or a period >= pi_period_s");
+  }
+  validate(scenario.braking);
+  if (!scenario.fit_initial_estimate || scenario.supervisor.mode != SupervisorMode::kAdaptive) {
+    validate(scenario.supervisor, scenario.pi_period_s);
+  } else {
+    SupervisorOptions check = scenario.supervisor;
+    check.initial_estimate = {1, 1, 1};
+    validate(check, scenario.pi_period_s);
+  }
+  const std::string integrator_error = scenario.integrator.validate(kStateCount);
+  if (!integrator_error.empty()) throw std::invalid_argument(integrator_error);
+}
+
+std::vector<LevelWindow> level_windows(const MeanWindSchedule& schedule, double duration_s) {
+  std::vector<LevelWindow> windows;
+  const double half_ramp = 0.5 * schedule.ramp_duration_s;
+  for (std::size_t k = 0; k < schedule.levels.size(); ++k) {
+    const double start = k == 0 ? 0.0 : schedule.levels[k].start_s + half_ramp;
+    const double end = k + 1 < schedule.levels.size() ? schedule.levels[k + 1].start_s - half_ramp : duration_s;
+    if (start >= duration_s) break;
+    windows.push_back({start, std::min(end, duration_s), schedule.levels[k].speed_m_s});
+  }
+  return windows;
+}
+
+QuadraticEstimate fit_equilibrium_quadratic(const AutogyroModel& model, double wind_speed_m_s, double hold_pitch_rad) {
+  const AltitudeMaximum top = cached_altitude_maximum(model, wind_speed_m_s);
+  if (!top.found) throw std::runtime_error("no feasible equilibrium at " + std::to_string(wind_speed_m_s) + " m/s to fit");
+  auto altitude_at = [&](double pitch) {
+    const TrimPoint point = solve_trim(model, wind_speed_m_s, pitch);
+    if (!point.feasible) {
+      throw std::runtime_error("equilibrium at " + std::to_string(wind_speed_m_s) + " m/s, beta " +
+                               std::to_string(pitch * 180 / 3.141592653589793) + " deg is infeasible: " + point.reason);
+    }
+    return point.z_m;
+  };
+  const double distance = std::abs(top.pitch_rad - hold_pitch_rad);
+  double width = distance, drop = 0;
+  if (distance < 0.017453292519943295) {
+    width = 0.03490658503988659;
+    drop = top.altitude_m - 0.5 * (altitude_at(top.pitch_rad - width) + altitude_at(top.pitch_rad + width));
+  } else {
+    drop = top.altitude_m - altitude_at(hold_pitch_rad);
+  }
+  QuadraticEstimate estimate;
+  estimate.a = std::max(drop, 1e-3) / (width * width);
+  estimate.b = 2 * estimate.a * top.pitch_rad;
+  estimate.c = top.altitude_m - estimate.a * top.pitch_rad * top.pitch_rad;
+  return estimate;
+}
+
+ClosedLoopRun run_closed_loop(const ClosedLoopScenario& scenario) {
+  validate(scenario);
+  const AutogyroModel model(scenario.parameters);
+  ClosedLoopRun run;
+  const double first_wind = scenario.wind.schedule.mean_speed(0.0);
+
+  // Start on the trimmed equilibrium at the first mean wind and the hold pitch.
+  const double start_pitch = scenario.supervisor.hold_pitch_rad;
+  // With shear the mean wind at the flight altitude differs from the schedule's: trim twice.
+  run.start = solve_trim(model, first_wind, start_pitch);
+  if (run.start.feasible && scenario.wind.shear.profile != ShearProfile::kNone) {
+    run.start = solve_trim(model, first_wind * scenario.wind.shear.factor(run.start.z_m), start_pitch);
+  }
+  if (!run.start.feasible) {
+    throw std::runtime_error("cannot start: no equilibrium at " + std::to_string(first_wind) + " m/s and the hold pitch: " +
+                             run.start.reason);
+  }
+  SupervisorOptions supervisor_options = scenario.supervisor;
+  if (scenario.fit_initial_estimate && supervisor_options.mode == SupervisorMode::kAdaptive) {
+    supervisor_options.initial_estimate = fit_equilibrium_quadratic(model, first_wind, start_pitch);
+  }
+  run.initial_estimate = supervisor_options.initial_estimate;
+  PitchSupervisor supervisor(supervisor_options, scenario.pi_period_s);
+  const TurbulentWind wind(scenario.wind);
+
+  SimulationOptions options;
+  options.duration_s = scenario.duration_s;
+  options.controller_period_s = scenario.pi_period_s;
+  options.record_period_s = scenario.record_period_s;
+  options.integrator = scenario.integrator;
+  options.braking = scenario.braking;
+  options.pitch_reference = &supervisor;
+  run.simulation = simulate(model, wind, initial_state_from_trim(run.start), options);
+  run.estimator_updates = supervisor.estimator_updates();
+  run.estimator_non_concave = supervisor.non_concave_samples();
+
+  // True maxima at each level's mean wind (cached per parameters and wind), linear in between.
+  run.levels = level_windows(scenario.wind.schedule, scenario.duration_s);
+  for (const WindLevel& level : scenario.wind.schedule.levels) {
+    AltitudeMaximum top = cached_altitude_maximum(model, level.speed_m_s);
+    run.level_maxima.push_back(top);
+  }
+  run.maxima.reserve(run.simulation.samples.size());
+  for (const TimeSample& sample : run.simulation.samples) {
+    const double wind_now = sample.mean_wind_m_s;
+    const std::vector<AltitudeMaximum>& tops = run.level_maxima;
+    std::size_t k = 0;
+    while (k + 1 < tops.size() && !(std::min(tops[k].wind_speed_m_s, tops[k + 1].wind_speed_m_s) <= wind_now &&
+                                     wind_now <= std::max(tops[k].wind_speed_m_s, tops[k + 1].wind_speed_m_s))) {
+      ++k;
+    }
+    if (k + 1 >= tops.size() || tops[k].wind_speed_m_s == tops[k + 1].wind_speed_m_s) {
+      // Outside every bracket (or one level): the nearest level.
+      std::size_t nearest = 0;
+      for (std::size_t j = 1; j < tops.size(); ++j)
+        if (std::abs(tops[j].wind_speed_m_s - wind_now) < std::abs(tops[nearest].wind_speed_m_s - wind_now)) nearest = j;
+      run.maxima.push_back(tops[nearest]);
+      continue;
+    }
+    const double w = (wind_now - tops[k].wind_speed_m_s) / (tops[k + 1].wind_speed_m_s - tops[k].wind_speed_m_s);
+    AltitudeMaximum mixed = tops[k];
+    mixed.wind_speed_m_s = wind_now;
+    mixed.found = tops[k].found && tops[k + 1].found;
+    mixed.pitch_rad += w * (tops[k + 1].pitch_rad - tops[k].pitch_rad);
+    mixed.altitude_m += w * (tops[k + 1].altitude_m - tops[k].altitude_m);
+    mixed.drift_m += w * (tops[k + 1].drift_m - tops[k].drift_m);
+    mixed.tension_n += w * (tops[k + 1].tension_n - tops[k].tension_n);
+    mixed.advance_ratio += w * (tops[k + 1].advance_ratio - tops[k].advance_ratio);
+    run.maxima.push_back(mixed);
+  }
+  MetricsOptions metrics_options = scenario.metrics;
+  metrics_options.loop_closed_s = scenario.supervisor.hold_until_s;
+  metrics_options.brake_limit_nm = scenario.braking.torque_min_nm;
+  run.metrics = compute_run_metrics_with_maxima(run.simulation, run.levels, run.maxima, metrics_options);
+  run.metrics.values["estimator_non_concave_samples"] = static_cast<double>(run.estimator_non_concave);
+  run.metrics.values["solver_rhs_evaluations"] = static_cast<double>(run.simulation.statistics.rhs_evaluations);
+  run.metrics.values["solver_steps"] = static_cast<double>(run.simulation.statistics.steps);
+  return run;
+}
+
+}  // namespace autogyro::core

@@ -1,0 +1,80 @@
+// The seed's closed loop as one typed scenario: model, wind, controllers with their gains and
+// initial estimates, timeline, duration, integrator, recording and metric options; and the run:
+// trim at the first level, fly, then compute the metrics against the true maxima.
+//
+// This is the unit every simulation, batch run and tuning evaluation executes: a pure function of
+// (scenario, seed). Job and campaign files (jobs/) parse into it.
+//
+// Thread safety: run_closed_loop() may run concurrently (nothing shared but the in-process cache
+// of true maxima, which is locked).
+#pragma once
+
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "core/adaptive_estimator.h"
+#include "core/altitude_maximum.h"
+#include "core/braking_controller.h"
+#include "core/integrator.h"
+#include "core/pitch_supervisor.h"
+#include "core/run_metrics.h"
+#include "core/simulation.h"
+#include "core/trim.h"
+#include "core/turbulent_wind.h"
+
+namespace autogyro::core {
+
+struct ClosedLoopScenario {
+  std::string name = "scenario";
+  double duration_s = 9000.0;
+  AutogyroParameters parameters;
+  WindSpecification wind;
+  SupervisorOptions supervisor;
+  // Fit a_hat, b_hat, c_hat to the first level's equilibrium curve (model.md 2.9 [A]): the parabola
+  // whose vertex is the true maximum (beta_max, z_max) and which passes through the equilibrium at
+  // the hold pitch, so the estimate starts exact where the vehicle flies and where it should go.
+  bool fit_initial_estimate = true;
+  BrakingGains braking;
+  double pi_period_s = 0.01;
+  // RK4 at 10 ms: 1.5 mm altitude error over 600 s against a tight reference (accuracy_long_test).
+  IntegratorOptions integrator = [] {
+    IntegratorOptions options = default_integrator_options(IntegratorMethod::kFixedStepRk4);
+    options.fixed_step_s = 0.01;
+    return options;
+  }();
+  double record_period_s = 1.0;
+  MetricsOptions metrics;
+};
+
+// Checks everything that can be checked before flying.
+// @throws std::invalid_argument naming the field.
+void validate(const ClosedLoopScenario& scenario);
+
+struct ClosedLoopRun {
+  SimulationResult simulation;
+  RunMetrics metrics;
+  TrimPoint start;                      // the trim the flight starts from
+  QuadraticEstimate initial_estimate;   // as used (fitted or given)
+  std::vector<LevelWindow> levels;
+  std::vector<AltitudeMaximum> level_maxima;  // true maximum at each level's mean wind
+  std::vector<AltitudeMaximum> maxima;  // at each recorded sample's mean wind (linear between levels)
+  long estimator_updates = 0;
+  long estimator_non_concave = 0;
+};
+
+// The level windows of a schedule over [0, duration): each from its ramp's end to the next ramp's start.
+std::vector<LevelWindow> level_windows(const MeanWindSchedule& schedule, double duration_s);
+
+// The parabola with its vertex at the true maximum at `wind` through the equilibrium at the hold
+// pitch (when the hold pitch is within 1 deg of the maximum: through the mean of the equilibria
+// at beta_max +- 2 deg). @throws std::runtime_error if an equilibrium is infeasible.
+QuadraticEstimate fit_equilibrium_quadratic(const AutogyroModel& model, double wind_speed_m_s, double hold_pitch_rad);
+
+// Flies the scenario. The wind seed is scenario.wind.turbulence.seed. A failed flight is a result
+// (simulation.status, metrics.failure_reasons), not an exception.
+// @throws std::invalid_argument for an invalid scenario; std::runtime_error if the start cannot
+//         be trimmed (no feasible equilibrium at the first level and the hold pitch).
+ClosedLoopRun run_closed_loop(const ClosedLoopScenario& scenario);
+
+}  // namespace autogyro::core

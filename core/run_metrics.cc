@@ -1,0 +1,134 @@
+#include "core/run_metrics.h"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <numbers>
+
+namespace autogyro::core {
+namespace {
+
+constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
+constexpr double kDegree = std::numbers::pi / 180.0;
+
+struct Accumulator {
+  double sum = 0, sum_squares = 0;
+  long count = 0;
+  void add(double value) {
+    if (!std::isfinite(value)) return;
+    sum += value;
+    sum_squares += value * value;
+    ++count;
+  }
+  double mean() const { return count ? sum / count : kNaN; }
+  double rms() const { return count ? std::sqrt(sum_squares / count) : kNaN; }
+};
+
+}  // namespace
+
+double quantile(std::vector<double> values, double q) {
+  if (values.empty()) return kNaN;
+  std::sort(values.begin(), values.end());
+  const double position = q * (values.size() - 1);
+  const std::size_t below = static_cast<std::size_t>(std::floor(position));
+  const std::size_t above = std::min(below + 1, values.size() - 1);
+  return values[below] + (position - below) * (values[above] - values[below]);
+}
+
+RunMetrics compute_run_metrics_with_maxima(const SimulationResult& run, const std::vector<LevelWindow>& levels,
+                                           const std::vector<AltitudeMaximum>& maxima, const MetricsOptions& options) {
+  RunMetrics metrics;
+  auto& v = metrics.values;
+  const std::vector<TimeSample>& samples = run.samples;
+  const double dt = samples.size() > 1 ? samples[1].time_s - samples[0].time_s : 0.0;
+
+  Accumulator e_zmax_after, deficit_after, pitch_error, brake_saturated;
+  std::vector<double> tensions;
+  tensions.reserve(samples.size());
+  double tension_max = 0, time_above = 0, mu_min = 1e9, mu_max = -1e9;
+  double excursion = 0, longest_excursion = 0;
+  for (std::size_t k = 0; k < samples.size(); ++k) {
+    const TimeSample& s = samples[k];
+    tensions.push_back(s.tension_n);
+    tension_max = std::max(tension_max, s.tension_n);
+    if (s.tension_n > options.tension_limit_n) time_above += dt;
+    pitch_error.add((s.pitch_rad - s.pitch_reference_rad) / kDegree);
+    const bool saturated = s.brake_torque_nm[0] <= options.brake_limit_nm || s.brake_torque_nm[1] <= options.brake_limit_nm;
+    brake_saturated.add(saturated ? 1.0 : 0.0);
+    const double mu = 0.5 * (s.advance_ratio[0] + s.advance_ratio[1]);
+    mu_min = std::min(mu_min, mu);
+    mu_max = std::max(mu_max, mu);
+    if (mu < options.advance_ratio_min || mu > options.advance_ratio_max) {
+      excursion += dt;
+      longest_excursion = std::max(longest_excursion, excursion);
+    } else {
+      excursion = 0;
+    }
+    if (s.time_s >= options.loop_closed_s && k < maxima.size() && maxima[k].found) {
+      deficit_after.add(maxima[k].altitude_m - s.z_m);
+      if (std::isfinite(s.a_hat) && s.a_hat > 0) e_zmax_after.add(maxima[k].altitude_m - (s.c_hat + s.b_hat * s.b_hat / (4 * s.a_hat)));
+    }
+  }
+  v["e_zmax_rms_m"] = e_zmax_after.rms();
+  v["altitude_deficit_mean_m"] = deficit_after.mean();
+  v["pitch_tracking_rms_deg"] = pitch_error.rms();
+  v["tension_max_n"] = samples.empty() ? kNaN : tension_max;
+  v["tension_p99_n"] = quantile(tensions, 0.99);
+  v["time_above_tension_limit_s"] = time_above;
+  v["brake_saturation_fraction"] = brake_saturated.mean();
+  v["mu_min"] = samples.empty() ? kNaN : mu_min;
+  v["mu_max"] = samples.empty() ? kNaN : mu_max;
+  v["mu_longest_excursion_s"] = longest_excursion;
+  v["energy_harvested_j"] = run.harvested_energy_j[0] + run.harvested_energy_j[1];
+  v["energy_harvested_rotor_1_j"] = run.harvested_energy_j[0];
+  v["energy_harvested_rotor_2_j"] = run.harvested_energy_j[1];
+  v["altitude_final_m"] = samples.empty() ? kNaN : samples.back().z_m;
+
+  // Per wind level: e_zmax at the level's end, and averages over its settled part.
+  for (std::size_t level = 0; level < levels.size(); ++level) {
+    const LevelWindow& l = levels[level];
+    const double settled_from = l.end_s - options.settle_fraction * (l.end_s - l.start_s);
+    Accumulator deficit, altitude, pitch;
+    double e_zmax_end = kNaN, pitch_at_max_end = kNaN;
+    for (std::size_t k = 0; k < samples.size(); ++k) {
+      const TimeSample& s = samples[k];
+      if (s.time_s < l.start_s || s.time_s >= l.end_s) continue;
+      if (k < maxima.size() && maxima[k].found && std::isfinite(s.a_hat) && s.a_hat > 0) {
+        e_zmax_end = maxima[k].altitude_m - (s.c_hat + s.b_hat * s.b_hat / (4 * s.a_hat));
+        pitch_at_max_end = s.pitch_at_max_rad / kDegree;
+      }
+      if (s.time_s >= settled_from) {
+        if (k < maxima.size() && maxima[k].found) deficit.add(maxima[k].altitude_m - s.z_m);
+        altitude.add(s.z_m);
+        pitch.add(s.pitch_rad / kDegree);
+      }
+    }
+    const std::string prefix = "level_" + std::to_string(level + 1) + "_";
+    v[prefix + "mean_wind_m_s"] = l.mean_speed_m_s;
+    v[prefix + "e_zmax_end_m"] = e_zmax_end;
+    v[prefix + "pitch_at_max_estimate_end_deg"] = pitch_at_max_end;
+    v[prefix + "altitude_deficit_mean_m"] = deficit.mean();
+    v[prefix + "altitude_mean_m"] = altitude.mean();
+    v[prefix + "pitch_mean_deg"] = pitch.mean();
+  }
+
+  // Failure flags.
+  const bool solver_failed = run.status == RunStatus::kSolverFailure;
+  const bool non_finite = run.status == RunStatus::kNonFiniteState;
+  const bool ground = run.status == RunStatus::kGroundStrike;
+  const bool mu_out = longest_excursion > options.advance_ratio_excursion_limit_s;
+  v["failed_solver"] = solver_failed;
+  v["failed_non_finite"] = non_finite;
+  v["failed_ground_strike"] = ground;
+  v["failed_mu_out_of_range"] = mu_out;
+  if (solver_failed || non_finite || ground) metrics.failure_reasons.push_back(run.reason);
+  if (mu_out) {
+    metrics.failure_reasons.push_back("mu outside [" + std::to_string(options.advance_ratio_min) + ", " +
+                                      std::to_string(options.advance_ratio_max) + "] for " +
+                                      std::to_string(longest_excursion) + " s");
+  }
+  v["failed"] = metrics.failed();
+  return metrics;
+}
+
+}  // namespace autogyro::core

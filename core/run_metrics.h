@@ -1,0 +1,70 @@
+// Per-run metrics of a closed-loop flight, computed from its recorded samples (issue: closed loop,
+// item 5). Names carry units; angles are reported in degrees (a person reads them).
+//
+//   e_zmax_m (per level and RMS): the seed's error between the true maximum altitude at the current
+//     mean wind (quasi-static trim) and the vertex altitude of the estimated curve;
+//   altitude_deficit_m: z_max(mean wind) - z_c, averaged per level and overall;
+//   pitch_tracking_rms_deg: beta - beta_r;
+//   tension: maximum, P99, time above a limit; energy harvested by braking; brake saturation
+//   fraction; mu range; failure flags with reasons.
+// Statistics after the estimator loop closes use samples with t >= loop_closed_s.
+//
+// Thread safety: pure functions.
+#pragma once
+
+#include <map>
+#include <string>
+#include <vector>
+
+#include "core/altitude_maximum.h"
+#include "core/simulation.h"
+
+namespace autogyro::core {
+
+// The time window of one level of the mean-wind schedule: [start_s, end_s) at mean_speed_m_s.
+struct LevelWindow {
+  double start_s;
+  double end_s;
+  double mean_speed_m_s;
+};
+
+struct MetricsOptions {
+  double tension_limit_n = 1500.0;
+  double advance_ratio_min = 0.1;   // momentum theory's validity range (seed section 2.2)
+  double advance_ratio_max = 0.5;
+  double advance_ratio_excursion_limit_s = 30.0;  // flag a run outside the range longer than this
+  double loop_closed_s = 1200.0;    // the estimator loop closes here (seed timeline)
+  double settle_fraction = 0.5;     // per-level averages use the last part of each level
+  double brake_limit_nm = -1.0;     // the saturation bound of the brakes
+};
+
+struct RunMetrics {
+  std::map<std::string, double> values;  // name -> value (NaN when not defined for this run)
+  std::vector<std::string> failure_reasons;
+  bool failed() const { return !failure_reasons.empty(); }
+};
+
+// `maximum_at(V)` gives the true maximum at mean wind V (e.g. AltitudeMaximumTable::at).
+template <typename MaximumLookup>
+RunMetrics compute_run_metrics(const SimulationResult& run, const std::vector<LevelWindow>& levels,
+                               const MaximumLookup& maximum_at, const MetricsOptions& options);
+
+// The non-template core: the true maxima are given per sample.
+RunMetrics compute_run_metrics_with_maxima(const SimulationResult& run, const std::vector<LevelWindow>& levels,
+                                           const std::vector<AltitudeMaximum>& maxima_per_sample,
+                                           const MetricsOptions& options);
+
+template <typename MaximumLookup>
+RunMetrics compute_run_metrics(const SimulationResult& run, const std::vector<LevelWindow>& levels,
+                               const MaximumLookup& maximum_at, const MetricsOptions& options) {
+  std::vector<AltitudeMaximum> maxima;
+  maxima.reserve(run.samples.size());
+  for (const TimeSample& sample : run.samples) maxima.push_back(maximum_at(sample.mean_wind_m_s));
+  return compute_run_metrics_with_maxima(run, levels, maxima, options);
+}
+
+// The value at quantile q in [0, 1] of `values` (linear interpolation between order statistics,
+// the "type 7" definition); NaN for an empty input.
+double quantile(std::vector<double> values, double q);
+
+}  // namespace autogyro::core
