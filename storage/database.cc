@@ -1,5 +1,7 @@
 #include "storage/database.h"
 
+#include <chrono>
+#include <thread>
 #include <utility>
 
 namespace autogyro::storage {
@@ -20,7 +22,7 @@ Database::Database(const std::string& path, OpenMode mode, int busy_timeout_ms)
     // Reading the schema detects a file that is not a database before anything is written.
     execute("SELECT count(*) FROM sqlite_master");
     if (mode == OpenMode::kReadWrite) {
-      execute("PRAGMA journal_mode=WAL");
+      set_wal_mode();
       execute("PRAGMA synchronous=NORMAL");
       execute("PRAGMA foreign_keys=ON");
       execute("PRAGMA journal_size_limit=67108864");
@@ -32,6 +34,21 @@ Database::Database(const std::string& path, OpenMode mode, int busy_timeout_ms)
   }
 }
 
+void Database::set_wal_mode() {
+  // Switching a new file to WAL needs an exclusive lock, and when another connection is switching
+  // at the same moment SQLite returns SQLITE_BUSY at once, without calling the busy handler (to
+  // avoid a deadlock). Retry until the busy timeout, so workers may open a new file together.
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::milliseconds(busy_timeout_ms_);
+  for (;;) {
+    const int code = sqlite3_exec(connection_, "PRAGMA journal_mode=WAL", nullptr, nullptr, nullptr);
+    if (code == SQLITE_OK) return;
+    if ((code & 0xff) != SQLITE_BUSY || std::chrono::steady_clock::now() >= deadline) {
+      fail("'PRAGMA journal_mode=WAL'");
+    }
+    std::this_thread::sleep_for(std::chrono::milliseconds(1));
+  }
+}
+
 Database::~Database() {
   if (connection_ != nullptr) sqlite3_close(connection_);
 }
@@ -40,7 +57,7 @@ std::string Database::describe_last_error() const {
   std::string message = sqlite3_errmsg(connection_);
   switch (sqlite3_errcode(connection_) & 0xff) {
     case SQLITE_BUSY:
-      message += " (another connection held the lock longer than the busy timeout of " +
+      message += " (another connection holds the lock; waited up to the busy timeout of " +
                  std::to_string(busy_timeout_ms_) + " ms)";
       break;
     case SQLITE_READONLY:
@@ -84,17 +101,31 @@ std::int64_t Database::last_insert_rowid() const { return sqlite3_last_insert_ro
 std::int64_t Database::changes() const { return sqlite3_changes64(connection_); }
 
 void Database::migrate(const std::vector<std::string>& migrations) {
-  const std::int64_t version = user_version();
-  if (version > static_cast<std::int64_t>(migrations.size())) {
-    throw StorageError("database '" + path_ + "' has schema version " + std::to_string(version) +
-                       ", newer than this program's " + std::to_string(migrations.size()) +
-                       "; use a newer autogyro");
-  }
-  for (std::size_t k = static_cast<std::size_t>(version); k < migrations.size(); ++k) {
+  const auto known = static_cast<std::int64_t>(migrations.size());
+  const auto check = [&](std::int64_t version) {
+    if (version > known) {
+      throw StorageError("database '" + path_ + "' has schema version " + std::to_string(version) +
+                         ", newer than this program's " + std::to_string(known) + "; use a newer autogyro");
+    }
+  };
+  std::int64_t version = user_version();
+  check(version);
+  while (version < known) {
     ImmediateTransaction transaction(*this);
-    execute(migrations[k]);
-    execute("PRAGMA user_version=" + std::to_string(k + 1));
+    // Read again under the write lock: another connection may have migrated since (workers
+    // opening a new file at the same time).
+    version = user_version();
+    check(version);
+    if (version >= known) break;  // nothing to do; the transaction rolls back, having written nothing
+    try {
+      execute(migrations[static_cast<std::size_t>(version)]);
+    } catch (const StorageError&) {
+      throw StorageError("database '" + path_ + "': migration to schema version " + std::to_string(version + 1) +
+                         " failed: " + sqlite3_errmsg(connection_));
+    }
+    execute("PRAGMA user_version=" + std::to_string(version + 1));
     transaction.commit();
+    ++version;
   }
 }
 

@@ -82,7 +82,8 @@ class Database {
   int busy_timeout_ms() const { return busy_timeout_ms_; }
 
   // Applies migrations[k] for every k >= user_version, each in its own immediate transaction,
-  // then bumps user_version to k + 1.
+  // then bumps user_version to k + 1. The version is re-read under the write lock, so several
+  // connections may migrate the same file at once: each step runs exactly once.
   // @throws StorageError if the file's version is newer than this program knows.
   void migrate(const std::vector<std::string>& migrations);
 
@@ -93,6 +94,7 @@ class Database {
  private:
   // SQLite's message for the last error plus a hint for the common causes (locked, read-only).
   std::string describe_last_error() const;
+  void set_wal_mode();
 
   sqlite3* connection_ = nullptr;
   std::string path_;
