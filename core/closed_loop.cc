@@ -67,7 +67,7 @@ QuadraticEstimate fit_equilibrium_quadratic(const AutogyroModel& model, double w
   return estimate;
 }
 
-ClosedLoopRun run_closed_loop(const ClosedLoopScenario& scenario) {
+ClosedLoopRun run_closed_loop(const ClosedLoopScenario& scenario, const std::function<void(double)>& progress) {
   validate(scenario);
   const AutogyroModel model(scenario.parameters);
   ClosedLoopRun run;
@@ -99,6 +99,7 @@ ClosedLoopRun run_closed_loop(const ClosedLoopScenario& scenario) {
   options.integrator = scenario.integrator;
   options.braking = scenario.braking;
   options.pitch_reference = &supervisor;
+  options.progress = progress;
   run.simulation = simulate(model, wind, initial_state_from_trim(run.start), options);
   run.estimator_updates = supervisor.estimator_updates();
   run.estimator_non_concave = supervisor.non_concave_samples();

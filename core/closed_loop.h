@@ -75,6 +75,7 @@ QuadraticEstimate fit_equilibrium_quadratic(const AutogyroModel& model, double w
 // (simulation.status, metrics.failure_reasons), not an exception.
 // @throws std::invalid_argument for an invalid scenario; std::runtime_error if the start cannot
 //         be trimmed (no feasible equilibrium at the first level and the hold pitch).
-ClosedLoopRun run_closed_loop(const ClosedLoopScenario& scenario);
+// `progress`, when given, is called with the simulated time about every 1 % of the duration.
+ClosedLoopRun run_closed_loop(const ClosedLoopScenario& scenario, const std::function<void(double)>& progress = {});
 
 }  // namespace autogyro::core

@@ -121,8 +121,10 @@ SimulationResult simulate(const AutogyroModel& model, const WindField& wind, con
   };
 
   double pitch_reference = initial_pitch;
+  const long progress_every = std::max(1L, sample_count / 100);
   for (long k = 0; k < sample_count; ++k) {
     const double time_s = k * options.controller_period_s;
+    if (options.progress && k % progress_every == 0) options.progress(time_s);
     const double* state = integrator.state();
     pitch_reference =
         options.pitch_reference != nullptr ? options.pitch_reference->pitch_reference(time_s, state) : initial_pitch;

@@ -80,6 +80,8 @@ struct SimulationOptions {
   PitchReferenceSource* pitch_reference = nullptr;  // not owned; null: hold the initial pitch
   // Optional: called at each recorded sample; returning true ends the run with kStopped.
   std::function<bool(const TimeSample&)> stop_when;
+  // Optional: called about every 1 % of the duration with the simulated time (for progress bars).
+  std::function<void(double time_s)> progress;
 };
 
 struct SimulationResult {

@@ -1,6 +1,10 @@
 # jobs: job specs, the CLI, provenance and the service. Depends on everything it drives.
 add_library(autogyro_jobs
   cli.cc
+  progress.cc
+  toml_reader.cc
+  scenario_file.cc
+  simulate_command.cc
   equilibrium_command.cc
   provenance.cc
   ${AUTOGYRO_GENERATED_DIR}/build_info.cc

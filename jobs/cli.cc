@@ -9,6 +9,7 @@
 #include "core/parameters.h"
 #include "jobs/equilibrium_command.h"
 #include "jobs/provenance.h"
+#include "jobs/simulate_command.h"
 
 namespace autogyro::jobs {
 namespace {
@@ -19,7 +20,6 @@ struct PlannedCommand {
   const char* description;
 };
 constexpr PlannedCommand kPlanned[] = {
-    {"simulate", "run one closed-loop simulation from a scenario file"},
     {"run", "submit a job spec and work it to the end"},
     {"submit", "store a job spec in the database and print its id"},
     {"worker", "claim and execute pending runs"},
@@ -45,6 +45,11 @@ int run_cli(const std::vector<std::string>& arguments, std::ostream& out, std::o
       "equilibrium", "Equilibrium map over wind speeds and pitch angles (quasi-static trim or time-marched)");
   add_equilibrium_options(*equilibrium_command, equilibrium);
   actions["equilibrium"] = [&] { return run_equilibrium(equilibrium, out, err); };
+
+  SimulateArguments simulate;
+  CLI::App* simulate_command = app.add_subcommand("simulate", "Run one closed-loop flight from a scenario file");
+  add_simulate_options(*simulate_command, simulate);
+  actions["simulate"] = [&] { return run_simulate(simulate, out, err); };
   for (const PlannedCommand& planned : kPlanned) {
     CLI::App* command = app.add_subcommand(planned.name, planned.description);
     command->allow_extras();

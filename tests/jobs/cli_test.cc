@@ -116,3 +116,59 @@ TEST(CliEquilibrium, SetChangesTheModel) {
 
 }  // namespace
 }  // namespace autogyro::jobs
+
+namespace autogyro::jobs {
+namespace {
+
+TEST(CliSimulate, WritesTheTimeSeriesAndMetrics) {
+  const std::string dir = ::testing::TempDir() + "/simulate-short";
+  const std::string scenario = ::testing::TempDir() + "/short.toml";
+  {
+    std::FILE* file = std::fopen(scenario.c_str(), "w");
+    ASSERT_NE(file, nullptr);
+    std::fputs("name = \"short\"\nduration_s = 60\n[wind]\nspeeds_m_s = [10]\nchange_times_s = []\n"
+               "[wind.turbulence]\nintensity = 0.05\nseed = 7\n[controller]\nhold_pitch_deg = 10\nhold_until_s = 30\n",
+               file);
+    std::fclose(file);
+  }
+  const CliOutcome outcome = run({"simulate", scenario, "--out", dir});
+  ASSERT_EQ(outcome.exit_code, 0) << outcome.err << outcome.out;
+  std::FILE* csv = std::fopen((dir + "/timeseries.csv").c_str(), "r");
+  ASSERT_NE(csv, nullptr);
+  char header[2048];
+  ASSERT_NE(std::fgets(header, sizeof header, csv), nullptr);
+  int rows = 0;
+  char line[4096];
+  while (std::fgets(line, sizeof line, csv) != nullptr) ++rows;
+  std::fclose(csv);
+  for (const char* column : {"t_s", "x_m", "z_m", "beta_deg", "beta_ref_deg", "rotor_speed_1_rad_s", "rotor_speed_2_rad_s",
+                             "mu_1", "mu_2", "thrust_1_n", "thrust_2_n", "tension_n", "u_1_nm", "u_2_nm", "a_hat", "b_hat",
+                             "c_hat", "beta_zmax_deg", "e_zmax_m", "wind_mps"}) {
+    EXPECT_NE(std::string(header).find(column), std::string::npos) << column;
+  }
+  EXPECT_EQ(rows, 61);  // 0..60 s at the default 1 s record period
+  std::FILE* json = std::fopen((dir + "/metrics.json").c_str(), "r");
+  ASSERT_NE(json, nullptr);
+  std::string text;
+  while (std::fgets(line, sizeof line, json) != nullptr) text += line;
+  std::fclose(json);
+  for (const char* key : {"\"e_zmax_rms_m\"", "\"tension_max_n\"", "\"tension_p99_n\"", "\"energy_harvested_j\"",
+                          "\"brake_saturation_fraction\"", "\"mu_min\"", "\"level_1_altitude_deficit_mean_m\"",
+                          "\"pitch_tracking_rms_deg\"", "\"time_above_tension_limit_s\"", "\"SUNDIALS\""}) {
+    EXPECT_NE(text.find(key), std::string::npos) << key;
+  }
+}
+
+TEST(CliSimulate, BadScenarioExitsTwoAndNamesTheKey) {
+  const std::string scenario = ::testing::TempDir() + "/bad.toml";
+  std::FILE* file = std::fopen(scenario.c_str(), "w");
+  std::fputs("[controller.pi]\nkp2 = \"high\"\n", file);
+  std::fclose(file);
+  const CliOutcome outcome = run({"simulate", scenario, "--out", ::testing::TempDir() + "/bad-out"});
+  EXPECT_EQ(outcome.exit_code, 2);
+  EXPECT_NE(outcome.err.find("controller.pi.kp2"), std::string::npos) << outcome.err;
+  EXPECT_EQ(run({"simulate", "/nonexistent.toml", "--out", "/tmp/x"}).exit_code, 2);
+}
+
+}  // namespace
+}  // namespace autogyro::jobs

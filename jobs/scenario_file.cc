@@ -1,0 +1,264 @@
+#include "jobs/scenario_file.h"
+
+#include <cmath>
+#include <fstream>
+#include <limits>
+#include <numbers>
+#include <sstream>
+
+namespace autogyro::jobs {
+namespace {
+
+constexpr double kDegree = std::numbers::pi / 180.0;
+constexpr double kInf = std::numeric_limits<double>::infinity();
+
+// A component validator's message, prefixed with where it came from.
+template <typename Check>
+void checked(const TableReader& reader, const std::string& table, Check check) {
+  try {
+    check();
+  } catch (const SpecError&) {
+    throw;
+  } catch (const std::invalid_argument& error) {
+    throw SpecError(reader.source() + ": [" + table + "] " + error.what());
+  }
+}
+
+void read_model(TableReader& root, core::ClosedLoopScenario& scenario) {
+  auto model = root.table("model");
+  if (!model) return;
+  for (const std::string& key : model->keys()) {
+    const toml::node* node = model->node(key);
+    std::string text;
+    if (const auto* string = node->as_string()) text = string->get();
+    else if (node->is_number()) {
+      std::ostringstream out;
+      out.precision(17);
+      if (const auto* integral = node->as_integer()) out << integral->get();
+      else out << node->as_floating_point()->get();
+      text = out.str();
+    } else {
+      model->refuse(key, describe(*node), "a number or a name (see `autogyro equilibrium --help` and docs)");
+    }
+    try {
+      core::set_parameter(scenario.parameters, key, text);
+    } catch (const core::ParameterError& error) {
+      throw SpecError(root.source() + ": [model] " + error.what());
+    }
+  }
+  checked(root, "model", [&] { core::validate(scenario.parameters); });
+}
+
+void read_wind(TableReader& root, core::ClosedLoopScenario& scenario) {
+  core::WindSpecification& wind = scenario.wind;
+  auto table = root.table("wind");
+  if (!table) {
+    wind.turbulence.record_duration_s = scenario.duration_s;
+    return;
+  }
+  const std::vector<double> speeds = table->reals("speeds_m_s", 0.0, 60.0);
+  const std::vector<double> changes = table->reals("change_times_s", 0.0, kMaximumDurationS);
+  if (!speeds.empty()) {
+    if (changes.size() + 1 != speeds.size()) {
+      table->refuse("change_times_s", std::to_string(changes.size()) + " values",
+                    "one time fewer than speeds_m_s (" + std::to_string(speeds.size()) + " speeds)");
+    }
+    for (std::size_t k = 1; k < changes.size(); ++k) {
+      if (!(changes[k] > changes[k - 1])) table->refuse("change_times_s", std::to_string(changes[k]), "increasing times");
+    }
+    wind.schedule.levels.clear();
+    for (std::size_t k = 0; k < speeds.size(); ++k) wind.schedule.levels.push_back({k == 0 ? 0.0 : changes[k - 1], speeds[k]});
+  } else if (!changes.empty()) {
+    table->refuse("change_times_s", "given", "speeds_m_s as well");
+  }
+  wind.schedule.ramp_duration_s = table->real("ramp_s", wind.schedule.ramp_duration_s, 0.0, 10000.0);
+  wind.schedule.ramp_shape =
+      table->choice("ramp_shape", "cosine", {"cosine", "linear"}) == "linear" ? core::RampShape::kLinear : core::RampShape::kCosine;
+
+  core::TurbulenceSpecification& turbulence = wind.turbulence;
+  turbulence.record_duration_s = scenario.duration_s;
+  if (auto t = table->table("turbulence")) {
+    const std::string model = t->choice("model", "kaimal", {"none", "kaimal", "von_karman", "dryden"});
+    turbulence.model = model == "none"         ? core::TurbulenceModel::kNone
+                       : model == "kaimal"     ? core::TurbulenceModel::kIecKaimal
+                       : model == "von_karman" ? core::TurbulenceModel::kIecVonKarman
+                                               : core::TurbulenceModel::kDryden;
+    const std::string turbulence_class = t->choice("class", "B", {"A", "B", "C"});
+    turbulence.iec_class = turbulence_class == "A" ? core::IecTurbulenceClass::kA
+                           : turbulence_class == "B" ? core::IecTurbulenceClass::kB
+                                                     : core::IecTurbulenceClass::kC;
+    if (auto intensity = t->optional_real("intensity", 0.0, 1.0, true)) {
+      if (t->has("class")) t->refuse("intensity", std::to_string(*intensity), "either class or intensity, not both");
+      turbulence.iec_class = core::IecTurbulenceClass::kSpecifiedIntensity;
+      turbulence.turbulence_intensity = *intensity;
+    }
+    turbulence.dryden_severity_index = static_cast<int>(t->integer("dryden_severity", turbulence.dryden_severity_index, 1, 7));
+    turbulence.dryden_sigma_m_s = t->real("dryden_sigma_m_s", 0.0, 0.0, 30.0);
+    turbulence.height_m = t->real("height_m", turbulence.height_m, 1.0, 20000.0);
+    turbulence.longitudinal = t->boolean("longitudinal", turbulence.longitudinal);
+    turbulence.vertical = t->boolean("vertical", turbulence.vertical);
+    turbulence.seed = static_cast<std::uint64_t>(t->integer("seed", 1, 0, std::numeric_limits<std::int64_t>::max()));
+    turbulence.cutoff_frequency_hz = t->real("cutoff_hz", turbulence.cutoff_frequency_hz, 0.0, 5.0, true);
+    turbulence.grid_time_step_s = t->real("grid_step_s", turbulence.grid_time_step_s, 0.0, 1.0, true);
+    turbulence.amplitudes = t->choice("amplitudes", "deterministic", {"deterministic", "random"}) == "random"
+                                ? core::SpectralAmplitudes::kRandomGaussian
+                                : core::SpectralAmplitudes::kDeterministic;
+    t->finish();
+  }
+  if (auto shear = table->table("shear")) {
+    const std::string profile = shear->choice("profile", "none", {"none", "power", "log"});
+    wind.shear.profile = profile == "none" ? core::ShearProfile::kNone
+                         : profile == "power" ? core::ShearProfile::kPowerLaw
+                                              : core::ShearProfile::kLogLaw;
+    wind.shear.power_law_exponent = shear->real("exponent", wind.shear.power_law_exponent, 0.0, 1.0);
+    wind.shear.roughness_length_m = shear->real("roughness_m", wind.shear.roughness_length_m, 0.0, 10.0, true);
+    wind.shear.reference_height_m = shear->real("reference_height_m", wind.shear.reference_height_m, 0.0, 20000.0, true);
+    shear->finish();
+  }
+  table->finish();
+  checked(root, "wind", [&] { wind.validate(); });
+}
+
+void read_controller(TableReader& root, core::ClosedLoopScenario& scenario) {
+  auto table = root.table("controller");
+  if (!table) return;
+  core::SupervisorOptions& supervisor = scenario.supervisor;
+  const std::string mode = table->choice("mode", "adaptive", {"adaptive", "hold", "pid_altitude"});
+  supervisor.mode = mode == "adaptive" ? core::SupervisorMode::kAdaptive
+                    : mode == "hold"   ? core::SupervisorMode::kHold
+                                       : core::SupervisorMode::kPidAltitude;
+  scenario.pi_period_s = table->real("pi_period_s", scenario.pi_period_s, 0.0, 1.0, true);
+  supervisor.estimator_period_s = table->real("estimator_period_s", supervisor.estimator_period_s, 0.0, 100.0, true);
+  supervisor.hold_pitch_rad = table->real("hold_pitch_deg", supervisor.hold_pitch_rad / kDegree, 0.5, 40.0) * kDegree;
+  supervisor.hold_until_s = table->real("hold_until_s", supervisor.hold_until_s, 0.0, kMaximumDurationS);
+  supervisor.min_reference_rad = table->real("min_pitch_reference_deg", supervisor.min_reference_rad / kDegree, 0.5, 40.0) * kDegree;
+  supervisor.max_reference_rad = table->real("max_pitch_reference_deg", supervisor.max_reference_rad / kDegree, 0.5, 40.0) * kDegree;
+  if (!(supervisor.min_reference_rad < supervisor.max_reference_rad)) {
+    table->refuse("max_pitch_reference_deg", std::to_string(supervisor.max_reference_rad / kDegree),
+                  "a value above min_pitch_reference_deg = " + std::to_string(supervisor.min_reference_rad / kDegree));
+  }
+  if (auto pi = table->table("pi")) {
+    core::BrakingGains& braking = scenario.braking;
+    braking.law = pi->choice("law", "seed", {"seed", "command_sign"}) == "seed" ? core::BrakingLaw::kSeed
+                                                                               : core::BrakingLaw::kCommandSign;
+    braking.proportional_nm_per_rad = pi->real("kp2", braking.proportional_nm_per_rad, -1e6, 1e6);
+    braking.integral_nm_per_rad_s = pi->real("ki2", braking.integral_nm_per_rad_s, -1e6, 1e6);
+    braking.torque_min_nm = pi->real("torque_min_nm", braking.torque_min_nm, -1000.0, 0.0);
+    braking.torque_max_nm = pi->real("torque_max_nm", braking.torque_max_nm, -1000.0, 0.0);
+    pi->finish();
+    checked(root, "controller.pi", [&] { core::validate(braking); });
+  }
+  if (auto adaptive = table->table("adaptive")) {
+    core::AdaptiveGains& gains = supervisor.adaptive;
+    gains.k1 = adaptive->real("k1", gains.k1, -10.0, 10.0);
+    gains.k2 = adaptive->real("k2", gains.k2, -10.0, 10.0);
+    gains.k3 = adaptive->real("k3", gains.k3, -10.0, 10.0);
+    gains.e_amax = adaptive->real("e_amax", gains.e_amax, 0.0, 1e9);
+    gains.e_bmax = adaptive->real("e_bmax", gains.e_bmax, 0.0, 1e9);
+    gains.method = adaptive->choice("method", "closed_form", {"closed_form", "iterate"}) == "iterate"
+                       ? core::EstimatorMethod::kIterate
+                       : core::EstimatorMethod::kClosedForm;
+    gains.inner_step_s = adaptive->real("inner_step_s", gains.inner_step_s, 0.0, 1e6, true);
+    gains.max_inner_iterations = adaptive->integer("max_inner_iterations", gains.max_inner_iterations, 1, 100000000);
+    gains.min_abs_pitch_rad = adaptive->real("min_pitch_deg", gains.min_abs_pitch_rad / kDegree, 0.0, 10.0, true) * kDegree;
+    const std::string initial = adaptive->choice("initial", "fit", {"fit", "given"});
+    scenario.fit_initial_estimate = initial == "fit";
+    const auto a = adaptive->optional_real("a_hat", 0.0, 1e12, true);
+    const auto b = adaptive->optional_real("b_hat", -1e12, 1e12);
+    const auto c = adaptive->optional_real("c_hat", -1e12, 1e12);
+    if (initial == "given") {
+      if (!a || !b || !c) adaptive->refuse("initial", "\"given\"", "a_hat, b_hat and c_hat (beta in rad) with initial = \"given\"");
+      supervisor.initial_estimate = {*a, *b, *c};
+    } else if (a || b || c) {
+      adaptive->refuse(a ? "a_hat" : (b ? "b_hat" : "c_hat"), "given", "initial = \"given\" to set the initial estimates");
+    }
+    adaptive->finish();
+    checked(root, "controller.adaptive", [&] { core::validate(gains); });
+  }
+  if (auto pid = table->table("pid")) {
+    core::PidAltitudeGains& gains = supervisor.pid;
+    gains.proportional_rad_per_m = pid->real("kp_rad_per_m", gains.proportional_rad_per_m, -1.0, 1.0);
+    gains.integral_rad_per_m_s = pid->real("ki_rad_per_m_s", gains.integral_rad_per_m_s, -1.0, 1.0);
+    gains.derivative_rad_s_per_m = pid->real("kd_rad_s_per_m", gains.derivative_rad_s_per_m, -100.0, 100.0);
+    gains.desired_altitude_m = pid->real("desired_altitude_m", gains.desired_altitude_m, 0.0, 1e5, true);
+    pid->finish();
+  }
+  table->finish();
+}
+
+void read_integrator(TableReader& root, core::ClosedLoopScenario& scenario) {
+  auto table = root.table("integrator");
+  if (!table) return;
+  const std::string method = table->choice("method", "rk4", {"rk4", "adaptive", "bdf"});
+  const core::IntegratorMethod chosen = method == "rk4"        ? core::IntegratorMethod::kFixedStepRk4
+                                        : method == "adaptive" ? core::IntegratorMethod::kAdaptiveRungeKutta
+                                                               : core::IntegratorMethod::kBdf;
+  core::IntegratorOptions options = core::default_integrator_options(chosen);
+  options.fixed_step_s = table->real("step_s", 0.01, 0.0, 1.0, true);
+  options.relative_tolerance = table->real("relative_tolerance", options.relative_tolerance, 0.0, 0.1, true);
+  options.max_step_s = table->real("max_step_s", 0.0, 0.0, 100.0);
+  options.use_verner = table->boolean("verner", false);
+  options.max_steps_per_advance = table->integer("max_steps_per_advance", options.max_steps_per_advance, 1, 1000000000);
+  table->finish();
+  scenario.integrator = options;
+}
+
+}  // namespace
+
+core::ClosedLoopScenario read_scenario(TableReader& root) {
+  core::ClosedLoopScenario scenario;
+  if (auto name = root.optional_text("name")) scenario.name = *name;
+  scenario.duration_s = root.real("duration_s", scenario.duration_s, 0.0, kMaximumDurationS, true);
+  read_model(root, scenario);
+  read_wind(root, scenario);
+  read_controller(root, scenario);
+  read_integrator(root, scenario);
+  if (auto record = root.table("record")) {
+    scenario.record_period_s = record->real("period_s", scenario.record_period_s, 0.0, 3600.0);
+    record->finish();
+  }
+  if (auto metrics = root.table("metrics")) {
+    core::MetricsOptions& m = scenario.metrics;
+    m.tension_limit_n = metrics->real("tension_limit_n", m.tension_limit_n, 0.0, 1e7, true);
+    m.advance_ratio_min = metrics->real("mu_min", m.advance_ratio_min, 0.0, 1.0);
+    m.advance_ratio_max = metrics->real("mu_max", m.advance_ratio_max, 0.0, 2.0, true);
+    m.advance_ratio_excursion_limit_s = metrics->real("mu_excursion_limit_s", m.advance_ratio_excursion_limit_s, 0.0, kInf);
+    m.settle_fraction = metrics->real("settle_fraction", m.settle_fraction, 0.0, 1.0, true);
+    if (!(m.advance_ratio_min < m.advance_ratio_max)) {
+      metrics->refuse("mu_max", std::to_string(m.advance_ratio_max), "a value above mu_min");
+    }
+    metrics->finish();
+  }
+  if (scenario.wind.turbulence.record_duration_s < scenario.duration_s) scenario.wind.turbulence.record_duration_s = scenario.duration_s;
+  checked(root, "scenario", [&] { core::validate(scenario); });
+  return scenario;
+}
+
+toml::table parse_toml(const std::string& text, const std::string& source) {
+  try {
+    return toml::parse(text, source);
+  } catch (const toml::parse_error& error) {
+    std::ostringstream message;
+    message << source << ":" << error.source().begin.line << ":" << error.source().begin.column << ": "
+            << error.description();
+    throw SpecError(message.str());
+  }
+}
+
+toml::table parse_toml_file(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw SpecError(path + ": cannot read the file");
+  std::ostringstream text;
+  text << in.rdbuf();
+  return parse_toml(text.str(), path);
+}
+
+core::ClosedLoopScenario load_scenario_file(const std::string& path) {
+  const toml::table table = parse_toml_file(path);
+  TableReader reader(table, "", path);
+  core::ClosedLoopScenario scenario = read_scenario(reader);
+  reader.finish();
+  return scenario;
+}
+
+}  // namespace autogyro::jobs

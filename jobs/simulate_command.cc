@@ -1,0 +1,144 @@
+#include "jobs/simulate_command.h"
+
+#include <fmt/format.h>
+
+#include <CLI/CLI.hpp>
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <iostream>
+#include <nlohmann/json.hpp>
+#include <numbers>
+#include <ostream>
+
+#include "jobs/progress.h"
+#include "jobs/provenance.h"
+#include "jobs/scenario_file.h"
+
+namespace autogyro::jobs {
+namespace {
+
+constexpr double kDegree = std::numbers::pi / 180.0;
+
+std::string csv_number(double value) { return std::isfinite(value) ? fmt::format("{:.10g}", value) : std::string(); }
+
+}  // namespace
+
+void add_simulate_options(CLI::App& command, SimulateArguments& arguments) {
+  command.add_option("scenario", arguments.scenario_path, "Scenario file (TOML), e.g. examples/seed-paper.toml")
+      ->required()
+      ->check(CLI::ExistingFile);
+  command.add_option("--out", arguments.out_dir, "Directory for timeseries.csv and metrics.json")->required();
+  command.add_option("--set", arguments.assignments, "Model parameter name=value (repeatable), overrides [model]");
+  command.add_option("--seed", arguments.seed, "Wind seed (overrides [wind.turbulence] seed)")->check(CLI::NonNegativeNumber);
+  command.add_option("--duration", arguments.duration_s, "Simulated seconds (overrides duration_s)")
+      ->check(CLI::Range(1e-3, kMaximumDurationS));
+}
+
+void write_timeseries_csv(const std::string& path, const core::ClosedLoopRun& run) {
+  std::ofstream csv(path);
+  if (!csv) throw std::runtime_error("cannot write " + path);
+  csv << "t_s,x_m,z_m,beta_deg,beta_ref_deg,rotor_speed_1_rad_s,rotor_speed_2_rad_s,mu_1,mu_2,thrust_1_n,thrust_2_n,"
+         "tension_n,u_1_nm,u_2_nm,a_hat,b_hat,c_hat,beta_zmax_deg,e_zmax_m,wind_mps,mean_wind_mps,z_max_true_m,"
+         "beta_zmax_true_deg,power_1_w,power_2_w\n";
+  const auto& samples = run.simulation.samples;
+  for (std::size_t k = 0; k < samples.size(); ++k) {
+    const core::TimeSample& s = samples[k];
+    const core::AltitudeMaximum& top = run.maxima[k];
+    const double vertex = std::isfinite(s.a_hat) && s.a_hat > 0 ? s.c_hat + s.b_hat * s.b_hat / (4 * s.a_hat) : NAN;
+    csv << fmt::format("{:.3f},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}\n", s.time_s,
+                       csv_number(s.x_m), csv_number(s.z_m), csv_number(s.pitch_rad / kDegree),
+                       csv_number(s.pitch_reference_rad / kDegree), csv_number(s.rotor_speed_rad_s[0]),
+                       csv_number(s.rotor_speed_rad_s[1]), csv_number(s.advance_ratio[0]), csv_number(s.advance_ratio[1]),
+                       csv_number(s.thrust_n[0]), csv_number(s.thrust_n[1]), csv_number(s.tension_n),
+                       csv_number(s.brake_torque_nm[0]), csv_number(s.brake_torque_nm[1]), csv_number(s.a_hat),
+                       csv_number(s.b_hat), csv_number(s.c_hat), csv_number(s.pitch_at_max_rad / kDegree),
+                       csv_number(top.found ? top.altitude_m - vertex : NAN), csv_number(s.wind_m_s),
+                       csv_number(s.mean_wind_m_s), csv_number(top.found ? top.altitude_m : NAN),
+                       csv_number(top.found ? top.pitch_rad / kDegree : NAN), csv_number(s.regenerated_power_w[0]),
+                       csv_number(s.regenerated_power_w[1]));
+  }
+}
+
+void write_metrics_json(const std::string& path, const core::ClosedLoopScenario& scenario, const core::ClosedLoopRun& run) {
+  nlohmann::json document;
+  document["scenario"] = scenario.name;
+  document["status"] = core::to_string(run.simulation.status);
+  document["reason"] = run.simulation.reason;
+  document["failed"] = run.metrics.failed();
+  document["failure_reasons"] = run.metrics.failure_reasons;
+  nlohmann::json& metrics = document["metrics"];
+  for (const auto& [name, value] : run.metrics.values) metrics[name] = std::isfinite(value) ? nlohmann::json(value) : nlohmann::json();
+  const core::IntegratorStatistics& stats = run.simulation.statistics;
+  document["solver"] = {{"method", core::to_string(scenario.integrator.method)},
+                        {"steps", stats.steps},
+                        {"rhs_evaluations", stats.rhs_evaluations},
+                        {"error_test_failures", stats.error_test_failures},
+                        {"jacobian_evaluations", stats.jacobian_evaluations},
+                        {"wall_time_s", run.simulation.wall_time_s},
+                        {"simulated_s", run.simulation.end_time_s},
+                        {"simulated_s_per_wall_s", run.simulation.end_time_s / std::max(run.simulation.wall_time_s, 1e-9)}};
+  document["initial_estimate"] = {{"a_hat", run.initial_estimate.a},
+                                  {"b_hat", run.initial_estimate.b},
+                                  {"c_hat", run.initial_estimate.c},
+                                  {"beta_zmax_deg", run.initial_estimate.pitch_at_vertex() / kDegree}};
+  document["start"] = {{"wind_mps", run.start.wind_speed_m_s},   {"beta_deg", run.start.pitch_rad / kDegree},
+                       {"z_m", run.start.z_m},                    {"x_m", run.start.x_m},
+                       {"mu", run.start.advance_ratio},          {"rotor_speed_rad_s", run.start.rotor_speed_rad_s}};
+  for (std::size_t k = 0; k < run.levels.size(); ++k) {
+    const core::AltitudeMaximum& top = run.level_maxima[std::min(k, run.level_maxima.size() - 1)];
+    document["levels"].push_back({{"start_s", run.levels[k].start_s},
+                                  {"end_s", run.levels[k].end_s},
+                                  {"mean_wind_mps", run.levels[k].mean_speed_m_s},
+                                  {"z_max_true_m", top.altitude_m},
+                                  {"beta_zmax_true_deg", top.pitch_rad / kDegree}});
+  }
+  document["wind_seed"] = scenario.wind.turbulence.seed;
+  document["parameters"] = core::parameters_fingerprint(scenario.parameters);
+  nlohmann::json& provenance = document["provenance"];
+  for (const auto& [name, version] : library_versions()) provenance[name] = version;
+  std::ofstream out(path);
+  if (!out) throw std::runtime_error("cannot write " + path);
+  out << document.dump(2) << "\n";
+}
+
+int run_simulate(const SimulateArguments& arguments, std::ostream& out, std::ostream& err) {
+  core::ClosedLoopScenario scenario = load_scenario_file(arguments.scenario_path);
+  if (!arguments.assignments.empty()) core::apply_assignments(scenario.parameters, arguments.assignments);
+  if (arguments.seed >= 0) scenario.wind.turbulence.seed = static_cast<std::uint64_t>(arguments.seed);
+  if (arguments.duration_s > 0) {
+    scenario.duration_s = arguments.duration_s;
+    scenario.wind.turbulence.record_duration_s = arguments.duration_s;
+  }
+  std::error_code error;
+  std::filesystem::create_directories(arguments.out_dir, error);
+  if (error) throw std::invalid_argument("--out: cannot create '" + arguments.out_dir + "': " + error.message());
+
+  ProgressReporter progress(err, "simulate " + scenario.name, scenario.duration_s, "s simulated");
+  const core::ClosedLoopRun run = core::run_closed_loop(scenario, [&](double time_s) { progress.update(time_s); });
+  progress.update(run.simulation.end_time_s);
+  progress.finish(fmt::format("{:.0f} simulated s per wall s",
+                              run.simulation.end_time_s / std::max(run.simulation.wall_time_s, 1e-9)));
+
+  const std::string csv_path = (std::filesystem::path(arguments.out_dir) / "timeseries.csv").string();
+  const std::string json_path = (std::filesystem::path(arguments.out_dir) / "metrics.json").string();
+  write_timeseries_csv(csv_path, run);
+  write_metrics_json(json_path, scenario, run);
+
+  out << fmt::format("{}: {} after {:.0f} s simulated ({:.1f} s wall)\n", scenario.name,
+                     core::to_string(run.simulation.status), run.simulation.end_time_s, run.simulation.wall_time_s);
+  for (std::size_t k = 0; k < run.levels.size(); ++k) {
+    const std::string prefix = "level_" + std::to_string(k + 1) + "_";
+    const auto& v = run.metrics.values;
+    out << fmt::format("  level {} ({:.1f} m/s): e_zmax at end {:.2f} m, altitude deficit {:.2f} m, pitch {:.2f} deg\n", k + 1,
+                       run.levels[k].mean_speed_m_s, v.at(prefix + "e_zmax_end_m"), v.at(prefix + "altitude_deficit_mean_m"),
+                       v.at(prefix + "pitch_mean_deg"));
+  }
+  out << fmt::format("  tension max {:.0f} N (P99 {:.0f} N), energy harvested {:.0f} kJ\n", run.metrics.values.at("tension_max_n"),
+                     run.metrics.values.at("tension_p99_n"), run.metrics.values.at("energy_harvested_j") / 1000);
+  for (const std::string& reason : run.metrics.failure_reasons) out << "  FAILED: " << reason << "\n";
+  out << "wrote " << csv_path << " and " << json_path << "\n";
+  return run.metrics.failed() ? 1 : 0;
+}
+
+}  // namespace autogyro::jobs

@@ -1,0 +1,34 @@
+// `autogyro simulate SCENARIO.toml --out DIR`: one closed-loop flight, written as
+// DIR/timeseries.csv (decimated at the scenario's record period) and DIR/metrics.json.
+#pragma once
+
+#include <iosfwd>
+#include <string>
+#include <vector>
+
+#include "core/closed_loop.h"
+
+namespace CLI {
+class App;
+}
+
+namespace autogyro::jobs {
+
+struct SimulateArguments {
+  std::string scenario_path;
+  std::string out_dir;
+  std::vector<std::string> assignments;  // --set model parameter overrides
+  long long seed = -1;                   // --seed: the wind seed (-1: the scenario's)
+  double duration_s = 0;                 // --duration: override (0: the scenario's)
+};
+
+void add_simulate_options(CLI::App& command, SimulateArguments& arguments);
+
+// Writes the two files of a flight. @throws std::runtime_error if DIR cannot be written.
+void write_timeseries_csv(const std::string& path, const core::ClosedLoopRun& run);
+void write_metrics_json(const std::string& path, const core::ClosedLoopScenario& scenario, const core::ClosedLoopRun& run);
+
+// Exit code 0 for a completed flight, 1 for a flight that failed (its files are still written).
+int run_simulate(const SimulateArguments& arguments, std::ostream& out, std::ostream& err);
+
+}  // namespace autogyro::jobs
