@@ -40,6 +40,7 @@ find_package(nlohmann_json 3.11 REQUIRED)
 find_package(CLI11 REQUIRED)
 find_package(fmt REQUIRED)
 find_package(MPI REQUIRED COMPONENTS CXX)
+find_package(OpenSSL REQUIRED)  # SHA-256 of job specs
 find_program(GNUPLOT_EXECUTABLE gnuplot REQUIRED)
 
 # ---- Build provenance (git commit), regenerated on every build, rewritten only when it changes ---

@@ -1,6 +1,8 @@
 # jobs: job specs, the CLI, provenance and the service. Depends on everything it drives.
 add_library(autogyro_jobs
   cli.cc
+  job_spec.cc
+  run_execution.cc
   progress.cc
   toml_reader.cc
   scenario_file.cc
@@ -13,7 +15,7 @@ add_dependencies(autogyro_jobs autogyro_build_info)
 set_source_files_properties(${AUTOGYRO_GENERATED_DIR}/build_info.cc PROPERTIES GENERATED TRUE)
 target_link_libraries(autogyro_jobs PUBLIC
   autogyro_core autogyro_storage autogyro_batch autogyro_optimize autogyro_reports
-  tomlplusplus::tomlplusplus nlohmann_json::nlohmann_json CLI11::CLI11 fmt::fmt MPI::MPI_CXX OpenMP::OpenMP_CXX)
+  tomlplusplus::tomlplusplus nlohmann_json::nlohmann_json CLI11::CLI11 fmt::fmt MPI::MPI_CXX OpenMP::OpenMP_CXX OpenSSL::Crypto)
 
 add_executable(autogyro main.cc)
 target_link_libraries(autogyro PRIVATE autogyro_jobs)
