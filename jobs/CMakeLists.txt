@@ -7,6 +7,7 @@ add_library(autogyro_jobs
   toml_reader.cc
   scenario_file.cc
   simulate_command.cc
+  replay_command.cc
   equilibrium_command.cc
   provenance.cc
   ${AUTOGYRO_GENERATED_DIR}/build_info.cc

@@ -9,6 +9,7 @@
 #include "core/parameters.h"
 #include "jobs/equilibrium_command.h"
 #include "jobs/provenance.h"
+#include "jobs/replay_command.h"
 #include "jobs/simulate_command.h"
 
 namespace autogyro::jobs {
@@ -27,7 +28,6 @@ constexpr PlannedCommand kPlanned[] = {
     {"tune", "run a gain-tuning campaign with NLopt"},
     {"report", "write a self-contained HTML report of a job"},
     {"regress", "run the nightly regression suite against a baseline"},
-    {"replay", "rerun one stored run and compare with its stored metrics"},
 };
 
 }  // namespace
@@ -50,6 +50,11 @@ int run_cli(const std::vector<std::string>& arguments, std::ostream& out, std::o
   CLI::App* simulate_command = app.add_subcommand("simulate", "Run one closed-loop flight from a scenario file");
   add_simulate_options(*simulate_command, simulate);
   actions["simulate"] = [&] { return run_simulate(simulate, out, err); };
+
+  ReplayArguments replay;
+  CLI::App* replay_command = app.add_subcommand("replay", "Rerun one stored run and compare it with its stored results, bit for bit");
+  add_replay_options(*replay_command, replay);
+  actions["replay"] = [&] { return run_replay(replay, out, err); };
   for (const PlannedCommand& planned : kPlanned) {
     CLI::App* command = app.add_subcommand(planned.name, planned.description);
     command->allow_extras();

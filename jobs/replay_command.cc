@@ -1,0 +1,110 @@
+#include "jobs/replay_command.h"
+
+#include <fmt/format.h>
+
+#include <CLI/CLI.hpp>
+#include <bit>
+#include <cmath>
+#include <filesystem>
+#include <ostream>
+
+#include "jobs/job_spec.h"
+#include "jobs/run_execution.h"
+#include "jobs/simulate_command.h"
+#include "storage/results_store.h"
+
+namespace autogyro::jobs {
+namespace {
+
+// Same bits, or both "not finite" (stored as NULL).
+bool same(const std::optional<double>& stored, double rerun) {
+  if (!stored) return !std::isfinite(rerun);
+  return std::bit_cast<std::uint64_t>(*stored) == std::bit_cast<std::uint64_t>(rerun);
+}
+
+}  // namespace
+
+void add_replay_options(CLI::App& command, ReplayArguments& arguments) {
+  command.add_option("job", arguments.job_id, "Job id")->required();
+  command.add_option("run", arguments.run_index, "Run index within the job")->required();
+  command.add_option("--db", arguments.database_path, "Database file")->capture_default_str();
+  command.add_option("--out", arguments.out_dir, "Directory for timeseries.csv and metrics.json")->required();
+}
+
+int run_replay(const ReplayArguments& arguments, std::ostream& out, std::ostream& err) {
+  if (!std::filesystem::exists(arguments.database_path)) {
+    throw std::invalid_argument("--db: no database at '" + arguments.database_path + "'");
+  }
+  storage::ResultsReader reader(arguments.database_path);
+  const std::optional<storage::JobRecord> job = reader.job(arguments.job_id);
+  if (!job) throw std::invalid_argument(fmt::format("job {} is not in {}", arguments.job_id, arguments.database_path));
+  const std::vector<storage::RunRecord> runs = reader.runs(arguments.job_id);
+  const storage::RunRecord* stored = nullptr;
+  for (const storage::RunRecord& run : runs)
+    if (run.run_index == arguments.run_index) stored = &run;
+  if (stored == nullptr) {
+    throw std::invalid_argument(fmt::format("run {} is not in job {} (runs 0..{})", arguments.run_index, arguments.job_id,
+                                            runs.empty() ? 0 : runs.back().run_index));
+  }
+  const JobSpec spec = parse_job_spec(job->spec_text, fmt::format("job {} spec", arguments.job_id));
+  std::error_code error;
+  std::filesystem::create_directories(arguments.out_dir, error);
+  if (error) throw std::invalid_argument("--out: cannot create '" + arguments.out_dir + "': " + error.message());
+
+  out << fmt::format("replaying job {} ({}) run {}: seed {}, sampled {}\n", arguments.job_id, job->name, arguments.run_index,
+                     stored->seed, stored->parameters_json);
+  const core::ClosedLoopScenario scenario = scenario_for_run(spec, stored->seed, stored->parameters_json);
+  const core::ClosedLoopRun run = core::run_closed_loop(scenario);
+  write_timeseries_csv((std::filesystem::path(arguments.out_dir) / "timeseries.csv").string(), run);
+  write_metrics_json((std::filesystem::path(arguments.out_dir) / "metrics.json").string(), scenario, run);
+
+  // The stored record of the same run, rebuilt exactly as a worker builds it.
+  const storage::RunResultRecord rerun = execute_run(spec, arguments.run_index, stored->seed, stored->parameters_json);
+  const storage::MetricTable table = reader.metrics(arguments.job_id);
+  int differences = 0, compared = 0;
+  const auto row = table.find(arguments.run_index);
+  if (row == table.end() && stored->status == storage::RunStatus::kDone) {
+    err << "  the stored run has no metrics\n";
+    ++differences;
+  }
+  for (const storage::Metric& metric : rerun.metrics) {
+    if (row == table.end()) break;
+    ++compared;
+    const auto found = row->second.find(metric.name);
+    if (found == row->second.end()) {
+      err << "  metric " << metric.name << " was not stored\n";
+      ++differences;
+    } else if (!same(found->second, metric.value)) {
+      err << fmt::format("  metric {}: stored {} rerun {:.17g}\n", metric.name,
+                         found->second ? fmt::format("{:.17g}", *found->second) : "null", metric.value);
+      ++differences;
+    }
+  }
+  int series_compared = 0;
+  for (const storage::SeriesRecord& series : rerun.series) {
+    const std::optional<storage::SeriesRecord> kept = reader.series(arguments.job_id, arguments.run_index, series.channel);
+    if (!kept) continue;
+    ++series_compared;
+    bool equal = kept->samples.size() == series.samples.size();
+    for (std::size_t k = 0; equal && k < series.samples.size(); ++k) {
+      equal = std::bit_cast<std::uint64_t>(kept->samples[k]) == std::bit_cast<std::uint64_t>(series.samples[k]) ||
+              (std::isnan(kept->samples[k]) && std::isnan(series.samples[k]));
+    }
+    if (!equal) {
+      err << "  series " << series.channel << " differs\n";
+      ++differences;
+    }
+  }
+  const bool stored_failed = stored->status == storage::RunStatus::kFailed;
+  if (stored_failed != rerun.failed) {
+    err << fmt::format("  stored status {} but the rerun {}\n", storage::to_string(stored->status),
+                       rerun.failed ? "failed: " + rerun.failure_reason : "succeeded");
+    ++differences;
+  }
+  out << fmt::format("{} of {} metrics and {} series compared: {}\n", compared - differences, compared, series_compared,
+                     differences == 0 ? "reproduced exactly" : fmt::format("{} DIFFERENCES", differences));
+  out << "wrote " << arguments.out_dir << "/timeseries.csv and metrics.json\n";
+  return differences == 0 ? 0 : 1;
+}
+
+}  // namespace autogyro::jobs
