@@ -66,6 +66,14 @@ double PitchSupervisor::pitch_reference(double time_s, const double* state) {
       const PidAltitudeGains& pid = options_.pid;
       const double error = pid.desired_altitude_m - altitude;
       const double error_rate = -state[kCoordinateCount + kAltitude];
+      if (!pid_started_) {
+        // Bumpless transfer: start the integral where the reference continues from the hold.
+        pid_started_ = true;
+        if (pid.integral_rad_per_m_s != 0.0) {
+          pid_integral_ = (reference_ - pid.proportional_rad_per_m * error - pid.derivative_rad_s_per_m * error_rate) /
+                          pid.integral_rad_per_m_s;
+        }
+      }
       const double candidate_integral = pid_integral_ + error * controller_period_s_;
       const double raw = pid.proportional_rad_per_m * error + pid.integral_rad_per_m_s * candidate_integral +
                          pid.derivative_rad_s_per_m * error_rate;

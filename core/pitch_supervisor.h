@@ -3,7 +3,8 @@
 //   - kAdaptive: beta_r = beta|zmax = b_hat / (2 a_hat) from the adaptive estimator (seed Fig. 5),
 //     clamped to the safe range; the estimator runs from t = 0 at its own sample period;
 //   - kPidAltitude: the earlier two-loop controller's outer loop (seed eq. PID_control),
-//     beta_r = K_p e_z + K_i int(e_z) + K_d e_z', e_z = z_d - z_c, clamped with anti-windup;
+//     beta_r = K_p e_z + K_i int(e_z) + K_d e_z', e_z = z_d - z_c, clamped with anti-windup, the
+//     integral started so that beta_r continues from the hold pitch (bumpless transfer);
 //   - kHold: keep holding.
 // Angles in radians, altitudes in metres.
 //
@@ -64,6 +65,7 @@ class PitchSupervisor final : public PitchReferenceSource {
   double last_error_ = 0.0;
   double reference_;
   double pid_integral_ = 0.0;
+  bool pid_started_ = false;
   long updates_ = 0, iterations_ = 0, non_converged_ = 0, non_concave_ = 0;
 };
 

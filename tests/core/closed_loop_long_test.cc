@@ -81,3 +81,25 @@ TEST(ClosedLoop, ARunIsAPureFunctionOfItsScenarioAndSeed) {
 
 }  // namespace
 }  // namespace autogyro::core
+
+namespace autogyro::core {
+namespace {
+
+TEST(ClosedLoop, ThePidAltitudeBaselineTracksAReachableAltitudeLeftOfTheMaximum) {
+  // The seed's earlier two-loop controller: stable for targets left of beta|zmax.
+  ClosedLoopScenario scenario;
+  scenario.duration_s = 2500;
+  scenario.wind.schedule.levels = {{0, 10}};
+  scenario.wind.turbulence.model = TurbulenceModel::kNone;
+  scenario.supervisor.mode = SupervisorMode::kPidAltitude;
+  scenario.supervisor.hold_pitch_rad = 8.5 * 3.141592653589793 / 180;
+  scenario.supervisor.hold_until_s = 100;
+  scenario.supervisor.pid.desired_altitude_m = 935.0;  // the equilibrium near beta = 7 deg at 10 m/s
+  const ClosedLoopRun run = run_closed_loop(scenario);
+  ASSERT_EQ(run.simulation.status, RunStatus::kCompleted) << run.simulation.reason;
+  EXPECT_NEAR(run.simulation.samples.back().z_m, 935.0, 2.0);
+  EXPECT_LT(run.simulation.samples.back().pitch_rad, 10 * 3.141592653589793 / 180);
+}
+
+}  // namespace
+}  // namespace autogyro::core
