@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <limits>
 #include <numbers>
 
@@ -123,9 +124,10 @@ RunMetrics compute_run_metrics_with_maxima(const SimulationResult& run, const st
   v["failed_mu_out_of_range"] = mu_out;
   if (solver_failed || non_finite || ground) metrics.failure_reasons.push_back(run.reason);
   if (mu_out) {
-    metrics.failure_reasons.push_back("mu outside [" + std::to_string(options.advance_ratio_min) + ", " +
-                                      std::to_string(options.advance_ratio_max) + "] for " +
-                                      std::to_string(longest_excursion) + " s");
+    char reason[160];
+    std::snprintf(reason, sizeof reason, "mu outside [%g, %g] for %.0f s (longer than %g s)", options.advance_ratio_min,
+                  options.advance_ratio_max, longest_excursion, options.advance_ratio_excursion_limit_s);
+    metrics.failure_reasons.push_back(reason);
   }
   v["failed"] = metrics.failed();
   return metrics;
