@@ -8,8 +8,17 @@ add_library(autogyro_jobs
   scenario_file.cc
   simulate_command.cc
   replay_command.cc
+  report_command.cc
   equilibrium_command.cc
   provenance.cc
+  worker.cc
+  worker_support.cc
+  mpi_worker.cc
+  wire_format.cc
+  service_commands.cc
+  campaign_spec.cc
+  tune_campaign.cc
+  tune_command.cc
   ${AUTOGYRO_GENERATED_DIR}/build_info.cc
 )
 add_dependencies(autogyro_jobs autogyro_build_info)

@@ -10,7 +10,10 @@
 #include "jobs/equilibrium_command.h"
 #include "jobs/provenance.h"
 #include "jobs/replay_command.h"
+#include "jobs/report_command.h"
+#include "jobs/service_commands.h"
 #include "jobs/simulate_command.h"
+#include "jobs/tune_command.h"
 
 namespace autogyro::jobs {
 namespace {
@@ -21,12 +24,6 @@ struct PlannedCommand {
   const char* description;
 };
 constexpr PlannedCommand kPlanned[] = {
-    {"run", "submit a job spec and work it to the end"},
-    {"submit", "store a job spec in the database and print its id"},
-    {"worker", "claim and execute pending runs"},
-    {"status", "show run counts per job"},
-    {"tune", "run a gain-tuning campaign with NLopt"},
-    {"report", "write a self-contained HTML report of a job"},
     {"regress", "run the nightly regression suite against a baseline"},
 };
 
@@ -51,10 +48,41 @@ int run_cli(const std::vector<std::string>& arguments, std::ostream& out, std::o
   add_simulate_options(*simulate_command, simulate);
   actions["simulate"] = [&] { return run_simulate(simulate, out, err); };
 
+  // The job queue (jobs/service_commands.h).
+  SubmitArguments submit;
+  add_submit_options(*app.add_subcommand("submit", "Store a job spec and its run designs in the database; print the job id"), submit);
+  actions["submit"] = [&] { return run_submit(submit, out, err); };
+  WorkerArguments worker;
+  add_worker_options(*app.add_subcommand("worker", "Claim and execute pending runs (OpenMP threads, or MPI ranks with --mpi)"), worker);
+  actions["worker"] = [&] { return run_worker_command(worker, out, err); };
+  StatusArguments status;
+  add_status_options(*app.add_subcommand("status", "Run counts per job: pending, running, done, failed, cancelled"), status);
+  actions["status"] = [&] { return run_status(status, out, err); };
+  JobArguments cancel;
+  add_cancel_options(*app.add_subcommand("cancel", "Cancel a job's pending runs"), cancel);
+  actions["cancel"] = [&] { return run_cancel(cancel, out, err); };
+  JobArguments resume;
+  add_resume_options(*app.add_subcommand("resume", "Requeue a job's cancelled and failed runs"), resume);
+  actions["resume"] = [&] { return run_resume(resume, out, err); };
+  RunArguments run;
+  add_run_options(*app.add_subcommand("run", "Submit a job spec and work it to the end here, then summarise"), run);
+  actions["run"] = [&] { return run_run(run, out, err); };
+  ExportArguments export_arguments;
+  add_export_options(*app.add_subcommand("export", "Write a job's runs (parameters and metrics) as CSV"), export_arguments);
+  actions["export"] = [&] { return run_export(export_arguments, out, err); };
+
+  TuneArguments tune;
+  add_tune_options(*app.add_subcommand("tune", "Run or resume a gain-tuning campaign with NLopt; print the best gains against the seed's"), tune);
+  actions["tune"] = [&] { return run_tune(tune, out, err); };
+
   ReplayArguments replay;
   CLI::App* replay_command = app.add_subcommand("replay", "Rerun one stored run and compare it with its stored results, bit for bit");
   add_replay_options(*replay_command, replay);
   actions["replay"] = [&] { return run_replay(replay, out, err); };
+
+  ReportArguments report;
+  add_report_options(*app.add_subcommand("report", "Write a self-contained HTML report of a job, with its tables as CSV"), report);
+  actions["report"] = [&] { return run_report(report, out, err); };
   for (const PlannedCommand& planned : kPlanned) {
     CLI::App* command = app.add_subcommand(planned.name, planned.description);
     command->allow_extras();

@@ -3,6 +3,8 @@
 #include <unistd.h>
 
 #include <array>
+#include <cctype>
+#include <cmath>
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
@@ -58,7 +60,11 @@ std::string render_svg(const std::vector<Datablock>& data, const std::string& co
     for (const Datablock& block : data) {
       out << "$" << block.name << " << EOD\n";
       for (const auto& row : block.rows) {
-        for (std::size_t k = 0; k < row.size(); ++k) out << (k ? " " : "") << row[k];
+        for (std::size_t k = 0; k < row.size(); ++k) {
+          out << (k ? " " : "");
+          if (std::isfinite(row[k])) out << row[k];
+          else out << "NaN";
+        }
         out << "\n";
       }
       out << "EOD\n";
@@ -73,6 +79,39 @@ std::string render_svg(const std::vector<Datablock>& data, const std::string& co
     throw PlotError("gnuplot failed (exit status " + std::to_string(status) + "): " + read_file(errors.path));
   }
   return svg.substr(start);
+}
+
+std::string prefix_svg_ids(const std::string& svg, const std::string& prefix) {
+  // Patterns after which an id name follows; the name runs to the closing quote or parenthesis.
+  struct Pattern {
+    const char* text;
+    bool is_id;  // "id=" must start an attribute (not end "grid='"): preceded by white space
+  };
+  static const Pattern kPatterns[] = {{"id='", true}, {"id=\"", true}, {"href='#", false}, {"href=\"#", false}, {"url(#", false}};
+  std::string result;
+  result.reserve(svg.size() + svg.size() / 50);
+  std::size_t position = 0;
+  while (position < svg.size()) {
+    std::size_t best = std::string::npos;
+    const Pattern* matched = nullptr;
+    for (const Pattern& pattern : kPatterns) {
+      const std::size_t found = svg.find(pattern.text, position);
+      if (found < best) {
+        best = found;
+        matched = &pattern;
+      }
+    }
+    if (matched == nullptr) {
+      result.append(svg, position, std::string::npos);
+      break;
+    }
+    const std::size_t end = best + std::char_traits<char>::length(matched->text);
+    const bool prefix_it = !matched->is_id || best == 0 || std::isspace(static_cast<unsigned char>(svg[best - 1]));
+    result.append(svg, position, end - position);
+    if (prefix_it) result += prefix + "-";
+    position = end;
+  }
+  return result;
 }
 
 std::string gnuplot_version() {

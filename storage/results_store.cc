@@ -104,8 +104,61 @@ CREATE TABLE equilibrium_cache (
 ) STRICT;
 )sql";
 
+// Version 2: the evaluations of tuning campaigns. A campaign is a job of kind 'campaign' with no
+// runs. An evaluation is written whole (with its constraints and runs) in one transaction, so a
+// campaign killed at any moment has only complete evaluations. (stage, point_key) is unique: the
+// campaign looks a point up before simulating it.
+constexpr const char* kSchemaV2 = R"sql(
+CREATE TABLE campaign_evaluation (
+  job_id           INTEGER NOT NULL REFERENCES job(id) ON DELETE CASCADE,
+  evaluation_index INTEGER NOT NULL CHECK (evaluation_index >= 0),
+  stage            INTEGER NOT NULL CHECK (stage >= 0),
+  point_key        TEXT    NOT NULL CHECK (length(point_key) > 0),
+  gains_json       TEXT    NOT NULL CHECK (json_valid(gains_json)),
+  seed_set         TEXT    NOT NULL,
+  seed_count       INTEGER NOT NULL CHECK (seed_count >= 0),
+  objective        REAL,   -- NULL: not finite (the campaign never stores one)
+  feasible         INTEGER NOT NULL CHECK (feasible IN (0, 1)),
+  status           TEXT    NOT NULL CHECK (status IN ('ok', 'failures', 'invalid')),
+  failure_count    INTEGER NOT NULL CHECK (failure_count >= 0),
+  message          TEXT,
+  wall_time_s      REAL,
+  created_at       REAL    NOT NULL,
+  PRIMARY KEY (job_id, evaluation_index),
+  UNIQUE (job_id, stage, point_key)
+) STRICT;
+-- Reusing a point's runs across stages.
+CREATE INDEX campaign_evaluation_by_point ON campaign_evaluation(job_id, point_key);
+
+CREATE TABLE campaign_constraint (
+  job_id           INTEGER NOT NULL,
+  evaluation_index INTEGER NOT NULL,
+  position         INTEGER NOT NULL CHECK (position >= 0),  -- the spec's order
+  name             TEXT    NOT NULL CHECK (length(name) > 0),
+  value            REAL,   -- NULL: not finite
+  limit_value      REAL    NOT NULL,
+  PRIMARY KEY (job_id, evaluation_index, position),
+  UNIQUE (job_id, evaluation_index, name),
+  FOREIGN KEY (job_id, evaluation_index) REFERENCES campaign_evaluation(job_id, evaluation_index) ON DELETE CASCADE
+) STRICT, WITHOUT ROWID;
+
+CREATE TABLE campaign_run (
+  job_id           INTEGER NOT NULL,
+  evaluation_index INTEGER NOT NULL,
+  seed_index       INTEGER NOT NULL CHECK (seed_index >= 0),
+  seed             INTEGER NOT NULL,
+  status           TEXT    NOT NULL CHECK (status IN ('done', 'failed')),
+  failure_reason   TEXT             CHECK (status <> 'failed' OR failure_reason IS NOT NULL),
+  metrics_json     TEXT             CHECK (metrics_json IS NULL OR json_valid(metrics_json)),
+  wall_time_s      REAL,
+  PRIMARY KEY (job_id, evaluation_index, seed_index),
+  FOREIGN KEY (job_id, evaluation_index) REFERENCES campaign_evaluation(job_id, evaluation_index) ON DELETE CASCADE
+) STRICT;
+CREATE INDEX campaign_run_by_seed ON campaign_run(job_id, seed);
+)sql";
+
 const std::vector<std::string>& migrations() {
-  static const std::vector<std::string> list = {kSchemaV1};
+  static const std::vector<std::string> list = {kSchemaV1, kSchemaV2};
   return list;
 }
 static_assert(kApplicationId == 1095194962, "kSchemaV1 spells the application id in decimal");
@@ -398,6 +451,75 @@ JobRecord read_job(const Statement& row) {
 std::string run_name(const std::string& path, std::int64_t job_id, std::int64_t run_index) {
   return "database '" + path + "': job " + std::to_string(job_id) + " run " + std::to_string(run_index);
 }
+
+// ---- Campaign evaluations (shared by the store and the reader) --------------------------------------
+
+constexpr const char* kEvaluationColumns =
+    "job_id, evaluation_index, stage, point_key, gains_json, seed_set, seed_count, objective, feasible, status, "
+    "failure_count, message, wall_time_s, created_at";
+
+CampaignEvaluationRecord read_evaluation_row(const Statement& row) {
+  CampaignEvaluationRecord record;
+  record.job_id = row.column_int(0);
+  record.evaluation_index = row.column_int(1);
+  record.stage = row.column_int(2);
+  record.point_key = row.column_text(3);
+  record.gains_json = row.column_text(4);
+  record.seed_set = row.column_text(5);
+  record.seed_count = row.column_int(6);
+  record.objective = column_optional_double(row, 7).value_or(std::numeric_limits<double>::quiet_NaN());
+  record.feasible = row.column_int(8) != 0;
+  record.status = row.column_text(9);
+  record.failure_count = row.column_int(10);
+  record.message = row.column_text(11);
+  record.wall_time_s = column_optional_double(row, 12).value_or(0.0);
+  record.created_at = row.column_double(13);
+  return record;
+}
+
+CampaignRunRecord read_campaign_run_row(const Statement& row) {
+  CampaignRunRecord run;
+  run.seed_index = row.column_int(0);
+  run.seed = to_unsigned(row.column_int(1));
+  run.failed = row.column_text(2) == "failed";
+  run.failure_reason = row.column_text(3);
+  run.metrics_json = row.column_text(4);
+  run.wall_time_s = column_optional_double(row, 5).value_or(0.0);
+  return run;
+}
+
+constexpr const char* kCampaignRunColumns = "seed_index, seed, status, failure_reason, metrics_json, wall_time_s";
+
+// Fills in the constraints (and runs) of evaluations read without them.
+void complete_evaluation(Database& database, CampaignEvaluationRecord& record, bool with_runs) {
+  Statement constraints(database,
+                        "SELECT name, value, limit_value FROM campaign_constraint "
+                        "WHERE job_id = ?1 AND evaluation_index = ?2 ORDER BY position");
+  constraints.bind(1, record.job_id).bind(2, record.evaluation_index);
+  record.constraints.clear();
+  while (constraints.step()) {
+    record.constraints.push_back({constraints.column_text(0),
+                                  column_optional_double(constraints, 1).value_or(std::numeric_limits<double>::quiet_NaN()),
+                                  constraints.column_double(2)});
+  }
+  record.runs.clear();
+  if (!with_runs) return;
+  Statement runs(database, std::string("SELECT ") + kCampaignRunColumns +
+                               " FROM campaign_run WHERE job_id = ?1 AND evaluation_index = ?2 ORDER BY seed_index");
+  runs.bind(1, record.job_id).bind(2, record.evaluation_index);
+  while (runs.step()) record.runs.push_back(read_campaign_run_row(runs));
+}
+
+std::vector<CampaignEvaluationRecord> read_evaluations(Database& database, std::int64_t job_id, bool with_runs) {
+  Statement select(database, std::string("SELECT ") + kEvaluationColumns +
+                                 " FROM campaign_evaluation WHERE job_id = ?1 ORDER BY evaluation_index");
+  select.bind(1, job_id);
+  std::vector<CampaignEvaluationRecord> records;
+  while (select.step()) records.push_back(read_evaluation_row(select));
+  for (CampaignEvaluationRecord& record : records) complete_evaluation(database, record, with_runs);
+  return records;
+}
+
 }  // namespace
 
 struct ResultsStore::Impl {
@@ -646,7 +768,7 @@ struct ResultsStore::Impl {
                           "VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7, 'f64le', ?8)"};
   Statement finish_jobs_statement{database, R"sql(
       UPDATE job SET status = 'done'
-      WHERE status = 'active'
+      WHERE status = 'active' AND kind <> 'campaign'
         AND NOT EXISTS (SELECT 1 FROM run WHERE run.job_id = job.id AND run.status IN ('pending', 'running')))sql"};
   Statement cancel_runs{database, "UPDATE run SET status = 'cancelled' WHERE job_id = ?1 AND status = 'pending'"};
   Statement cancel_job{database, "UPDATE job SET status = 'cancelled' WHERE id = ?1 AND status = 'active'"};
@@ -822,6 +944,133 @@ std::optional<EquilibriumRecord> ResultsStore::find_equilibrium(const std::strin
   return record;
 }
 
+// ---- Tuning campaigns ------------------------------------------------------------------------------
+
+std::int64_t ResultsStore::create_campaign(const JobRecord& job) {
+  Impl& s = *impl_;
+  return s.transaction("creating a campaign", [&] {
+    Use insert(s.insert_job);
+    insert->bind(1, to_string(JobKind::kCampaign)).bind(2, std::string_view(job.name));
+    insert->bind(3, std::string_view(job.spec_text)).bind(4, std::string_view(job.spec_hash));
+    insert->bind(5, to_signed(job.job_seed)).bind(6, std::int64_t{0}).bind(7, s.now());
+    bind_text_or_null(*insert, 8, job.provenance_json);
+    insert->step();
+    return insert->column_int(0);
+  });
+}
+
+std::optional<std::int64_t> ResultsStore::find_job_by_hash(JobKind kind, const std::string& spec_hash) {
+  Statement select(impl_->database, "SELECT max(id) FROM job WHERE kind = ?1 AND spec_hash = ?2");
+  select.bind(1, to_string(kind)).bind(2, std::string_view(spec_hash));
+  if (!select.step() || select.column_is_null(0)) return std::nullopt;
+  return select.column_int(0);
+}
+
+std::int64_t ResultsStore::store_evaluation(const CampaignEvaluationRecord& record) {
+  if (record.point_key.empty()) throw std::invalid_argument("store_evaluation: empty point key");
+  if (record.status != "ok" && record.status != "failures" && record.status != "invalid") {
+    throw std::invalid_argument("store_evaluation: status '" + record.status + "' is not ok, failures or invalid");
+  }
+  std::set<std::string_view> names;
+  for (const CampaignConstraintValue& constraint : record.constraints) {
+    if (constraint.name.empty() || !names.insert(constraint.name).second) {
+      throw std::invalid_argument("store_evaluation: constraint names must be non-empty and distinct ('" +
+                                  constraint.name + "')");
+    }
+  }
+  Impl& s = *impl_;
+  return s.transaction("storing a campaign evaluation", [&]() -> std::int64_t {
+    s.require_job(record.job_id);
+    {
+      Statement existing(s.database,
+                         "SELECT evaluation_index FROM campaign_evaluation WHERE job_id = ?1 AND stage = ?2 AND point_key = ?3");
+      existing.bind(1, record.job_id).bind(2, record.stage).bind(3, std::string_view(record.point_key));
+      if (existing.step()) return existing.column_int(0);
+    }
+    Statement next(s.database, "SELECT coalesce(max(evaluation_index) + 1, 0) FROM campaign_evaluation WHERE job_id = ?1");
+    next.bind(1, record.job_id);
+    next.step();
+    const std::int64_t index = next.column_int(0);
+    Statement insert(s.database, std::string("INSERT INTO campaign_evaluation(") + kEvaluationColumns +
+                                     ") VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7, ?8, ?9, ?10, ?11, ?12, ?13, ?14)");
+    insert.bind(1, record.job_id).bind(2, index).bind(3, record.stage).bind(4, std::string_view(record.point_key));
+    insert.bind(5, std::string_view(record.gains_json)).bind(6, std::string_view(record.seed_set));
+    insert.bind(7, record.seed_count);
+    bind_finite_or_null(insert, 8, record.objective);
+    insert.bind(9, std::int64_t{record.feasible ? 1 : 0}).bind(10, std::string_view(record.status));
+    insert.bind(11, record.failure_count);
+    bind_text_or_null(insert, 12, record.message);
+    bind_finite_or_null(insert, 13, record.wall_time_s);
+    insert.bind(14, s.now());
+    insert.run();
+    for (std::size_t position = 0; position < record.constraints.size(); ++position) {
+      const CampaignConstraintValue& constraint = record.constraints[position];
+      Statement row(s.database,
+                    "INSERT INTO campaign_constraint(job_id, evaluation_index, position, name, value, limit_value) "
+                    "VALUES (?1, ?2, ?3, ?4, ?5, ?6)");
+      row.bind(1, record.job_id).bind(2, index).bind(3, static_cast<std::int64_t>(position));
+      row.bind(4, std::string_view(constraint.name));
+      bind_finite_or_null(row, 5, constraint.value);
+      row.bind(6, constraint.limit);
+      row.run();
+    }
+    for (const CampaignRunRecord& run : record.runs) {
+      Statement row(s.database, std::string("INSERT INTO campaign_run(job_id, evaluation_index, ") + kCampaignRunColumns +
+                                    ") VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7, ?8)");
+      row.bind(1, record.job_id).bind(2, index).bind(3, run.seed_index).bind(4, to_signed(run.seed));
+      row.bind(5, std::string_view(run.failed ? "failed" : "done"));
+      if (run.failed) {
+        row.bind(6, std::string_view(run.failure_reason.empty() ? "unspecified failure" : run.failure_reason));
+      } else {
+        row.bind_null(6);
+      }
+      bind_text_or_null(row, 7, run.metrics_json);
+      bind_finite_or_null(row, 8, run.wall_time_s);
+      row.run();
+    }
+    return index;
+  });
+}
+
+std::optional<CampaignEvaluationRecord> ResultsStore::find_evaluation(std::int64_t job_id, std::int64_t stage,
+                                                                      const std::string& point_key) {
+  Database& database = impl_->database;
+  Statement select(database, std::string("SELECT ") + kEvaluationColumns +
+                                 " FROM campaign_evaluation WHERE job_id = ?1 AND stage = ?2 AND point_key = ?3");
+  select.bind(1, job_id).bind(2, stage).bind(3, std::string_view(point_key));
+  if (!select.step()) return std::nullopt;
+  CampaignEvaluationRecord record = read_evaluation_row(select);
+  complete_evaluation(database, record, true);
+  return record;
+}
+
+std::optional<CampaignRunRecord> ResultsStore::find_campaign_run(std::int64_t job_id, const std::string& point_key,
+                                                                 std::uint64_t seed) {
+  Statement select(impl_->database, R"sql(
+      SELECT r.seed_index, r.seed, r.status, r.failure_reason, r.metrics_json, r.wall_time_s
+      FROM campaign_run AS r JOIN campaign_evaluation AS e
+        ON e.job_id = r.job_id AND e.evaluation_index = r.evaluation_index
+      WHERE r.job_id = ?1 AND r.seed = ?2 AND e.point_key = ?3
+      ORDER BY r.evaluation_index LIMIT 1)sql");
+  select.bind(1, job_id).bind(2, to_signed(seed)).bind(3, std::string_view(point_key));
+  if (!select.step()) return std::nullopt;
+  return read_campaign_run_row(select);
+}
+
+std::vector<CampaignEvaluationRecord> ResultsStore::evaluations(std::int64_t job_id, bool with_runs) {
+  return read_evaluations(impl_->database, job_id, with_runs);
+}
+
+void ResultsStore::set_campaign_done(std::int64_t job_id, bool done) {
+  Impl& s = *impl_;
+  s.transaction("finishing a campaign", [&] {
+    s.require_job(job_id);
+    Statement update(s.database, "UPDATE job SET status = ?2 WHERE id = ?1");
+    update.bind(1, job_id).bind(2, std::string_view(done ? "done" : "active"));
+    update.run();
+  });
+}
+
 // ---- ResultsReader -----------------------------------------------------------------------------------
 
 namespace {
@@ -870,6 +1119,10 @@ ResultsReader::ResultsReader(const std::string& path, int busy_timeout_ms)
 }
 
 Database& ResultsReader::database() { return database_; }
+
+std::vector<CampaignEvaluationRecord> ResultsReader::campaign_evaluations(std::int64_t job_id, bool with_runs) {
+  return read_evaluations(database_, job_id, with_runs);
+}
 
 std::vector<JobSummary> ResultsReader::job_summaries() {
   Statement select(database_, std::string(kSummarySelect) + " ORDER BY job.id");

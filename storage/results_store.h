@@ -15,7 +15,8 @@
 //      +--release_runs----+
 //   pending --cancel_job--> cancelled --resume_job--> pending;   failed --resume_job--> pending
 //
-// A job is 'active' until no run is pending or running; then it becomes 'done' by itself.
+// A job is 'active' until no run is pending or running; then it becomes 'done' by itself (except a
+// campaign, which has no runs: set_campaign_done() finishes it).
 // cancel_job makes it 'cancelled' (runs already running may still deliver; they are kept).
 //
 // Schema v1 (PRAGMA user_version 1, PRAGMA application_id kApplicationId), STRICT tables:
@@ -25,6 +26,15 @@
 //   metric(job_id, run_index, name, value)                 value NULL <=> the result was not finite
 //   series(job_id, run_index, channel, unit, t0, dt, sample_count, dtype 'f64le', data BLOB)
 //   equilibrium_cache(parameters_hash, wind_speed_m_s, pitch_at_max_rad, max_altitude_m, payload_json)
+// Schema v2 adds the evaluations of tuning campaigns (a campaign is a job of kind 'campaign' with
+// no runs; see jobs/tune_campaign.h):
+//   campaign_evaluation(job_id, evaluation_index, stage, point_key, gains_json, seed_set, seed_count,
+//       objective, feasible, status, failure_count, message, wall_time_s, created_at)
+//       UNIQUE (job_id, stage, point_key): a point is evaluated once per stage (its seed set)
+//   campaign_constraint(job_id, evaluation_index, position, name, value, limit_value)
+//   campaign_run(job_id, evaluation_index, seed_index, seed, status, failure_reason, metrics_json,
+//       wall_time_s): the per-seed results of an evaluation
+// A v1 file is migrated in place when a ResultsStore opens it.
 // Provenance is the JSON object job.provenance_json (written once at submission, read whole by
 // reports; SQL reaches single keys with ->>), not a key/value table.
 // The full DDL, with its constraints and indexes, is kSchemaV1 in results_store.cc.
@@ -64,7 +74,7 @@
 namespace autogyro::storage {
 
 // The schema version this program writes and reads, and the tag in PRAGMA application_id ("AGYR").
-inline constexpr std::int64_t kSchemaVersion = 1;
+inline constexpr std::int64_t kSchemaVersion = 2;
 inline constexpr std::int32_t kApplicationId = 0x41475952;
 
 enum class JobKind { kSimulation, kBatch, kCampaign, kRegression };
@@ -171,6 +181,46 @@ struct EquilibriumRecord {
   std::string payload_json;  // anything else (the whole row) as JSON; "" stores NULL
 };
 
+// ---- Tuning campaigns (schema v2) ----------------------------------------------------------------
+
+// One constraint's statistic at an evaluated point (feasible when value <= limit).
+struct CampaignConstraintValue {
+  std::string name;   // e.g. "tension_max_n p95" or "failure_rate"
+  double value = 0.0; // non-finite values are stored as NULL and read back as NaN
+  double limit = 0.0;
+};
+
+// One seed's flight of an evaluation.
+struct CampaignRunRecord {
+  std::int64_t seed_index = 0;   // position in the evaluation's seed set
+  std::uint64_t seed = 0;        // the run seed (the wind seed derives from it)
+  bool failed = false;
+  std::string failure_reason;    // "" when not failed
+  std::string metrics_json;      // JSON object name -> number (null: not finite); "" stores NULL
+  double wall_time_s = 0.0;
+};
+
+// One evaluated point of a campaign: the gains, which seeds, the statistics and the runs.
+// store_evaluation() assigns evaluation_index and created_at.
+struct CampaignEvaluationRecord {
+  std::int64_t job_id = 0;
+  std::int64_t evaluation_index = 0;
+  std::int64_t stage = 0;          // the seed set's stage (the campaign defines its numbering)
+  std::string point_key;           // exact text key of the gains (matched exactly on lookup)
+  std::string gains_json;          // JSON object variable -> value
+  std::string seed_set;            // e.g. "training[0:8]"
+  std::int64_t seed_count = 0;
+  double objective = 0.0;          // as the optimiser saw it (failure values included)
+  bool feasible = true;
+  std::string status;              // "ok" | "failures" | "invalid"
+  std::int64_t failure_count = 0;
+  std::string message;             // why runs failed or the point is invalid ("" stores NULL)
+  double wall_time_s = 0.0;
+  double created_at = 0.0;         // store clock [s]
+  std::vector<CampaignConstraintValue> constraints;
+  std::vector<CampaignRunRecord> runs;  // by seed_index (filled when asked for)
+};
+
 struct StoreOptions {
   Clock clock = wall_clock_seconds;  // every process on one file must use the same clock
   int busy_timeout_ms = Database::kDefaultBusyTimeoutMs;  // wait for another writer's lock [ms]
@@ -265,6 +315,30 @@ class ResultsStore {
   std::optional<EquilibriumRecord> find_equilibrium(const std::string& parameters_hash,
                                                     double wind_speed_m_s);
 
+  // ---- Tuning campaigns ----
+  // Creates a campaign: a job of kind 'campaign' (job.kind is ignored) with no runs, 'active'.
+  std::int64_t create_campaign(const JobRecord& job);
+  // The newest job of `kind` with this spec hash, or nullopt (how a campaign is resumed).
+  std::optional<std::int64_t> find_job_by_hash(JobKind kind, const std::string& spec_hash);
+  // Writes the evaluation with its constraints and runs in one transaction and returns its index
+  // (the next free one of the campaign). If (job_id, stage, point_key) is stored already nothing
+  // is written and the stored index is returned (the first result wins).
+  // @throws std::invalid_argument for an empty point key or a status other than ok, failures,
+  //   invalid; StorageError if there is no such job.
+  std::int64_t store_evaluation(const CampaignEvaluationRecord& record);
+  // The evaluation of this point at this stage, with its constraints and runs, or nullopt.
+  std::optional<CampaignEvaluationRecord> find_evaluation(std::int64_t job_id, std::int64_t stage,
+                                                          const std::string& point_key);
+  // A stored run of this point with this seed at any stage (runs are pure functions of point and
+  // seed, so a later stage reuses them), or nullopt.
+  std::optional<CampaignRunRecord> find_campaign_run(std::int64_t job_id, const std::string& point_key,
+                                                     std::uint64_t seed);
+  // Every evaluation of the campaign by index, with constraints (and runs if with_runs).
+  std::vector<CampaignEvaluationRecord> evaluations(std::int64_t job_id, bool with_runs = false);
+  // job -> 'done' (the campaign finished), or 'active' again when done is false.
+  // @throws StorageError if there is no such job.
+  void set_campaign_done(std::int64_t job_id, bool done = true);
+
   const std::string& path() const;
 
  private:
@@ -334,6 +408,9 @@ class ResultsReader {
   // @throws StorageError if the stored dtype is not 'f64le' or the BLOB is not 8 * sample_count bytes.
   std::optional<SeriesRecord> series(std::int64_t job_id, std::int64_t run_index,
                                      const std::string& channel);
+
+  // The evaluations of a tuning campaign by index, with constraints (and runs if with_runs).
+  std::vector<CampaignEvaluationRecord> campaign_evaluations(std::int64_t job_id, bool with_runs = false);
 
   // The read-only connection, for reports' own queries (prepared statements, fixed SQL).
   Database& database();

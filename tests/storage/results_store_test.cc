@@ -207,7 +207,7 @@ TEST(StoreSchema, ANewerSchemaIsRefusedAndTheFileLeftUnchanged) {
   }
   {
     Database database(path.string());
-    database.execute("PRAGMA user_version = 2");
+    database.execute("PRAGMA user_version = " + std::to_string(kSchemaVersion + 1));
   }
   const std::string before = file_bytes(path);
   try {
@@ -216,7 +216,7 @@ TEST(StoreSchema, ANewerSchemaIsRefusedAndTheFileLeftUnchanged) {
   } catch (const StorageError& error) {
     const std::string message = error.what();
     EXPECT_NE(message.find(path.string()), std::string::npos) << message;
-    EXPECT_NE(message.find("schema version 2"), std::string::npos) << message;
+    EXPECT_NE(message.find("schema version " + std::to_string(kSchemaVersion + 1)), std::string::npos) << message;
     EXPECT_NE(message.find("newer"), std::string::npos) << message;
   }
   EXPECT_THROW(ResultsReader reader(path.string()), StorageError);

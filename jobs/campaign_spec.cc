@@ -1,0 +1,484 @@
+#include "jobs/campaign_spec.h"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <fstream>
+#include <functional>
+#include <limits>
+#include <nlohmann/json.hpp>
+#include <numbers>
+#include <sstream>
+
+#include "batch/seeds.h"
+#include "jobs/job_spec.h"
+#include "jobs/scenario_file.h"
+#include "optimize/nlopt_bridge.h"
+
+namespace autogyro::jobs {
+namespace {
+
+constexpr double kDegree = std::numbers::pi / 180.0;
+constexpr std::uint64_t kWindStream = 1;        // as job specs: the wind seed of a run seed
+constexpr std::uint64_t kValidationStream = 2;  // the validation seeds' stream of the campaign seed
+constexpr double kBig = 1e15;
+
+struct VariableInfo {
+  const char* name;
+  const char* scenario_key;
+  double minimum;  // the scenario key's own range (scenario_file.cc)
+  double maximum;
+  bool minimum_open;
+  bool adaptive;   // only meaningful with controller.mode = "adaptive"
+  double (*read)(const core::ClosedLoopScenario&);
+};
+
+const VariableInfo kVariables[] = {
+    {"k1", "controller.adaptive.k1", -10, 10, false, true, [](const core::ClosedLoopScenario& s) { return s.supervisor.adaptive.k1; }},
+    {"k2", "controller.adaptive.k2", -10, 10, false, true, [](const core::ClosedLoopScenario& s) { return s.supervisor.adaptive.k2; }},
+    {"k3", "controller.adaptive.k3", -10, 10, false, true, [](const core::ClosedLoopScenario& s) { return s.supervisor.adaptive.k3; }},
+    {"kp2", "controller.pi.kp2", -1e6, 1e6, false, false,
+     [](const core::ClosedLoopScenario& s) { return s.braking.proportional_nm_per_rad; }},
+    {"ki2", "controller.pi.ki2", -1e6, 1e6, false, false,
+     [](const core::ClosedLoopScenario& s) { return s.braking.integral_nm_per_rad_s; }},
+    {"e_amax", "controller.adaptive.e_amax", 0, 1e9, false, true,
+     [](const core::ClosedLoopScenario& s) { return s.supervisor.adaptive.e_amax; }},
+    {"e_bmax", "controller.adaptive.e_bmax", 0, 1e9, false, true,
+     [](const core::ClosedLoopScenario& s) { return s.supervisor.adaptive.e_bmax; }},
+    {"min_pitch_reference_deg", "controller.min_pitch_reference_deg", 0.5, 40, false, false,
+     [](const core::ClosedLoopScenario& s) { return s.supervisor.min_reference_rad / kDegree; }},
+    {"max_pitch_reference_deg", "controller.max_pitch_reference_deg", 0.5, 40, false, false,
+     [](const core::ClosedLoopScenario& s) { return s.supervisor.max_reference_rad / kDegree; }},
+    {"estimator_period_s", "controller.estimator_period_s", 0, 100, true, true,
+     [](const core::ClosedLoopScenario& s) { return s.supervisor.estimator_period_s; }},
+    {"pi_period_s", "controller.pi_period_s", 0, 1, true, false, [](const core::ClosedLoopScenario& s) { return s.pi_period_s; }},
+};
+
+const VariableInfo& variable_info(const std::string& name) {
+  for (const VariableInfo& info : kVariables) {
+    if (name == info.name) return info;
+  }
+  throw std::invalid_argument("unknown variable '" + name + "'");
+}
+
+// Metrics of every run (core/run_metrics.cc and core/closed_loop.cc); level_K_ ones per level.
+const char* const kRunMetrics[] = {
+    "e_zmax_rms_m", "altitude_deficit_mean_m", "pitch_tracking_rms_deg", "tension_max_n", "tension_p99_n",
+    "time_above_tension_limit_s", "brake_saturation_fraction", "mu_min", "mu_max", "mu_longest_excursion_s",
+    "energy_harvested_j", "energy_harvested_rotor_1_j", "energy_harvested_rotor_2_j", "altitude_final_m",
+    "failed_solver", "failed_non_finite", "failed_ground_strike", "failed_mu_out_of_range", "failed",
+    "estimator_non_concave_samples", "solver_rhs_evaluations", "solver_steps"};
+const char* const kLevelMetrics[] = {"mean_wind_m_s",    "e_zmax_end_m",    "pitch_at_max_estimate_end_deg",
+                                     "altitude_deficit_mean_m", "altitude_mean_m", "pitch_mean_deg"};
+
+std::string number_text(double value) {
+  char text[40];
+  std::snprintf(text, sizeof text, "%.12g", value);
+  return text;
+}
+
+std::string known_metrics_text(std::size_t level_count) {
+  std::string text;
+  for (const char* name : kRunMetrics) text += (text.empty() ? "" : ", ") + std::string(name);
+  if (level_count > 0) {
+    text += ", level_K_<";
+    for (std::size_t k = 0; k < std::size(kLevelMetrics); ++k) text += (k ? "|" : "") + std::string(kLevelMetrics[k]);
+    text += "> for K = 1.." + std::to_string(level_count);
+  }
+  return text;
+}
+
+// Writes `value` at a dotted key of a scenario table, creating tables as needed.
+void assign(toml::table& scenario, const std::string& key, double value) {
+  toml::table* table = &scenario;
+  std::stringstream stream(key);
+  std::vector<std::string> parts;
+  for (std::string part; std::getline(stream, part, '.');) parts.push_back(part);
+  for (std::size_t k = 0; k + 1 < parts.size(); ++k) {
+    toml::node* next = table->get(parts[k]);
+    if (next == nullptr) {
+      table->insert_or_assign(parts[k], toml::table{});
+      next = table->get(parts[k]);
+    }
+    if (!next->is_table()) throw SpecError("scenario key '" + parts[k] + "' is not a table");
+    table = next->as_table();
+  }
+  table->insert_or_assign(parts.back(), value);
+}
+
+core::ClosedLoopScenario read_scenario_table(const toml::table& table, const std::string& source) {
+  TableReader reader(table, "scenario", source);
+  core::ClosedLoopScenario scenario = read_scenario(reader);
+  reader.finish();
+  return scenario;
+}
+
+std::vector<std::int64_t> integers(TableReader& reader, const std::string& key, std::int64_t lower, std::int64_t upper) {
+  std::vector<std::int64_t> values;
+  const toml::node* node = reader.node(key);
+  if (node == nullptr) return values;
+  const toml::array* array = node->as_array();
+  if (array == nullptr) reader.refuse(key, describe(*node), "an array of whole numbers");
+  for (std::size_t k = 0; k < array->size(); ++k) {
+    const auto* integral = array->get(k)->as_integer();
+    const std::string item = key + "[" + std::to_string(k) + "]";
+    const std::string range = "a whole number in [" + std::to_string(lower) + ", " + std::to_string(upper) + "]";
+    if (integral == nullptr) reader.refuse(item, describe(*array->get(k)), range);
+    if (integral->get() < lower || integral->get() > upper) reader.refuse(item, describe(*array->get(k)), range);
+    values.push_back(integral->get());
+  }
+  return values;
+}
+
+optimize::Statistic read_statistic(TableReader& reader, const std::string& fallback) {
+  optimize::Statistic statistic;
+  const std::string kind = reader.choice("statistic", fallback, {"mean", "max", "percentile", "p95", "p99", "cvar"});
+  if (kind.empty()) reader.refuse("statistic", "missing", "one of \"mean\", \"max\", \"percentile\" (with p), \"p95\", \"p99\", \"cvar\" (with alpha)");
+  if (kind == "mean") statistic.kind = optimize::StatisticKind::kMean;
+  else if (kind == "max") statistic.kind = optimize::StatisticKind::kMax;
+  else if (kind == "p95" || kind == "p99") {
+    statistic.kind = optimize::StatisticKind::kPercentile;
+    statistic.percent = kind == "p95" ? 95.0 : 99.0;
+  } else if (kind == "percentile") {
+    statistic.kind = optimize::StatisticKind::kPercentile;
+    const auto p = reader.optional_real("p", 0.0, 100.0, true);
+    if (!p) reader.refuse("p", "missing", "a percentile p in (0, 100] with statistic = \"percentile\"");
+    statistic.percent = *p;
+  } else {
+    statistic.kind = optimize::StatisticKind::kCvar;
+    const auto alpha = reader.optional_real("alpha", 0.0, 1.0);
+    if (!alpha || *alpha >= 1.0) {
+      reader.refuse("alpha", alpha ? number_text(*alpha) : "missing",
+                    "a tail level alpha in [0, 1) with statistic = \"cvar\" (the mean of the worst 1 - alpha)");
+    }
+    statistic.alpha = *alpha;
+  }
+  return statistic;
+}
+
+DecisionVariable read_variable(TableReader& reader, const core::ClosedLoopScenario& base) {
+  std::vector<std::string> names;
+  for (const VariableInfo& info : kVariables) names.emplace_back(info.name);
+  const std::string name = reader.choice("key", "", names);
+  if (name.empty()) {
+    std::string list;
+    for (const std::string& n : names) list += (list.empty() ? "" : ", ") + n;
+    reader.refuse("key", "missing", "the variable to tune, one of " + list);
+  }
+  const VariableInfo& info = variable_info(name);
+  DecisionVariable variable;
+  variable.name = name;
+  variable.scenario_key = info.scenario_key;
+  const std::string range = std::string(info.minimum_open ? "(" : "[") + number_text(info.minimum) + ", " +
+                            number_text(info.maximum) + "] (the range of scenario." + info.scenario_key + ")";
+  const auto lower = reader.optional_real("lower", -kBig, kBig);
+  const auto upper = reader.optional_real("upper", -kBig, kBig);
+  if (!lower || !upper) reader.refuse(lower ? "upper" : "lower", "missing", "lower and upper bounds, numbers in " + range);
+  auto inside = [&](double value) {
+    return (info.minimum_open ? value > info.minimum : value >= info.minimum) && value <= info.maximum;
+  };
+  if (!inside(*lower)) reader.refuse("lower", number_text(*lower), "a number in " + range);
+  if (!inside(*upper)) reader.refuse("upper", number_text(*upper), "a number in " + range);
+  if (!(*lower < *upper)) {
+    reader.refuse("upper", number_text(*upper), "a value above lower = " + number_text(*lower) + " (the range is empty or inverted)");
+  }
+  variable.lower = *lower;
+  variable.upper = *upper;
+  variable.scale = reader.choice("scale", "linear", {"linear", "log"}) == "log" ? VariableScale::kLog : VariableScale::kLinear;
+  if (variable.scale == VariableScale::kLog && !(variable.lower * variable.upper > 0)) {
+    reader.refuse("scale", "\"log\"", "bounds of one sign, neither zero, for a log scale (lower = " + number_text(*lower) +
+                                          ", upper = " + number_text(*upper) + ")");
+  }
+  const auto initial = reader.optional_real("initial", -kBig, kBig);
+  variable.initial = initial ? *initial : info.read(base);
+  if (!(variable.initial >= variable.lower && variable.initial <= variable.upper)) {
+    reader.refuse("initial", initial ? number_text(*initial) : number_text(variable.initial) + " (the scenario's value)",
+                  "a start within [lower, upper] = [" + number_text(*lower) + ", " + number_text(*upper) + "]");
+  }
+  if (info.adaptive && base.supervisor.mode != core::SupervisorMode::kAdaptive) {
+    reader.refuse("key", "\"" + name + "\"", "a variable the controller uses: " + name +
+                                                 " needs [scenario.controller] mode = \"adaptive\"");
+  }
+  reader.finish();
+  return variable;
+}
+
+ConstraintSpec read_constraint(TableReader& reader, std::size_t level_count) {
+  ConstraintSpec constraint;
+  const auto metric = reader.optional_text("metric");
+  if (!metric || metric->empty()) {
+    reader.refuse("metric", "missing", "\"failure_rate\" or a run metric such as \"tension_max_n\"");
+  }
+  constraint.metric = *metric;
+  if (constraint.failure_rate()) {
+    const auto limit = reader.optional_real("limit", 0.0, 1.0);
+    if (!limit) reader.refuse("limit", "missing", "the largest failure rate allowed, in [0, 1]");
+    constraint.limit = *limit;
+    constraint.statistic.kind = optimize::StatisticKind::kMean;
+    constraint.in_sample_margin = reader.real("in_sample_margin", 0.0, 0.0, 1.0);
+    reader.finish();
+    return constraint;
+  }
+  if (!is_run_metric(constraint.metric, level_count)) {
+    if (constraint.metric.rfind("brak", 0) == 0) {
+      reader.refuse("metric", "\"" + constraint.metric + "\"",
+                    "a run metric: braking within its bounds is a property of the model (the PI law saturates u1, u2 "
+                    "to [torque_min_nm, torque_max_nm]); constrain \"brake_saturation_fraction\" to limit the time "
+                    "on the bound");
+    }
+    reader.refuse("metric", "\"" + constraint.metric + "\"", "\"failure_rate\" or a run metric: " + known_metrics_text(level_count));
+  }
+  constraint.statistic = read_statistic(reader, "");
+  const auto limit = reader.optional_real("limit", -kBig, kBig);
+  if (!limit) reader.refuse("limit", "missing", "the upper limit of the statistic (statistic <= limit)");
+  constraint.limit = *limit;
+  constraint.failure_value = reader.real("failure_value", constraint.limit == 0 ? 1.0 : 10 * std::abs(constraint.limit), -kBig, kBig);
+  constraint.in_sample_margin = reader.real("in_sample_margin", 0.0, 0.0, 1.0);
+  reader.finish();
+  return constraint;
+}
+
+}  // namespace
+
+double DecisionVariable::to_unit(double value) const {
+  if (scale == VariableScale::kLinear) return (value - lower) / (upper - lower);
+  return (std::log(std::abs(value)) - std::log(std::abs(lower))) / (std::log(std::abs(upper)) - std::log(std::abs(lower)));
+}
+
+double DecisionVariable::from_unit(double unit) const {
+  if (unit <= 0.0) return lower;
+  if (unit >= 1.0) return upper;
+  double value = 0.0;
+  if (scale == VariableScale::kLinear) {
+    value = lower + unit * (upper - lower);
+  } else {
+    const double a = std::log(std::abs(lower)), b = std::log(std::abs(upper));
+    value = std::copysign(std::exp(a + unit * (b - a)), lower);
+  }
+  return std::clamp(value, lower, upper);
+}
+
+std::string ObjectiveSpec::describe() const { return statistic.describe() + " of " + metric; }
+
+std::string ConstraintSpec::name() const { return failure_rate() ? metric : metric + " " + statistic.describe(); }
+
+double ConstraintSpec::effective_limit(bool in_sample) const {
+  if (!in_sample) return limit;
+  return limit - in_sample_margin * (limit == 0.0 ? 1.0 : std::abs(limit));
+}
+
+double ConstraintSpec::scaled(double value, bool in_sample) const {
+  const double excess = value - effective_limit(in_sample);
+  return limit == 0.0 ? excess : excess / std::abs(limit);
+}
+
+const std::vector<std::pair<std::string, std::string>>& tunable_variables() {
+  static const std::vector<std::pair<std::string, std::string>> list = [] {
+    std::vector<std::pair<std::string, std::string>> names;
+    for (const VariableInfo& info : kVariables) names.emplace_back(info.name, info.scenario_key);
+    return names;
+  }();
+  return list;
+}
+
+bool is_run_metric(const std::string& name, std::size_t level_count) {
+  for (const char* known : kRunMetrics) {
+    if (name == known) return true;
+  }
+  if (name.rfind("level_", 0) != 0) return false;
+  const auto underscore = name.find('_', 6);
+  if (underscore == std::string::npos || underscore == 6) return false;
+  const std::string digits = name.substr(6, underscore - 6);
+  if (!std::all_of(digits.begin(), digits.end(), [](char c) { return c >= '0' && c <= '9'; }) || digits.size() > 4) return false;
+  const std::size_t level = std::stoul(digits);
+  if (level < 1 || level > level_count) return false;
+  const std::string rest = name.substr(underscore + 1);
+  for (const char* known : kLevelMetrics) {
+    if (rest == known) return true;
+  }
+  return false;
+}
+
+CampaignSpec parse_campaign_spec(const std::string& text, const std::string& source) {
+  CampaignSpec spec;
+  spec.source = source;
+  spec.text = text;
+  spec.hash = sha256_hex(text);
+  const toml::table root_table = parse_toml(text, source);
+  TableReader root(root_table, "", source);
+
+  // The scenario first: variables take their defaults from it.
+  if (const toml::node* scenario = root.node("scenario")) {
+    if (!scenario->is_table()) root.refuse("scenario", describe(*scenario), "a table [scenario]");
+    spec.scenario_table = *scenario->as_table();
+  }
+  spec.base = read_scenario_table(spec.scenario_table, source);
+  const std::size_t level_count = spec.base.wind.schedule.levels.size();
+
+  std::int64_t default_evaluations = 40;
+  std::vector<std::int64_t> evaluations;
+  if (auto campaign = root.table("campaign")) {
+    spec.name = campaign->optional_text("name").value_or("");
+    spec.seed = static_cast<std::uint64_t>(campaign->integer("seed", 1, 0, std::numeric_limits<std::int64_t>::max()));
+    spec.algorithm = campaign->choice("algorithm", spec.algorithm, optimize::supported_algorithms());
+    const auto local = campaign->optional_text("local_algorithm");
+    if (optimize::needs_local_algorithm(spec.algorithm)) {
+      if (!local) {
+        campaign->refuse("local_algorithm", "missing",
+                         "a local algorithm for " + spec.algorithm + " (with its own tolerances), e.g. \"LN_BOBYQA\" or \"LN_COBYLA\"");
+      }
+      spec.local_algorithm = campaign->choice("local_algorithm", "", optimize::supported_algorithms());
+      if (optimize::needs_local_algorithm(spec.local_algorithm) || spec.local_algorithm.rfind("GN_", 0) == 0) {
+        campaign->refuse("local_algorithm", "\"" + spec.local_algorithm + "\"",
+                         "a local algorithm (LN_COBYLA, LN_BOBYQA, LN_SBPLX, LN_NELDERMEAD)");
+      }
+    } else if (local) {
+      campaign->refuse("local_algorithm", "\"" + *local + "\"",
+                       "no local_algorithm with algorithm = \"" + spec.algorithm + "\" (only G_MLSL_LDS, AUGLAG, AUGLAG_EQ take one)");
+    }
+    if (const toml::node* node = campaign->node("max_evaluations"); node != nullptr && node->is_array()) {
+      evaluations = integers(*campaign, "max_evaluations", 1, kMaximumCampaignEvaluations);
+    } else {
+      default_evaluations = campaign->integer("max_evaluations", default_evaluations, 1, kMaximumCampaignEvaluations);
+    }
+    spec.local_max_evaluations = campaign->integer("local_max_evaluations", 0, 0, kMaximumCampaignEvaluations);
+    spec.max_time_s = campaign->real("max_time_s", 0.0, 0.0, 1e8);
+    spec.starts = campaign->integer("starts", 1, 1, 1000);
+    if (campaign->has("stages")) {
+      spec.stages = integers(*campaign, "stages", 1, kMaximumCampaignSeeds);
+      if (spec.stages.empty()) campaign->refuse("stages", "[]", "at least one stage, e.g. [4, 8] (seeds per stage)");
+      if (spec.stages.size() > 20) campaign->refuse("stages", std::to_string(spec.stages.size()) + " stages", "at most 20 stages");
+    }
+    spec.validation_seeds = campaign->integer("validation_seeds", spec.validation_seeds, 0, kMaximumCampaignSeeds);
+    spec.initial_step = campaign->real("initial_step", spec.initial_step, 0.0, 1.0, true);
+    spec.x_tolerance = campaign->real("x_tolerance", spec.x_tolerance, 0.0, 0.5);
+    spec.f_tolerance = campaign->real("f_tolerance", spec.f_tolerance, 0.0, 1e12);
+    spec.penalty_weight = campaign->real("penalty_weight", spec.penalty_weight, 0.0, 1e12, true);
+    spec.population = campaign->integer("population", 0, 0, 100000);
+    spec.reference = campaign->choice("reference", "seed_paper", {"seed_paper", "scenario"}) == "scenario"
+                         ? ReferenceGains::kScenario
+                         : ReferenceGains::kSeedPaper;
+    if (!evaluations.empty() && evaluations.size() != spec.stages.size()) {
+      campaign->refuse("max_evaluations", std::to_string(evaluations.size()) + " values",
+                       "one number, or one per stage (" + std::to_string(spec.stages.size()) + " stages)");
+    }
+    campaign->finish();
+  }
+  if (spec.name.empty()) spec.name = spec.base.name;
+  spec.max_evaluations = evaluations.empty() ? std::vector<std::int64_t>(spec.stages.size(), default_evaluations) : evaluations;
+
+  const toml::node* variables = root.node("variable");
+  if (variables == nullptr) root.refuse("variable", "missing", "at least one [[variable]] table (key, lower, upper)");
+  const toml::array* entries = variables->as_array();
+  if (entries == nullptr || !entries->is_array_of_tables() || entries->empty()) {
+    root.refuse("variable", describe(*variables), "[[variable]] tables (key, lower, upper)");
+  }
+  for (std::size_t k = 0; k < entries->size(); ++k) {
+    TableReader reader(*entries->get(k)->as_table(), "variable[" + std::to_string(k) + "]", source);
+    DecisionVariable variable = read_variable(reader, spec.base);
+    for (const DecisionVariable& earlier : spec.variables) {
+      if (earlier.name == variable.name) reader.refuse("key", "\"" + variable.name + "\"", "each variable once");
+    }
+    spec.variables.push_back(variable);
+  }
+
+  if (auto objective = root.table("objective")) {
+    spec.objective.metric = objective->optional_text("metric").value_or(spec.objective.metric);
+    if (!is_run_metric(spec.objective.metric, level_count)) {
+      objective->refuse("metric", "\"" + spec.objective.metric + "\"", "a run metric to minimise: " + known_metrics_text(level_count));
+    }
+    spec.objective.statistic = read_statistic(*objective, "mean");
+    spec.objective.failure_value = objective->real("failure_value", spec.objective.failure_value, -kBig, kBig);
+    objective->finish();
+  }
+
+  if (const toml::node* constraints = root.node("constraint")) {
+    const toml::array* list = constraints->as_array();
+    if (list == nullptr || !list->is_array_of_tables()) root.refuse("constraint", describe(*constraints), "[[constraint]] tables");
+    for (std::size_t k = 0; k < list->size(); ++k) {
+      TableReader reader(*list->get(k)->as_table(), "constraint[" + std::to_string(k) + "]", source);
+      ConstraintSpec constraint = read_constraint(reader, level_count);
+      for (const ConstraintSpec& earlier : spec.constraints) {
+        if (earlier.name() == constraint.name()) reader.refuse("metric", "\"" + constraint.metric + "\"", "each constraint once");
+      }
+      spec.constraints.push_back(constraint);
+    }
+  }
+  root.finish();
+
+  // The start must be a valid scenario (a typo in [scenario] or a bad initial fails here).
+  try {
+    scenario_for_point(spec, initial_point(spec), 0);
+  } catch (const SpecError& error) {
+    throw SpecError(source + ": the initial point makes the scenario invalid: " + error.what());
+  }
+  return spec;
+}
+
+CampaignSpec load_campaign_spec_file(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw SpecError(path + ": cannot read the file");
+  std::ostringstream text;
+  text << in.rdbuf();
+  return parse_campaign_spec(text.str(), path);
+}
+
+std::vector<double> reference_point(const CampaignSpec& spec) {
+  const core::ClosedLoopScenario seed_paper;
+  std::vector<double> point;
+  for (const DecisionVariable& variable : spec.variables) {
+    const VariableInfo& info = variable_info(variable.name);
+    point.push_back(info.read(spec.reference == ReferenceGains::kSeedPaper ? seed_paper : spec.base));
+  }
+  return point;
+}
+
+std::vector<double> initial_point(const CampaignSpec& spec) {
+  std::vector<double> point;
+  for (const DecisionVariable& variable : spec.variables) point.push_back(variable.initial);
+  return point;
+}
+
+std::string point_key(const CampaignSpec& spec, const std::vector<double>& point) {
+  std::string key;
+  for (std::size_t k = 0; k < spec.variables.size() && k < point.size(); ++k) {
+    char text[48];
+    std::snprintf(text, sizeof text, "%a", point[k]);
+    key += (k ? ";" : "") + spec.variables[k].name + "=" + text;
+  }
+  return key;
+}
+
+std::string point_json(const CampaignSpec& spec, const std::vector<double>& point) {
+  nlohmann::json values = nlohmann::json::object();
+  for (std::size_t k = 0; k < spec.variables.size() && k < point.size(); ++k) values[spec.variables[k].name] = point[k];
+  return values.dump();
+}
+
+core::ClosedLoopScenario scenario_for_point(const CampaignSpec& spec, const std::vector<double>& point,
+                                            std::uint64_t run_seed) {
+  if (point.size() != spec.variables.size()) {
+    throw std::invalid_argument("scenario_for_point: " + std::to_string(point.size()) + " values for " +
+                                std::to_string(spec.variables.size()) + " variables");
+  }
+  toml::table table = spec.scenario_table;
+  for (std::size_t k = 0; k < point.size(); ++k) assign(table, spec.variables[k].scenario_key, point[k]);
+  core::ClosedLoopScenario scenario = read_scenario_table(table, spec.source);
+  scenario.wind.turbulence.seed = batch::derive_stream_seed(run_seed, kWindStream);
+  return scenario;
+}
+
+std::vector<std::uint64_t> training_seeds(const CampaignSpec& spec, std::size_t count) {
+  std::vector<std::uint64_t> seeds;
+  for (std::size_t k = 0; k < count; ++k) seeds.push_back(batch::derive_run_seed(spec.seed, k));
+  return seeds;
+}
+
+std::vector<std::uint64_t> validation_seeds(const CampaignSpec& spec) {
+  const std::uint64_t stream = batch::derive_stream_seed(batch::mix64(spec.seed), kValidationStream);
+  std::vector<std::uint64_t> seeds;
+  for (std::int64_t k = 0; k < spec.validation_seeds; ++k) seeds.push_back(batch::derive_run_seed(stream, static_cast<std::uint64_t>(k)));
+  return seeds;
+}
+
+}  // namespace autogyro::jobs

@@ -1,0 +1,149 @@
+// Tuning-campaign specs (TOML): a scenario (the [scenario] table, the format of scenario files),
+// the decision variables, the objective and the constraints, and how NLopt searches:
+//
+//   [campaign]   name, seed, algorithm = "LN_COBYLA" | "LN_BOBYQA" | "LN_SBPLX" | "GN_ISRES" |
+//                "GN_DIRECT_L" | "G_MLSL_LDS" | "AUGLAG" | ... (optimize::supported_algorithms()),
+//                local_algorithm (G_MLSL_LDS, AUGLAG, AUGLAG_EQ), max_evaluations (per start and
+//                stage; a number or one per stage), local_max_evaluations, max_time_s (the
+//                watchdog over all stages), starts (multi-start count, stage 1), stages (seed
+//                counts, e.g. [4, 8]: each stage warm-started from the previous stage's best),
+//                validation_seeds (fresh seeds for the out-of-sample check), initial_step and
+//                x_tolerance (fractions of each variable's scaled range), f_tolerance (objective
+//                units; set it above the Monte Carlo standard error), penalty_weight (bound-only
+//                algorithms), population (GN_ISRES, G_MLSL_LDS), reference = "seed_paper" |
+//                "scenario" (the gains compared with the winner)
+//   [scenario]   as a scenario file
+//   [[variable]] key = "k1" | "k2" | "k3" | "kp2" | "ki2" | "e_amax" | "e_bmax" |
+//                "min_pitch_reference_deg" | "max_pitch_reference_deg" | "estimator_period_s" |
+//                "pi_period_s"; lower, upper, initial (default: the scenario's value),
+//                scale = "linear" | "log" (log: bounds of one sign, not zero)
+//   [objective]  metric (a run metric, default "altitude_deficit_mean_m"), statistic = "mean" |
+//                "max" | "percentile" (with p in (0, 100]) | "p95" | "p99" | "cvar" (with alpha in
+//                [0, 1)), failure_value (the metric of a run that did not complete; default 1000)
+//   [[constraint]] metric (a run metric with statistic as above and limit: statistic <= limit;
+//                failure_value, default 10 |limit|) or metric = "failure_rate" with limit in
+//                [0, 1] (the fraction of seeds whose flight failed); in_sample_margin (a fraction
+//                of |limit| kept free in sample, default 0). Every statistic is minimised
+//                or bounded above. Braking within its bounds is not a constraint: the PI law
+//                saturates u1, u2 to [torque_min_nm, torque_max_nm] (a property of the model);
+//                constrain "brake_saturation_fraction" to limit how often it sits on the bound.
+//
+// Every evaluated point is applied by writing the gains into the scenario table at their dotted
+// keys and reading the scenario again, so every evaluated scenario is validated exactly like a
+// hand-written one; a point that makes the scenario invalid (e.g. k1 + k2 + k3 <= 0) is
+// refused by that read and becomes a penalised evaluation, not an error.
+//
+// Thread safety: CampaignSpec is an immutable value after parsing; functions are pure.
+#pragma once
+
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "core/closed_loop.h"
+#include "jobs/toml_reader.h"
+#include "optimize/sample_statistics.h"
+
+namespace autogyro::jobs {
+
+constexpr std::int64_t kMaximumCampaignSeeds = 100000;
+constexpr std::int64_t kMaximumCampaignEvaluations = 1000000;
+
+enum class VariableScale { kLinear, kLog };
+
+struct DecisionVariable {
+  std::string name;          // "k1"
+  std::string scenario_key;  // "controller.adaptive.k1"
+  double lower = 0.0;
+  double upper = 0.0;
+  double initial = 0.0;
+  VariableScale scale = VariableScale::kLinear;
+
+  // The optimiser's coordinate in [0, 1] (linear, or linear in log|x| for kLog) and back.
+  double to_unit(double value) const;
+  double from_unit(double unit) const;
+};
+
+struct ObjectiveSpec {
+  std::string metric = "altitude_deficit_mean_m";
+  optimize::Statistic statistic;
+  double failure_value = 1000.0;
+  std::string describe() const;  // "mean of altitude_deficit_mean_m"
+};
+
+struct ConstraintSpec {
+  std::string metric;        // a run metric, or "failure_rate"
+  optimize::Statistic statistic;
+  double limit = 0.0;
+  double failure_value = 0.0;
+  // In sample (during the optimisation) the limit is tightened to limit - margin |limit| (margin
+  // for a limit of 0), so the winner keeps some room for the optimism of its own seeds (the
+  // winner's curse); out of sample the plain limit applies.
+  double in_sample_margin = 0.0;
+  bool failure_rate() const { return metric == "failure_rate"; }
+  std::string name() const;  // "tension_max_n p95", "failure_rate"
+  double effective_limit(bool in_sample) const;
+  // The scaled constraint for NLopt, <= 0 when met: (value - effective limit) / |limit|
+  // (value - effective limit for a limit of 0).
+  double scaled(double value, bool in_sample = true) const;
+};
+
+enum class ReferenceGains { kSeedPaper, kScenario };
+
+struct CampaignSpec {
+  std::string name;
+  std::string source;   // file name, for messages
+  std::string text;     // the spec as submitted
+  std::string hash;     // SHA-256 of text: the same spec resumes the same campaign
+  std::uint64_t seed = 1;
+  std::string algorithm = "LN_COBYLA";
+  std::string local_algorithm;
+  std::vector<std::int64_t> max_evaluations;  // one per stage
+  std::int64_t local_max_evaluations = 0;     // 0: a quarter of the stage's (at least 2n + 2)
+  double max_time_s = 0.0;                    // 0: no limit
+  std::int64_t starts = 1;
+  std::vector<std::int64_t> stages = {8};     // seeds per stage
+  std::int64_t validation_seeds = 16;
+  double initial_step = 0.1;
+  double x_tolerance = 1e-3;
+  double f_tolerance = 0.0;
+  double penalty_weight = 1e4;
+  std::int64_t population = 0;
+  ReferenceGains reference = ReferenceGains::kSeedPaper;
+  std::vector<DecisionVariable> variables;
+  ObjectiveSpec objective;
+  std::vector<ConstraintSpec> constraints;
+  toml::table scenario_table;       // [scenario] as written
+  core::ClosedLoopScenario base;    // [scenario] parsed
+};
+
+// @throws SpecError naming the key, the value and what is allowed.
+CampaignSpec parse_campaign_spec(const std::string& text, const std::string& source);
+CampaignSpec load_campaign_spec_file(const std::string& path);
+
+// The decision variables a campaign may tune and their scenario keys, in this order.
+const std::vector<std::pair<std::string, std::string>>& tunable_variables();
+// Whether `name` is a metric every run produces (level_K_ metrics for K <= level_count).
+bool is_run_metric(const std::string& name, std::size_t level_count);
+
+// The values of the variables in the seed paper (core defaults) or in the [scenario].
+std::vector<double> reference_point(const CampaignSpec& spec);
+std::vector<double> initial_point(const CampaignSpec& spec);
+
+// The exact text key of a point (hexadecimal floats, one per variable), e.g.
+// "k1=-0x1.3a92a30553261p-12;k2=...", and its JSON object {"k1": -0.0003, ...}.
+std::string point_key(const CampaignSpec& spec, const std::vector<double>& point);
+std::string point_json(const CampaignSpec& spec, const std::vector<double>& point);
+
+// The scenario of one flight: [scenario] with the point written at the variables' keys, read
+// again (validated), with the wind seed derived from run_seed as job specs do.
+// @throws SpecError if the point makes the scenario invalid (the message says which key).
+core::ClosedLoopScenario scenario_for_point(const CampaignSpec& spec, const std::vector<double>& point,
+                                            std::uint64_t run_seed);
+
+// The run seeds of stage `stage` (0-based; nested: stage k uses the first stages[k] training
+// seeds) and of the validation set (a separate stream). Pure functions of the campaign seed.
+std::vector<std::uint64_t> training_seeds(const CampaignSpec& spec, std::size_t count);
+std::vector<std::uint64_t> validation_seeds(const CampaignSpec& spec);
+
+}  // namespace autogyro::jobs

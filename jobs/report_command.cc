@@ -1,0 +1,51 @@
+#include "jobs/report_command.h"
+
+#include <fmt/format.h>
+
+#include <CLI/CLI.hpp>
+#include <chrono>
+#include <ostream>
+
+#include "reports/gnuplot.h"
+#include "reports/html_report.h"
+#include "storage/database.h"
+
+namespace autogyro::jobs {
+
+void add_report_options(CLI::App& command, ReportArguments& arguments) {
+  command.add_option("job", arguments.job_id, "Job id")->required();
+  command.add_option("--db", arguments.database_path, "Database file")->capture_default_str();
+  command.add_option("--out", arguments.out_html, "The HTML page to write; its tables go beside it as <stem>-<table>.csv")
+      ->required();
+  command.add_option("--run", arguments.run_index, "Also draw the single-flight figure set of this run of a batch")
+      ->check(CLI::NonNegativeNumber);
+  command.add_option("--confidence", arguments.confidence, "Two-sided confidence level of every interval")
+      ->check(CLI::Range(0.5, 0.9999))
+      ->capture_default_str();
+}
+
+int run_report(const ReportArguments& arguments, std::ostream& out, std::ostream& err) {
+  reports::ReportOptions options;
+  if (arguments.run_index >= 0) options.run_index = arguments.run_index;
+  options.confidence = arguments.confidence;
+  const auto start = std::chrono::steady_clock::now();
+  reports::ReportFiles files;
+  try {
+    files = reports::write_job_report(arguments.database_path, arguments.job_id, arguments.out_html, options);
+  } catch (const storage::StorageError& error) {
+    err << "autogyro report: cannot read the database: " << error.what() << "\n";
+    return 2;
+  } catch (const reports::ReportError& error) {
+    err << "autogyro report: " << error.what() << "\n";
+    return 2;
+  }
+  const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  for (const std::string& warning : files.warnings) err << "autogyro report: warning: " << warning << "\n";
+  out << fmt::format("report of job {}: {} ({} figures, {:.2f} s)\n", arguments.job_id, files.html_path, files.figure_count,
+                     seconds);
+  out << "tables:\n";
+  for (const std::string& path : files.csv_paths) out << "  " << path << "\n";
+  return 0;
+}
+
+}  // namespace autogyro::jobs

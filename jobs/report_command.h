@@ -1,0 +1,33 @@
+// `autogyro report JOB [--db FILE] --out report.html [--run N] [--confidence C]`: writes the
+// self-contained HTML report of a stored job and its CSV tables beside it (reports/html_report.h),
+// then prints the path of the page and of every CSV file.
+//
+// Exit codes: 0 the report was written (figures gnuplot could not draw are listed on stderr and
+// marked in the page); 2 for an unknown job or run, a database that is missing or unreadable, or
+// an output that cannot be written, with the reason on stderr.
+//
+// Thread safety: run_report() is a plain function; it opens its own read-only connection.
+#pragma once
+
+#include <cstdint>
+#include <iosfwd>
+#include <string>
+
+namespace CLI {
+class App;
+}
+
+namespace autogyro::jobs {
+
+struct ReportArguments {
+  std::int64_t job_id = 0;
+  std::string database_path = "autogyro.db";
+  std::string out_html;           // --out: the page; CSV files go beside it
+  std::int64_t run_index = -1;    // --run: also the single-flight figure set of this run (-1: none)
+  double confidence = 0.95;       // --confidence: two-sided level of every interval
+};
+
+void add_report_options(CLI::App& command, ReportArguments& arguments);
+int run_report(const ReportArguments& arguments, std::ostream& out, std::ostream& err);
+
+}  // namespace autogyro::jobs

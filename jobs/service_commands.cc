@@ -1,0 +1,371 @@
+#include "jobs/service_commands.h"
+
+#include <fmt/format.h>
+#include <unistd.h>
+
+#include <CLI/CLI.hpp>
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <limits>
+#include <nlohmann/json.hpp>
+#include <ostream>
+#include <set>
+#include <stdexcept>
+
+#include "jobs/build_info.h"
+#include "jobs/job_spec.h"
+#include "jobs/provenance.h"
+#include "jobs/worker.h"
+#include "jobs/worker_support.h"
+#include "storage/results_store.h"
+
+namespace autogyro::jobs {
+namespace {
+
+void add_database_option(CLI::App& command, std::string& path) {
+  command.add_option("--db", path, "Results database (SQLite)")->capture_default_str();
+}
+
+void add_job_argument(CLI::App& command, std::int64_t& job, bool required) {
+  CLI::Option* option = command.add_option("job", job, "Job id (see autogyro status)")->check(CLI::PositiveNumber);
+  if (required) option->required();
+}
+
+std::string host_name() {
+  char host[256] = {};
+  if (gethostname(host, sizeof host - 1) != 0 || host[0] == '\0') return "unknown-host";
+  return host;
+}
+
+std::string provenance_json(const JobSpec& spec, const std::string& spec_path) {
+  nlohmann::json provenance;
+  provenance["autogyro"] = build_version();
+  provenance["git_commit"] = build_git_commit();
+  nlohmann::json& libraries = provenance["libraries"];
+  for (const auto& [name, version] : library_versions()) libraries[name] = version;
+  provenance["host"] = host_name();
+  provenance["spec_file"] = spec_path;
+  provenance["spec_sha256"] = spec.hash;
+  return provenance.dump();
+}
+
+// The job's summary, or std::invalid_argument naming the job and the database.
+storage::JobSummary require_job(storage::ResultsReader& reader, std::int64_t job_id, const std::string& database_path) {
+  if (std::optional<storage::JobSummary> summary = reader.job_summary(job_id)) return *summary;
+  const std::vector<storage::JobSummary> jobs = reader.job_summaries();
+  const std::string known = jobs.empty() ? "it holds no jobs"
+                                         : fmt::format("it holds jobs {}..{}", jobs.front().job.id, jobs.back().job.id);
+  throw std::invalid_argument(fmt::format("no job {} in '{}' ({})", job_id, database_path, known));
+}
+
+std::string status_line(const storage::JobSummary& s) {
+  return fmt::format("job {} '{}' ({}, {}): {} runs: {} pending, {} running, {} done, {} failed, {} cancelled", s.job.id,
+                     s.job.name, storage::to_string(s.job.kind), storage::to_string(s.job.status), s.job.run_count, s.pending,
+                     s.running, s.done, s.failed, s.cancelled);
+}
+
+nlohmann::json status_json(const storage::JobSummary& s) {
+  return {{"id", s.job.id},           {"name", s.job.name},         {"kind", storage::to_string(s.job.kind)},
+          {"status", storage::to_string(s.job.status)},             {"runs", s.job.run_count},
+          {"pending", s.pending},     {"running", s.running},       {"done", s.done},
+          {"failed", s.failed},       {"cancelled", s.cancelled},   {"created_at", s.job.created_at},
+          {"spec_hash", s.job.spec_hash}, {"job_seed", s.job.job_seed}};
+}
+
+// Shortest text that reads back to the same double; "" for a missing or non-finite value.
+std::string csv_number(std::optional<double> value) {
+  if (!value || !std::isfinite(*value)) return "";
+  return fmt::format("{}", *value);
+}
+
+std::string csv_field(const std::string& text) {
+  if (text.find_first_of(",\"\n\r") == std::string::npos) return text;
+  std::string quoted = "\"";
+  for (char c : text) {
+    if (c == '"') quoted += '"';
+    quoted += c;
+  }
+  return quoted + "\"";
+}
+
+void print_metric_summary(storage::ResultsReader& reader, std::int64_t job_id, std::ostream& out) {
+  std::set<std::int64_t> done;
+  for (const storage::RunRecord& run : reader.runs(job_id)) {
+    if (run.status == storage::RunStatus::kDone) done.insert(run.run_index);
+  }
+  if (done.empty()) {
+    out << "  no run done: no metric summary\n";
+    return;
+  }
+  out << fmt::format("    {:<34} {:>12} {:>12} {:>12} {:>12}\n", fmt::format("over {} done run{}", done.size(), done.size() == 1 ? "" : "s"),
+                     "mean", "min", "max", "runs");
+  for (const char* name : {"e_zmax_rms_m", "tension_max_n", "altitude_deficit_mean_m"}) {
+    double sum = 0, minimum = std::numeric_limits<double>::infinity(), maximum = -minimum;
+    std::int64_t count = 0;
+    for (const auto& [run_index, value] : reader.metric_values(job_id, name)) {
+      if (!done.count(run_index) || !value) continue;
+      sum += *value;
+      minimum = std::min(minimum, *value);
+      maximum = std::max(maximum, *value);
+      ++count;
+    }
+    if (count == 0) {
+      out << fmt::format("    {:<34} {:>12}\n", name, "(none)");
+    } else {
+      out << fmt::format("    {:<34} {:>12.6g} {:>12.6g} {:>12.6g} {:>12}\n", name, sum / static_cast<double>(count), minimum,
+                         maximum, count);
+    }
+  }
+}
+
+}  // namespace
+
+// ---- options ---------------------------------------------------------------------------------------
+
+void add_submit_options(CLI::App& command, SubmitArguments& arguments) {
+  command.add_option("spec", arguments.spec_path, "Job spec (TOML), e.g. examples/seed-paper-robustness.toml")->required();
+  add_database_option(command, arguments.database_path);
+}
+
+void add_worker_options(CLI::App& command, WorkerArguments& arguments) {
+  add_database_option(command, arguments.database_path);
+  command.add_option("--threads", arguments.threads, "Simulations in parallel (0: one per core; with --mpi: per rank, default 1)")
+      ->check(CLI::NonNegativeNumber);
+  command.add_flag("--once", arguments.once, "Exit when nothing is pending (default: keep polling for new jobs)");
+  command.add_option("--job", arguments.job, "Work on this job only")->check(CLI::PositiveNumber);
+  command.add_flag("--mpi", arguments.mpi, "Distribute over MPI ranks (under mpirun): rank 0 writes, the others compute");
+  command.add_option("--lease-seconds", arguments.lease_seconds, "Lease of a claimed run [s]")
+      ->check(CLI::Range(0.1, 86400.0))
+      ->group("");
+}
+
+void add_status_options(CLI::App& command, StatusArguments& arguments) {
+  add_job_argument(command, arguments.job, false);
+  add_database_option(command, arguments.database_path);
+  command.add_flag("--json", arguments.json, "Print JSON instead of a table");
+}
+
+void add_cancel_options(CLI::App& command, JobArguments& arguments) {
+  add_job_argument(command, arguments.job, true);
+  add_database_option(command, arguments.database_path);
+}
+
+void add_resume_options(CLI::App& command, JobArguments& arguments) { add_cancel_options(command, arguments); }
+
+void add_run_options(CLI::App& command, RunArguments& arguments) {
+  command.add_option("spec", arguments.spec_path, "Job spec (TOML)")->required();
+  add_database_option(command, arguments.database_path);
+  command.add_option("--threads", arguments.threads, "Simulations in parallel (0: one per core)")->check(CLI::NonNegativeNumber);
+  command.add_option("--lease-seconds", arguments.lease_seconds, "Lease of a claimed run [s]")
+      ->check(CLI::Range(0.1, 86400.0))
+      ->group("");
+}
+
+void add_export_options(CLI::App& command, ExportArguments& arguments) {
+  add_job_argument(command, arguments.job, true);
+  command.add_option("--csv", arguments.csv_path, "CSV file to write (one row per run)")->required();
+  add_database_option(command, arguments.database_path);
+}
+
+// ---- commands --------------------------------------------------------------------------------------
+
+std::int64_t submit_job_file(const std::string& spec_path, const std::string& database_path) {
+  const JobSpec spec = load_job_spec_file(spec_path);  // validated before the database is touched
+  const std::vector<RunDesign> designs = design_runs(spec);
+  std::vector<storage::RunSeed> seeds;
+  seeds.reserve(designs.size());
+  for (const RunDesign& design : designs) seeds.push_back({design.seed, design.parameters_json});
+  storage::JobRecord job;
+  job.kind = storage::JobKind::kBatch;
+  job.name = spec.name;
+  job.spec_text = spec.text;
+  job.spec_hash = spec.hash;
+  job.job_seed = spec.seed;
+  job.provenance_json = provenance_json(spec, spec_path);
+  storage::ResultsStore store(database_path);
+  return store.create_job(job, static_cast<std::int64_t>(seeds.size()), seeds);
+}
+
+int run_submit(const SubmitArguments& arguments, std::ostream& out, std::ostream& err) {
+  const std::int64_t id = submit_job_file(arguments.spec_path, arguments.database_path);
+  storage::ResultsReader reader(arguments.database_path);
+  const storage::JobSummary summary = require_job(reader, id, arguments.database_path);
+  err << fmt::format("submitted job {} '{}': {} runs to '{}'; work them with: autogyro worker --db {}\n", id,
+                     summary.job.name, summary.job.run_count, arguments.database_path, arguments.database_path);
+  out << id << "\n";
+  return 0;
+}
+
+int run_worker_command(const WorkerArguments& arguments, std::ostream& out, std::ostream& err) {
+  WorkerOptions options;
+  options.database_path = arguments.database_path;
+  options.threads = arguments.threads;
+  options.once = arguments.once;
+  if (arguments.job > 0) options.job_id = arguments.job;
+  options.mpi = arguments.mpi;
+  options.lease_seconds = arguments.lease_seconds;
+  if (!options.mpi && options.job_id) {
+    detail::require_existing_database(options.database_path);
+    storage::ResultsReader reader(options.database_path);
+    require_job(reader, *options.job_id, options.database_path);
+  }
+  run_worker(options, out, err);
+  return 0;
+}
+
+int run_status(const StatusArguments& arguments, std::ostream& out, std::ostream&) {
+  detail::require_existing_database(arguments.database_path);
+  storage::ResultsReader reader(arguments.database_path);
+  std::vector<storage::JobSummary> jobs;
+  if (arguments.job > 0) {
+    jobs.push_back(require_job(reader, arguments.job, arguments.database_path));
+  } else {
+    jobs = reader.job_summaries();
+  }
+  if (arguments.json) {
+    nlohmann::json document = {{"database", arguments.database_path}, {"jobs", nlohmann::json::array()}};
+    for (const storage::JobSummary& job : jobs) document["jobs"].push_back(status_json(job));
+    out << document.dump(2) << "\n";
+    return 0;
+  }
+  if (jobs.empty()) {
+    out << "no jobs in '" << arguments.database_path << "'\n";
+    return 0;
+  }
+  out << fmt::format("{:>5}  {:<24} {:<10} {:<9} {:>7} {:>8} {:>8} {:>7} {:>7} {:>9}\n", "id", "name", "kind", "status", "runs",
+                     "pending", "running", "done", "failed", "cancelled");
+  for (const storage::JobSummary& s : jobs) {
+    out << fmt::format("{:>5}  {:<24} {:<10} {:<9} {:>7} {:>8} {:>8} {:>7} {:>7} {:>9}\n", s.job.id, s.job.name,
+                       storage::to_string(s.job.kind), storage::to_string(s.job.status), s.job.run_count, s.pending, s.running,
+                       s.done, s.failed, s.cancelled);
+  }
+  return 0;
+}
+
+int run_cancel(const JobArguments& arguments, std::ostream& out, std::ostream&) {
+  detail::require_existing_database(arguments.database_path);
+  {
+    storage::ResultsReader reader(arguments.database_path);
+    require_job(reader, arguments.job, arguments.database_path);
+  }
+  storage::ResultsStore store(arguments.database_path);
+  const std::int64_t cancelled = store.cancel_job(arguments.job);
+  out << fmt::format("job {}: {} pending runs cancelled (runs in flight finish and are kept; autogyro resume {} requeues)\n",
+                     arguments.job, cancelled, arguments.job);
+  return 0;
+}
+
+int run_resume(const JobArguments& arguments, std::ostream& out, std::ostream&) {
+  detail::require_existing_database(arguments.database_path);
+  {
+    storage::ResultsReader reader(arguments.database_path);
+    require_job(reader, arguments.job, arguments.database_path);
+  }
+  storage::ResultsStore store(arguments.database_path);
+  const std::int64_t requeued = store.resume_job(arguments.job);
+  out << fmt::format("job {}: {} cancelled or failed runs requeued; work them with: autogyro worker --job {} --db {}\n",
+                     arguments.job, requeued, arguments.job, arguments.database_path);
+  return 0;
+}
+
+int run_run(const RunArguments& arguments, std::ostream& out, std::ostream& err) {
+  const std::int64_t id = submit_job_file(arguments.spec_path, arguments.database_path);
+  out << "submitted job " << id << " to '" << arguments.database_path << "'\n";
+  WorkerOptions options;
+  options.database_path = arguments.database_path;
+  options.threads = arguments.threads;
+  options.once = true;
+  options.job_id = id;
+  options.lease_seconds = arguments.lease_seconds;
+  const WorkerSummary summary = run_worker(options, out, err);
+
+  storage::ResultsReader reader(arguments.database_path);
+  const storage::JobSummary job = require_job(reader, id, arguments.database_path);
+  out << status_line(job) << "\n";
+  print_metric_summary(reader, id, out);
+  if (job.failed > 0) out << fmt::format("  {} run{} failed: see autogyro export {} --csv FILE\n", job.failed, job.failed == 1 ? "" : "s", id);
+  if (summary.interrupted) {
+    out << fmt::format("interrupted: {} runs left; continue with: autogyro worker --job {} --db {}\n", job.pending + job.running,
+                       id, arguments.database_path);
+    return 130;
+  }
+  if (job.running > 0) out << fmt::format("  {} runs still running in other workers\n", job.running);
+  return 0;
+}
+
+int run_export(const ExportArguments& arguments, std::ostream& out, std::ostream&) {
+  detail::require_existing_database(arguments.database_path);
+  storage::ResultsReader reader(arguments.database_path);
+  require_job(reader, arguments.job, arguments.database_path);
+  const std::vector<storage::RunRecord> runs = reader.runs(arguments.job);
+  const storage::MetricTable metrics = reader.metrics(arguments.job);
+  const std::vector<std::string> metric_names = reader.metric_names(arguments.job);
+
+  std::vector<nlohmann::json> parameters;
+  std::set<std::string> parameter_names;
+  for (const storage::RunRecord& run : runs) {
+    nlohmann::json values = nlohmann::json::object();
+    if (!run.parameters_json.empty()) {
+      values = nlohmann::json::parse(run.parameters_json, nullptr, false);
+      if (!values.is_object()) values = nlohmann::json::object();
+    }
+    for (const auto& item : values.items()) parameter_names.insert(item.key());
+    parameters.push_back(std::move(values));
+  }
+
+  // Written next to the target and renamed into place: a failed export leaves no partial file.
+  const std::filesystem::path target(arguments.csv_path);
+  const std::filesystem::path temporary = target.string() + fmt::format(".tmp{}", static_cast<long>(getpid()));
+  {
+    std::ofstream csv(temporary);
+    if (!csv) throw std::invalid_argument(fmt::format("--csv: cannot write '{}'", arguments.csv_path));
+    csv << "run_index,seed,status,failure_reason";
+    for (const std::string& name : parameter_names) csv << "," << csv_field(name);
+    for (const std::string& name : metric_names) csv << "," << csv_field(name);
+    csv << "\n";
+    for (std::size_t k = 0; k < runs.size(); ++k) {
+      const storage::RunRecord& run = runs[k];
+      csv << run.run_index << "," << run.seed << "," << storage::to_string(run.status) << "," << csv_field(run.failure_reason);
+      for (const std::string& name : parameter_names) {
+        csv << ",";
+        const auto found = parameters[k].find(name);
+        if (found == parameters[k].end()) continue;
+        if (found->is_number()) {
+          csv << csv_number(found->get<double>());
+        } else {
+          csv << csv_field(found->is_string() ? found->get<std::string>() : found->dump());
+        }
+      }
+      const auto run_metrics = metrics.find(run.run_index);
+      for (const std::string& name : metric_names) {
+        csv << ",";
+        if (run_metrics == metrics.end()) continue;
+        const auto value = run_metrics->second.find(name);
+        if (value != run_metrics->second.end()) csv << csv_number(value->second);
+      }
+      csv << "\n";
+    }
+    csv.flush();
+    if (!csv) {
+      csv.close();
+      std::error_code ignored;
+      std::filesystem::remove(temporary, ignored);
+      throw std::invalid_argument(fmt::format("--csv: cannot write '{}'", arguments.csv_path));
+    }
+  }
+  std::error_code error;
+  std::filesystem::rename(temporary, target, error);
+  if (error) {
+    std::error_code ignored;
+    std::filesystem::remove(temporary, ignored);
+    throw std::invalid_argument(fmt::format("--csv: cannot write '{}': {}", arguments.csv_path, error.message()));
+  }
+  out << fmt::format("wrote {} runs x ({} parameters, {} metrics) to {}\n", runs.size(), parameter_names.size(),
+                     metric_names.size(), arguments.csv_path);
+  return 0;
+}
+
+}  // namespace autogyro::jobs

@@ -1,0 +1,80 @@
+#include "jobs/tune_command.h"
+
+#include <CLI/CLI.hpp>
+#include <atomic>
+#include <csignal>
+#include <ostream>
+
+#include <unistd.h>
+
+#include "jobs/campaign_spec.h"
+#include "jobs/tune_campaign.h"
+#include "storage/results_store.h"
+
+namespace autogyro::jobs {
+namespace {
+
+// SIGINT / SIGTERM: the first sets the flag (the campaign stops after the flights in flight and
+// keeps every stored evaluation); a second one gets the default action (the process ends).
+std::atomic<bool> g_stop{false};
+static_assert(std::atomic<bool>::is_always_lock_free, "the stop flag is set from a signal handler");
+
+extern "C" void on_tune_signal(int signal_number) {
+  if (!g_stop.exchange(true)) {
+    static const char message[] = "\nautogyro tune: stopping after the flights in flight (again to kill)\n";
+    [[maybe_unused]] const auto written = write(2, message, sizeof message - 1);
+    return;
+  }
+  std::signal(signal_number, SIG_DFL);
+  std::raise(signal_number);
+}
+
+class TuneSignals {
+ public:
+  TuneSignals() {
+    g_stop.store(false);
+    struct sigaction action {};
+    action.sa_handler = on_tune_signal;
+    sigemptyset(&action.sa_mask);
+    sigaction(SIGINT, &action, &previous_interrupt_);
+    sigaction(SIGTERM, &action, &previous_terminate_);
+  }
+  ~TuneSignals() {
+    sigaction(SIGINT, &previous_interrupt_, nullptr);
+    sigaction(SIGTERM, &previous_terminate_, nullptr);
+  }
+  TuneSignals(const TuneSignals&) = delete;
+  TuneSignals& operator=(const TuneSignals&) = delete;
+
+ private:
+  struct sigaction previous_interrupt_ {};
+  struct sigaction previous_terminate_ {};
+};
+
+}  // namespace
+
+void add_tune_options(CLI::App& command, TuneArguments& arguments) {
+  command.add_option("campaign", arguments.campaign_path, "Campaign spec (TOML), e.g. examples/tuning-campaign.toml")
+      ->required()
+      ->check(CLI::ExistingFile);
+  command.add_option("--db", arguments.database_path, "Results database (SQLite); the same spec resumes its campaign")
+      ->capture_default_str();
+  command.add_option("--threads", arguments.threads, "Flights of one evaluation in parallel (0: one per core)")
+      ->check(CLI::NonNegativeNumber);
+}
+
+int run_tune(const TuneArguments& arguments, std::ostream& out, std::ostream& err) {
+  const CampaignSpec spec = load_campaign_spec_file(arguments.campaign_path);
+  storage::ResultsStore store(arguments.database_path);
+  const TuneSignals signals;
+  CampaignOptions options;
+  options.threads = arguments.threads;
+  options.cancel = &g_stop;
+  options.progress = &err;
+  const CampaignResult result = run_campaign(spec, store, options);
+  print_campaign_report(out, spec, result);
+  if (result.status == CampaignStatus::kInterrupted) return 1;
+  return result.feasible_found ? 0 : 1;
+}
+
+}  // namespace autogyro::jobs

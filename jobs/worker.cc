@@ -1,0 +1,186 @@
+#include "jobs/worker.h"
+
+#include <fmt/format.h>
+#include <unistd.h>
+
+#include <chrono>
+#include <cstdio>
+#include <ostream>
+#include <random>
+#include <thread>
+
+#include "batch/batch_executor.h"
+#include "jobs/mpi_worker.h"
+#include "jobs/worker_support.h"
+
+namespace autogyro::jobs {
+namespace {
+
+using SteadyClock = std::chrono::steady_clock;
+using detail::seconds_since;
+
+// Accumulates the time spent inside store calls.
+template <typename Call>
+auto timed(double& total_s, double* also_s, Call&& call) {
+  const auto start = SteadyClock::now();
+  struct Add {
+    double& total;
+    double* also;
+    SteadyClock::time_point start;
+    ~Add() {
+      const double elapsed = seconds_since(start);
+      total += elapsed;
+      if (also != nullptr) *also += elapsed;
+    }
+  } add{total_s, also_s, start};
+  return call();
+}
+
+}  // namespace
+
+std::string make_worker_id() {
+  char host[256] = {};
+  if (gethostname(host, sizeof host - 1) != 0 || host[0] == '\0') std::snprintf(host, sizeof host, "unknown-host");
+  std::random_device entropy;
+  const std::uint32_t tag = entropy();
+  return fmt::format("{}:{}:{:08x}", host, static_cast<long>(getpid()), tag);
+}
+
+bool stop_signal_received() { return detail::stop_flag().load(); }
+
+std::string describe(const WorkerSummary& summary) {
+  const std::int64_t finished = summary.done + summary.failed;
+  const double per_minute = summary.wall_time_s > 0 ? 60.0 * static_cast<double>(finished) / summary.wall_time_s : 0.0;
+  std::string text = fmt::format("{} runs done, {} failed in {:.1f} s ({:.3g} runs/min", summary.done, summary.failed,
+                                 summary.wall_time_s, per_minute);
+  if (summary.ranks > 1) {
+    text += fmt::format(" on {} computing ranks x {} threads", summary.ranks - 1, summary.threads);
+  } else {
+    text += fmt::format(" on {} thread{}", summary.threads, summary.threads == 1 ? "" : "s");
+  }
+  const double share = summary.wall_time_s > 0 ? 100.0 * summary.storage_time_s / summary.wall_time_s : 0.0;
+  text += fmt::format("); storage {:.2g} % of the time ({:.3f} s storing results)", share, summary.store_time_s);
+  if (summary.refused > 0) text += fmt::format("; {} results refused by the store (lease lost or cancelled)", summary.refused);
+  if (summary.interrupted) {
+    text += fmt::format("; interrupted: {} results stored after the stop, {} claimed runs released unstarted",
+                        summary.stored_after_stop, summary.released);
+  }
+  return text;
+}
+
+WorkerSummary run_worker(const WorkerOptions& options, std::ostream& out, std::ostream& err) {
+  detail::validate_worker_options(options);
+  if (options.mpi) return run_mpi_worker(options, out, err);
+  detail::require_existing_database(options.database_path);
+
+  const auto start = SteadyClock::now();
+  detail::SignalGuard signals(options.handle_signals);
+  std::atomic<bool>& stop = detail::stop_flag();
+  auto stopping = [&] {
+    if (options.stop != nullptr && options.stop->load()) stop.store(true);
+    return stop.load();
+  };
+
+  WorkerSummary summary;
+  summary.worker_id = options.worker_id.empty() ? make_worker_id() : options.worker_id;
+  summary.threads = batch::resolve_thread_count(options.threads);
+  const std::int64_t claim_batch = options.claim_batch > 0 ? options.claim_batch : 2 * std::int64_t{summary.threads};
+  const double heartbeat_s = detail::heartbeat_period_s(options);
+
+  storage::ResultsStore store(options.database_path);
+  storage::ResultsReader reader(options.database_path);
+  detail::SpecCache specs;
+  detail::WorkerProgress progress(err, options.job_id ? fmt::format("worker (job {})", *options.job_id) : "worker");
+
+  batch::ExecutorOptions executor;
+  executor.threads = summary.threads;
+  executor.sink_batch_size = options.store_batch;
+  executor.sink_delay = std::chrono::milliseconds(static_cast<long long>(options.store_period_s * 1000));
+  executor.tick_period = std::chrono::milliseconds(200);
+
+  std::int64_t finished_before = 0, failed_before = 0;
+  auto last_heartbeat = SteadyClock::now();
+  bool idle_said = false;
+  try {
+    while (!stopping()) {
+      const auto claimed_at = SteadyClock::now();
+      std::vector<storage::ClaimedRun> claims = timed(summary.storage_time_s, nullptr, [&] {
+        return store.claim_runs(summary.worker_id, options.lease_seconds, claim_batch, options.job_id);
+      });
+      if (claims.empty()) {
+        if (options.once) break;
+        if (!idle_said) {
+          progress.finish(fmt::format("{} failed; nothing pending", failed_before));
+          err << "autogyro worker: nothing pending; checking every " << options.poll_seconds << " s (Ctrl-C to stop)\n";
+          idle_said = true;
+        }
+        const auto until = SteadyClock::now() + std::chrono::duration<double>(options.poll_seconds);
+        while (SteadyClock::now() < until && !stopping()) std::this_thread::sleep_for(std::chrono::milliseconds(50));
+        continue;
+      }
+      idle_said = false;
+      ++summary.batches;
+      for (const storage::ClaimedRun& claim : claims) {
+        if (specs.contains(claim.job_id)) continue;
+        specs.prepare(claim.job_id, [&]() -> std::optional<std::string> {
+          const auto job = timed(summary.storage_time_s, nullptr, [&] { return store.job(claim.job_id); });
+          if (!job) return std::nullopt;
+          return job->spec_text;
+        });
+      }
+      progress.set_remaining(detail::remaining_runs(reader, options.job_id));
+      last_heartbeat = SteadyClock::now();
+
+      batch::BatchCallbacks callbacks;
+      callbacks.sink = [&](std::vector<storage::RunResultRecord>& results) {
+        const bool after_stop = stop.load();
+        const std::vector<storage::ResultOutcome> outcomes =
+            timed(summary.storage_time_s, &summary.store_time_s, [&] { return store.store_results(results); });
+        for (std::size_t k = 0; k < results.size(); ++k) {
+          summary.run_time_s += results[k].wall_time_s;
+          if (outcomes[k] == storage::ResultOutcome::kStored) {
+            ++(results[k].failed ? summary.failed : summary.done);
+            if (after_stop) ++summary.stored_after_stop;
+          } else {
+            ++summary.refused;
+            err << fmt::format("autogyro worker: result of job {} run {} not stored: {}\n", results[k].job_id,
+                               results[k].run_index, storage::to_string(outcomes[k]));
+          }
+        }
+      };
+      callbacks.progress = [&](const batch::BatchProgress& batch_progress) {
+        progress.update(finished_before + batch_progress.finished, failed_before + batch_progress.failed);
+      };
+      callbacks.tick = [&] {
+        stopping();
+        if (seconds_since(last_heartbeat) >= heartbeat_s) {
+          timed(summary.storage_time_s, nullptr, [&] { return store.heartbeat(summary.worker_id, options.lease_seconds); });
+          last_heartbeat = SteadyClock::now();
+        }
+      };
+      const batch::BatchSummary batch_summary =
+          batch::execute_batch(claims, detail::execute_claim_function(specs), callbacks, executor, &stop);
+      finished_before += batch_summary.finished;
+      failed_before += batch_summary.failed;
+      summary.compute_wall_time_s += seconds_since(claimed_at);
+      if (!batch_summary.not_started.empty()) {
+        summary.released += timed(summary.storage_time_s, nullptr, [&] { return store.release_runs(summary.worker_id); });
+      }
+    }
+  } catch (...) {
+    try {
+      store.release_runs(summary.worker_id);
+    } catch (...) {
+      // The database is failing; the leases expire and another worker requeues the runs.
+    }
+    throw;
+  }
+  summary.interrupted = stopping();
+  summary.released += timed(summary.storage_time_s, nullptr, [&] { return store.release_runs(summary.worker_id); });
+  progress.finish(fmt::format("{} failed", summary.failed));
+  summary.wall_time_s = seconds_since(start);
+  out << "worker " << summary.worker_id << ": " << describe(summary) << "\n";
+  return summary;
+}
+
+}  // namespace autogyro::jobs

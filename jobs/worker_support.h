@@ -1,0 +1,99 @@
+// Pieces shared by the local worker (jobs/worker.cc) and the MPI worker (jobs/mpi_worker.cc).
+// Internal to jobs/; not a public interface.
+#pragma once
+
+#include <atomic>
+#include <chrono>
+#include <csignal>
+#include <cstdint>
+#include <functional>
+#include <iosfwd>
+#include <map>
+#include <memory>
+#include <optional>
+#include <string>
+
+#include "batch/batch_executor.h"
+#include "jobs/job_spec.h"
+#include "jobs/progress.h"
+#include "jobs/worker.h"
+#include "storage/results_store.h"
+
+namespace autogyro::jobs::detail {
+
+// The process-wide stop flag set by the SIGINT/SIGTERM handler (lock-free, so signal-safe).
+std::atomic<bool>& stop_flag();
+
+// Installs the SIGINT/SIGTERM handlers for its lifetime (first signal: set stop_flag() and write
+// `message` to stderr; second: default action, re-raised) and clears stop_flag(). Restores the
+// previous handlers on destruction. `install` false: only clears the flag.
+inline constexpr const char* kStopMessage = "autogyro worker: stopping: finishing the runs in flight (press Ctrl-C again to abort)";
+class SignalGuard {
+ public:
+  explicit SignalGuard(bool install, const std::string& message = kStopMessage);
+  ~SignalGuard();
+  SignalGuard(const SignalGuard&) = delete;
+  SignalGuard& operator=(const SignalGuard&) = delete;
+
+ private:
+  bool installed_;
+  struct sigaction previous_interrupt_ {};
+  struct sigaction previous_terminate_ {};
+};
+
+// Parsed job specs by job id: each job's spec text is parsed once. A spec that does not parse is
+// kept as its error message, and its runs fail with it.
+// Thread safety: prepare() on one thread; find() may then be called concurrently (read-only).
+class SpecCache {
+ public:
+  struct Entry {
+    std::shared_ptr<const JobSpec> spec;  // null when the text did not parse (or the job is gone)
+    std::string error;
+  };
+  // Parses the job's spec unless cached. `load_text` returns the spec text (nullopt: no such job).
+  void prepare(std::int64_t job_id, const std::function<std::optional<std::string>()>& load_text);
+  bool contains(std::int64_t job_id) const { return entries_.count(job_id) != 0; }
+  const Entry& find(std::int64_t job_id) const;  // prepared before
+
+ private:
+  std::map<std::int64_t, Entry> entries_;
+};
+
+// The work function of every worker: execute_run() with the claim's spec, or a failed record
+// naming why the spec is not usable. Never throws.
+storage::RunResultRecord execute_claim(const SpecCache& specs, const storage::ClaimedRun& claim) noexcept;
+// execute_claim() as the batch executor's work function (holds `specs` by reference).
+batch::WorkFunction execute_claim_function(const SpecCache& specs);
+
+// Progress of a worker over its life: runs finished (done and failed) out of the runs left in its
+// scope. A new ProgressReporter (bar, rate, ETA) starts when more work than expected appears.
+class WorkerProgress {
+ public:
+  WorkerProgress(std::ostream& stream, std::string label);
+  void set_remaining(std::int64_t remaining);  // runs still pending or running in scope, not yet finished here
+  void update(std::int64_t finished, std::int64_t failed);
+  void finish(const std::string& detail);
+
+ private:
+  std::ostream& stream_;
+  std::string label_;
+  std::unique_ptr<ProgressReporter> reporter_;
+  std::int64_t total_ = 0, base_ = 0, finished_ = 0, failed_ = 0;  // base_: finished before this bar
+};
+
+// Runs left (pending + running) in the worker's scope: one job or every active job.
+std::int64_t remaining_runs(storage::ResultsReader& reader, std::optional<std::int64_t> job_id);
+
+// @throws std::invalid_argument naming the path if no file exists there (a worker, status, ...
+// never creates a database; only submit and run do).
+void require_existing_database(const std::string& path);
+
+// Checks the options a worker uses. @throws std::invalid_argument naming the option.
+void validate_worker_options(const WorkerOptions& options);
+
+double heartbeat_period_s(const WorkerOptions& options);
+
+// Seconds since `start` on the steady clock.
+double seconds_since(std::chrono::steady_clock::time_point start);
+
+}  // namespace autogyro::jobs::detail

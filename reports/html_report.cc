@@ -1,0 +1,1583 @@
+#include "reports/html_report.h"
+
+#include <fmt/format.h>
+
+#include <algorithm>
+#include <atomic>
+#include <chrono>
+#include <cmath>
+#include <ctime>
+#include <filesystem>
+#include <fstream>
+#include <limits>
+#include <map>
+#include <nlohmann/json.hpp>
+#include <set>
+#include <thread>
+#include <tuple>
+#include <utility>
+
+#include "reports/gnuplot.h"
+#include "reports/statistics.h"
+#include "storage/results_store.h"
+
+namespace autogyro::reports {
+namespace {
+
+namespace fs = std::filesystem;
+using storage::JobKind;
+using storage::RunRecord;
+using storage::RunStatus;
+using storage::SeriesRecord;
+
+constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
+constexpr std::size_t kMaximumHtmlRunRows = 200;
+constexpr std::size_t kMaximumPlotPoints = 4000;
+
+const std::vector<double> kProbabilities = {0.05, 0.5, 0.95, 0.99};
+constexpr const char* kProbabilityKeys[] = {"p5", "p50", "p95", "p99"};
+constexpr const char* kProbabilityLabels[] = {"P5", "P50", "P95", "P99"};
+constexpr const char* kColours[] = {"#1f77b4", "#d62728", "#2ca02c", "#9467bd", "#ff7f0e", "#8c564b"};
+
+// ---- Names, labels and units -----------------------------------------------------------------
+
+struct Quantity {
+  std::string_view name;
+  std::string_view label;
+  std::string_view unit;
+};
+
+constexpr Quantity kMainMetrics[] = {
+    {"e_zmax_rms_m", "e_zmax RMS after loop closure", "m"},
+    {"altitude_deficit_mean_m", "mean altitude deficit z_max - z", "m"},
+    {"pitch_tracking_rms_deg", "pitch tracking RMS beta - beta_ref", "deg"},
+    {"tension_max_n", "maximum tether tension", "N"},
+    {"tension_p99_n", "P99 tether tension", "N"},
+    {"time_above_tension_limit_s", "time above the tension limit", "s"},
+    {"brake_saturation_fraction", "brake saturation fraction", ""},
+    {"mu_min", "minimum advance ratio mu", ""},
+    {"mu_max", "maximum advance ratio mu", ""},
+    {"energy_harvested_j", "energy harvested by braking", "J"},
+    {"solver_rhs_evaluations", "solver RHS evaluations", ""},
+    {"solver_steps", "solver steps", ""},
+};
+constexpr std::string_view kScatterMetrics[] = {"e_zmax_rms_m", "altitude_deficit_mean_m", "tension_max_n",
+                                                "pitch_tracking_rms_deg"};
+constexpr std::string_view kLevelQuantities[] = {"e_zmax_end_m", "altitude_deficit_mean_m", "altitude_mean_m",
+                                                 "pitch_mean_deg", "pitch_at_max_estimate_end_deg"};
+
+bool is_main_metric(std::string_view name) {
+  return std::any_of(std::begin(kMainMetrics), std::end(kMainMetrics), [&](const Quantity& q) { return q.name == name; });
+}
+
+bool is_flag_or_level(std::string_view name) {
+  return name == "failed" || name.starts_with("failed_") || name.starts_with("level_");
+}
+
+std::string unit_from_name(std::string_view name) {
+  static constexpr std::pair<std::string_view, std::string_view> kSuffixes[] = {
+      {"_m_s", "m/s"}, {"_mps", "m/s"}, {"_rad_s", "rad/s"}, {"_nm", "N m"}, {"_deg", "deg"}, {"_rad", "rad"},
+      {"_m", "m"},     {"_n", "N"},     {"_s", "s"},         {"_j", "J"},    {"_w", "W"},     {"_hz", "Hz"}};
+  for (const auto& [suffix, unit] : kSuffixes) {
+    if (name.ends_with(suffix)) return std::string(unit);
+  }
+  return "";
+}
+
+std::string metric_unit(std::string_view name) {
+  for (const Quantity& q : kMainMetrics) {
+    if (q.name == name) return std::string(q.unit);
+  }
+  return unit_from_name(name);
+}
+
+std::string metric_label(std::string_view name) {
+  for (const Quantity& q : kMainMetrics) {
+    if (q.name == name) return std::string(q.label);
+  }
+  return std::string(name);
+}
+
+std::string with_unit(const std::string& label, const std::string& unit) {
+  return unit.empty() || unit == "1" ? label : label + " [" + unit + "]";
+}
+
+// ---- Text formatting -------------------------------------------------------------------------
+
+// 4 significant digits for people.
+std::string display(double value) {
+  if (std::isnan(value)) return "\u2013";
+  if (std::isinf(value)) return value > 0 ? "\u221e" : "\u2212\u221e";
+  if (value == 0.0) return "0";
+  const double magnitude = std::fabs(value);
+  if (magnitude >= 1e-3 && magnitude < 1e7) {
+    const int digits = std::max(0, 3 - static_cast<int>(std::floor(std::log10(magnitude))));
+    return fmt::format("{:.{}f}", value, digits);
+  }
+  return fmt::format("{:.3e}", value);
+}
+
+// Every digit for machines.
+std::string csv_number(double value) {
+  if (std::isnan(value)) return "";
+  if (std::isinf(value)) return value > 0 ? "inf" : "-inf";
+  return fmt::format("{:.17g}", value);
+}
+
+std::string csv_field(const std::string& text) {
+  if (text.find_first_of(",\"\r\n") == std::string::npos) return text;
+  std::string quoted = "\"";
+  for (char c : text) {
+    if (c == '"') quoted += "\"\"";
+    else quoted += c;
+  }
+  return quoted + "\"";
+}
+
+std::string utc_time(double seconds_since_epoch) {
+  if (!std::isfinite(seconds_since_epoch)) return "";
+  const auto seconds = static_cast<std::time_t>(std::floor(seconds_since_epoch));
+  std::tm parts{};
+  gmtime_r(&seconds, &parts);
+  char text[64];
+  std::strftime(text, sizeof text, "%Y-%m-%d %H:%M:%S UTC", &parts);
+  return text;
+}
+
+std::string shell_quote(const std::string& word) {
+  const bool plain = !word.empty() && word.find_first_not_of("ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz"
+                                                             "0123456789_./-+:=@%,") == std::string::npos;
+  if (plain) return word;
+  std::string quoted = "'";
+  for (char c : word) {
+    if (c == '\'') quoted += "'\\''";
+    else quoted += c;
+  }
+  return quoted + "'";
+}
+
+// A gnuplot string literal (single quotes: only '' is special). Line breaks become spaces.
+std::string gp_quote(std::string_view text) {
+  std::string quoted = "'";
+  for (char c : text) {
+    if (c == '\'') quoted += "''";
+    else if (c == '\n' || c == '\r') quoted += ' ';
+    else quoted += c;
+  }
+  return quoted + "'";
+}
+
+// Flattens a JSON value into (dotted key, text) pairs.
+void flatten_json(const nlohmann::json& value, const std::string& prefix,
+                  std::vector<std::pair<std::string, std::string>>& out) {
+  if (value.is_object()) {
+    for (const auto& [key, item] : value.items()) flatten_json(item, prefix.empty() ? key : prefix + "." + key, out);
+  } else if (value.is_string()) {
+    out.emplace_back(prefix, value.get<std::string>());
+  } else {
+    out.emplace_back(prefix, value.dump());
+  }
+}
+
+std::vector<std::pair<std::string, std::string>> flatten_json_text(const std::string& text) {
+  std::vector<std::pair<std::string, std::string>> fields;
+  if (text.empty()) return fields;
+  const nlohmann::json parsed = nlohmann::json::parse(text, nullptr, false);
+  if (parsed.is_discarded()) {
+    fields.emplace_back("(unparsed)", text);
+  } else if (parsed.is_object()) {
+    flatten_json(parsed, "", fields);
+  } else {
+    fields.emplace_back("(value)", parsed.dump());
+  }
+  return fields;
+}
+
+// ---- CSV tables ------------------------------------------------------------------------------
+
+struct CsvTable {
+  std::string name;
+  std::vector<std::string> columns;
+  std::vector<std::vector<std::string>> rows;
+};
+
+void write_text_file(const std::string& path, const std::string& text) {
+  std::ofstream out(path, std::ios::binary | std::ios::trunc);
+  if (!out) throw ReportError("cannot write " + path);
+  out << text;
+  out.close();
+  if (!out) throw ReportError("cannot write " + path + " (disk full?)");
+}
+
+std::string csv_text(const CsvTable& table) {
+  std::string text;
+  for (std::size_t k = 0; k < table.columns.size(); ++k) {
+    if (k) text += ',';
+    text += csv_field(table.columns[k]);
+  }
+  text += "\n";
+  for (const auto& row : table.rows) {
+    for (std::size_t k = 0; k < row.size(); ++k) {
+      if (k) text += ',';
+      text += csv_field(row[k]);
+    }
+    text += "\n";
+  }
+  return text;
+}
+
+// ---- Series for plotting ---------------------------------------------------------------------
+
+struct Trace {
+  std::vector<double> t;
+  std::vector<double> y;
+};
+
+bool has_finite(const std::vector<double>& values) {
+  return std::any_of(values.begin(), values.end(), [](double v) { return std::isfinite(v); });
+}
+
+double sample_time(const SeriesRecord& series, std::size_t k) { return series.t0_s + static_cast<double>(k) * series.dt_s; }
+
+// The series as (t, y) points, at most kMaximumPlotPoints: longer series keep the minimum and the
+// maximum of each of kMaximumPlotPoints / 2 buckets, so peaks (tension!) survive.
+Trace trace_of(const SeriesRecord& series) {
+  Trace trace;
+  const std::size_t n = series.samples.size();
+  if (n <= kMaximumPlotPoints) {
+    for (std::size_t k = 0; k < n; ++k) {
+      trace.t.push_back(sample_time(series, k));
+      trace.y.push_back(series.samples[k]);
+    }
+    return trace;
+  }
+  const std::size_t buckets = kMaximumPlotPoints / 2;
+  for (std::size_t b = 0; b < buckets; ++b) {
+    const std::size_t begin = b * n / buckets, end = (b + 1) * n / buckets;
+    std::size_t low = n, high = n;
+    for (std::size_t k = begin; k < end; ++k) {
+      const double v = series.samples[k];
+      if (!std::isfinite(v)) continue;
+      if (low == n || v < series.samples[low]) low = k;
+      if (high == n || v > series.samples[high]) high = k;
+    }
+    if (low == n) {
+      trace.t.push_back(sample_time(series, begin));
+      trace.y.push_back(kNaN);
+      continue;
+    }
+    for (std::size_t k : {std::min(low, high), std::max(low, high)}) {
+      trace.t.push_back(sample_time(series, k));
+      trace.y.push_back(series.samples[k]);
+      if (low == high) break;
+    }
+  }
+  return trace;
+}
+
+// Linear interpolation of `series` at time t (NaN outside it).
+double value_at(const SeriesRecord& series, double t) {
+  if (series.samples.empty()) return kNaN;
+  const double position = (t - series.t0_s) / series.dt_s;
+  if (position < -1e-9 || position > static_cast<double>(series.samples.size() - 1) + 1e-9) return kNaN;
+  const auto below = static_cast<std::size_t>(std::clamp(std::floor(position), 0.0, static_cast<double>(series.samples.size() - 1)));
+  const std::size_t above = std::min(below + 1, series.samples.size() - 1);
+  const double fraction = std::clamp(position - static_cast<double>(below), 0.0, 1.0);
+  if (fraction == 0.0) return series.samples[below];
+  return series.samples[below] + fraction * (series.samples[above] - series.samples[below]);
+}
+
+Datablock trace_block(const std::string& name, const Trace& trace) {
+  Datablock block{name, {}};
+  block.rows.reserve(trace.t.size());
+  for (std::size_t k = 0; k < trace.t.size(); ++k) block.rows.push_back({trace.t[k], trace.y[k]});
+  return block;
+}
+
+// ---- Figures ---------------------------------------------------------------------------------
+
+struct PlotRequest {
+  std::vector<Datablock> data;
+  std::string commands;
+  int width_px = 640;
+  int height_px = 380;
+  std::string title;
+};
+
+const std::string kPlotPreamble =
+    "set termoption noenhanced\n"
+    "set border 3 lc rgb '#444444'\n"
+    "set tics nomirror\n"
+    "set grid lc rgb '#e3e3e3' lt 1\n"
+    "set key outside top center horizontal nobox samplen 2.5 spacing 1.1\n"
+    "set style line 101 lc rgb '#444444'\n";
+
+struct Line {
+  std::string block;
+  std::string title;
+  std::string style;  // gnuplot style after "using 1:2", e.g. "with lines lw 1.5 lc rgb '#1f77b4'"
+};
+
+std::string plot_lines(const std::string& settings, const std::vector<Line>& lines) {
+  std::string commands = kPlotPreamble + settings + "plot ";
+  for (std::size_t k = 0; k < lines.size(); ++k) {
+    if (k) commands += ", \\\n     ";
+    commands += "$" + lines[k].block + " using 1:2 " + lines[k].style + " title " + gp_quote(lines[k].title);
+  }
+  return commands + "\n";
+}
+
+std::string axis_settings(const std::string& xlabel, const std::string& ylabel) {
+  return "set xlabel " + gp_quote(xlabel) + "\nset ylabel " + gp_quote(ylabel) + "\n";
+}
+
+std::string line_style(std::size_t index, double width = 1.5) {
+  return fmt::format("with lines lw {} lc rgb '{}'", width, kColours[index % std::size(kColours)]);
+}
+
+// ---- The job as read from the database -------------------------------------------------------
+
+struct JobData {
+  storage::JobRecord job;
+  std::vector<RunRecord> runs;
+  storage::MetricTable metrics;
+  std::map<std::int64_t, std::map<std::string, double>> parameters;  // numeric sampled values
+  std::vector<std::string> parameter_names;                         // sorted
+  std::vector<std::string> metric_names;                            // sorted
+  std::int64_t finished = 0;
+
+  const RunRecord* run(std::int64_t index) const {
+    const auto found = std::lower_bound(runs.begin(), runs.end(), index,
+                                        [](const RunRecord& r, std::int64_t i) { return r.run_index < i; });
+    return found != runs.end() && found->run_index == index ? &*found : nullptr;
+  }
+
+  static bool is_finished(const RunRecord& run) { return run.status == RunStatus::kDone || run.status == RunStatus::kFailed; }
+
+  std::optional<double> metric(std::int64_t run_index, const std::string& name) const {
+    const auto per_run = metrics.find(run_index);
+    if (per_run == metrics.end()) return std::nullopt;
+    const auto value = per_run->second.find(name);
+    if (value == per_run->second.end() || !value->second || !std::isfinite(*value->second)) return std::nullopt;
+    return value->second;
+  }
+
+  // Finite values of a metric over the finished runs, by run index.
+  std::vector<std::pair<std::int64_t, double>> values(const std::string& name) const {
+    std::vector<std::pair<std::int64_t, double>> out;
+    for (const RunRecord& run : runs) {
+      if (!is_finished(run)) continue;
+      if (const auto value = metric(run.run_index, name)) out.emplace_back(run.run_index, *value);
+    }
+    return out;
+  }
+
+  std::vector<double> plain_values(const std::string& name) const {
+    std::vector<double> out;
+    for (const auto& [index, value] : values(name)) out.push_back(value);
+    return out;
+  }
+
+  bool has_metric(const std::string& name) const {
+    return std::binary_search(metric_names.begin(), metric_names.end(), name);
+  }
+};
+
+void collect_parameters(const std::string& prefix, const nlohmann::json& value, std::map<std::string, double>& out) {
+  if (value.is_object()) {
+    for (const auto& [key, item] : value.items()) collect_parameters(prefix.empty() ? key : prefix + "." + key, item, out);
+  } else if (value.is_number()) {
+    out[prefix] = value.get<double>();
+  } else if (value.is_boolean()) {
+    out[prefix] = value.get<bool>() ? 1.0 : 0.0;
+  }
+}
+
+JobData load_job(storage::ResultsReader& reader, std::int64_t job_id, const std::string& db_path) {
+  JobData data;
+  std::optional<storage::JobRecord> job = reader.job(job_id);
+  if (!job) throw ReportError(fmt::format("job {} is not in {}", job_id, db_path));
+  data.job = std::move(*job);
+  data.runs = reader.runs(job_id);
+  data.metrics = reader.metrics(job_id);
+  data.metric_names = reader.metric_names(job_id);
+  std::set<std::string> names;
+  for (const RunRecord& run : data.runs) {
+    if (JobData::is_finished(run)) ++data.finished;
+    if (run.parameters_json.empty()) continue;
+    const nlohmann::json parsed = nlohmann::json::parse(run.parameters_json, nullptr, false);
+    if (parsed.is_discarded()) continue;
+    std::map<std::string, double>& values = data.parameters[run.run_index];
+    collect_parameters("", parsed, values);
+    for (const auto& [key, value] : values) names.insert(key);
+  }
+  data.parameter_names.assign(names.begin(), names.end());
+  return data;
+}
+
+// ---- The report ------------------------------------------------------------------------------
+
+class ReportBuilder {
+ public:
+  ReportBuilder(storage::ResultsReader& reader, JobData& data, const std::string& db_path, const std::string& out_html,
+                const ReportOptions& options)
+      : reader_(reader), data_(data), db_path_(db_path), out_html_(out_html), options_(options) {}
+
+  ReportFiles build();
+
+ private:
+  // Page structure.
+  void begin_section(const std::string& id, const std::string& title);
+  void end_section() { body_ += "</section>\n"; }
+  void note(const std::string& text) { body_ += "<p class=\"note\">" + html_escape(text) + "</p>\n"; }
+  void add_table(const CsvTable& table, const std::vector<std::vector<std::string>>& html_rows,
+                 const std::vector<std::string>& html_header, const std::vector<std::string>& column_classes,
+                 const std::string& caption);
+  void csv_link(const CsvTable& table);
+  void write_csv(const CsvTable& table);
+  void begin_figures(bool small = false) { body_ += small ? "<div class=\"figures small\">\n" : "<div class=\"figures\">\n"; }
+  void end_figures() { body_ += "</div>\n"; }
+  void figure(PlotRequest request, const std::string& caption);
+  void render_figures();
+
+  // Sections.
+  void provenance_section();
+  void single_run_section(std::int64_t run_index);
+  void kpi_sections();
+  void kpi_table(const std::string& id, const std::string& title, const std::vector<std::string>& metrics,
+                 const std::string& explanation);
+  void failure_section();
+  void inputs_section();
+  void distribution_section();
+  void sensitivity_section();
+  void levels_section();
+  void worst_runs_section();
+  void overlay_section();
+  void runs_section();
+  void campaign_section();
+
+  std::string replay_command(std::int64_t run_index) const;
+  std::string parameter_lines(std::int64_t run_index) const;
+  std::vector<std::string> varied_parameters() const;
+
+  storage::ResultsReader& reader_;
+  JobData& data_;
+  const std::string& db_path_;
+  const std::string& out_html_;
+  const ReportOptions& options_;
+
+  std::string body_;
+  std::vector<std::pair<std::string, std::string>> navigation_;  // (id, title)
+  std::vector<PlotRequest> plots_;
+  std::vector<std::string> figure_html_;
+  ReportFiles files_;
+  int figure_number_ = 0;
+  int table_number_ = 0;
+};
+
+void ReportBuilder::begin_section(const std::string& id, const std::string& title) {
+  navigation_.emplace_back(id, title);
+  body_ += "<section id=\"" + html_escape(id) + "\">\n<h2>" + html_escape(title) + "</h2>\n";
+}
+
+void ReportBuilder::write_csv(const CsvTable& table) {
+  const std::string path = csv_path_for(out_html_, table.name);
+  write_text_file(path, csv_text(table));
+  files_.csv_paths.push_back(path);
+}
+
+void ReportBuilder::csv_link(const CsvTable& table) {
+  const std::string file = fs::path(csv_path_for(out_html_, table.name)).filename().string();
+  body_ += "<p class=\"csv\">Table as CSV: <a href=\"" + html_escape(file) + "\">" + html_escape(file) + "</a></p>\n";
+}
+
+void ReportBuilder::add_table(const CsvTable& table, const std::vector<std::vector<std::string>>& html_rows,
+                              const std::vector<std::string>& html_header,
+                              const std::vector<std::string>& column_classes, const std::string& caption) {
+  write_csv(table);
+  ++table_number_;
+  body_ += "<div class=\"table-wrap\"><table data-table=\"" + html_escape(table.name) + "\">\n<caption>Table " +
+           std::to_string(table_number_) + ". " + html_escape(caption) + "</caption>\n<thead><tr>";
+  auto class_attribute = [&](std::size_t column) {
+    return column < column_classes.size() && !column_classes[column].empty() ? " class=\"" + column_classes[column] + "\""
+                                                                               : std::string();
+  };
+  for (std::size_t k = 0; k < html_header.size(); ++k) body_ += "<th" + class_attribute(k) + ">" + html_header[k] + "</th>";
+  body_ += "</tr></thead>\n<tbody>\n";
+  for (const auto& row : html_rows) {
+    body_ += "<tr>";
+    for (std::size_t k = 0; k < row.size(); ++k) body_ += "<td" + class_attribute(k) + ">" + row[k] + "</td>";
+    body_ += "</tr>\n";
+  }
+  body_ += "</tbody></table></div>\n";
+  csv_link(table);
+}
+
+void ReportBuilder::figure(PlotRequest request, const std::string& caption) {
+  ++figure_number_;
+  request.title = caption;
+  const std::size_t index = plots_.size();
+  plots_.push_back(std::move(request));
+  body_ += "<figure>\n<!--autogyro-figure-" + std::to_string(index) + "-->\n<figcaption><b>Figure " +
+           std::to_string(figure_number_) + ".</b> " + html_escape(caption) + "</figcaption>\n</figure>\n";
+}
+
+void ReportBuilder::render_figures() {
+  figure_html_.assign(plots_.size(), std::string());
+  std::vector<std::string> errors(plots_.size());
+  unsigned threads = options_.plot_threads > 0 ? static_cast<unsigned>(options_.plot_threads)
+                                               : std::clamp(std::thread::hardware_concurrency(), 1u, 8u);
+  threads = std::min<unsigned>(threads, static_cast<unsigned>(std::max<std::size_t>(plots_.size(), 1)));
+  std::atomic<std::size_t> next{0};
+  auto work = [&] {
+    for (std::size_t k = next++; k < plots_.size(); k = next++) {
+      try {
+        const PlotRequest& plot = plots_[k];
+        std::string svg = prefix_svg_ids(render_svg(plot.data, plot.commands, plot.width_px, plot.height_px),
+                                         "f" + std::to_string(k));
+        const std::string gnuplot_title = "<title>Gnuplot</title>";
+        if (const auto at = svg.find(gnuplot_title); at != std::string::npos) {
+          svg.replace(at, gnuplot_title.size(), "<title>" + html_escape(plot.title) + "</title>");
+        }
+        svg.insert(4, " role=\"img\" aria-label=\"" + html_escape(plot.title) + "\"");
+        figure_html_[k] = std::move(svg);
+      } catch (const std::exception& error) {
+        errors[k] = error.what();
+      }
+    }
+  };
+  std::vector<std::thread> pool;
+  for (unsigned t = 1; t < threads; ++t) pool.emplace_back(work);
+  work();
+  for (std::thread& thread : pool) thread.join();
+  for (std::size_t k = 0; k < plots_.size(); ++k) {
+    if (errors[k].empty()) {
+      ++files_.figure_count;
+    } else {
+      files_.warnings.push_back("figure \"" + plots_[k].title + "\" not drawn: " + errors[k]);
+      figure_html_[k] = "<div class=\"plot-error\">This figure could not be drawn: " + html_escape(errors[k]) + "</div>";
+    }
+  }
+}
+
+std::string ReportBuilder::replay_command(std::int64_t run_index) const {
+  const std::string database = options_.replay_database.empty() ? db_path_ : options_.replay_database;
+  return fmt::format("autogyro replay {} {} --db {} --out replay-{}-{}", data_.job.id, run_index, shell_quote(database),
+                     data_.job.id, run_index);
+}
+
+// The sampled values of a run as HTML lines "key = value" (4 significant digits).
+std::string ReportBuilder::parameter_lines(std::int64_t run_index) const {
+  const auto found = data_.parameters.find(run_index);
+  if (found == data_.parameters.end() || found->second.empty()) return "";
+  std::string lines;
+  for (const auto& [key, value] : found->second) {
+    if (!lines.empty()) lines += "<br>";
+    lines += "<span class=\"kv\"><code>" + html_escape(key) + "</code> = " + html_escape(display(value)) + "</span>";
+  }
+  return lines;
+}
+
+std::vector<std::string> ReportBuilder::varied_parameters() const {
+  std::vector<std::string> varied;
+  for (const std::string& name : data_.parameter_names) {
+    std::set<double> distinct;
+    for (const auto& [run, values] : data_.parameters) {
+      if (const auto found = values.find(name); found != values.end() && std::isfinite(found->second)) distinct.insert(found->second);
+      if (distinct.size() > 1) break;
+    }
+    if (distinct.size() > 1) varied.push_back(name);
+  }
+  return varied;
+}
+
+// ---- Provenance --------------------------------------------------------------------------------
+
+void ReportBuilder::provenance_section() {
+  const storage::JobRecord& job = data_.job;
+  begin_section("provenance", "Provenance");
+  std::map<RunStatus, std::int64_t> counts;
+  std::vector<double> wall_times;
+  double first_start = std::numeric_limits<double>::infinity(), last_finish = -std::numeric_limits<double>::infinity();
+  for (const RunRecord& run : data_.runs) {
+    ++counts[run.status];
+    if (run.wall_time_s && std::isfinite(*run.wall_time_s)) wall_times.push_back(*run.wall_time_s);
+    if (run.started_at) first_start = std::min(first_start, *run.started_at);
+    if (run.finished_at) last_finish = std::max(last_finish, *run.finished_at);
+  }
+  double total_wall = 0.0;
+  for (double w : wall_times) total_wall += w;
+  const double elapsed = last_finish >= first_start ? last_finish - first_start : kNaN;
+
+  CsvTable table{"provenance", {"field", "value"}, {}};
+  std::vector<std::vector<std::string>> html;
+  auto row = [&](const std::string& field, const std::string& csv_value, const std::string& shown) {
+    table.rows.push_back({field, csv_value});
+    html.push_back({"<code>" + html_escape(field) + "</code>", shown});
+  };
+  auto text_row = [&](const std::string& field, const std::string& value) { row(field, value, html_escape(value)); };
+  auto number_row = [&](const std::string& field, double value, const std::string& unit) {
+    row(field, csv_number(value), html_escape(display(value) + (unit.empty() || std::isnan(value) ? "" : " " + unit)));
+  };
+  text_row("job.id", std::to_string(job.id));
+  text_row("job.name", job.name);
+  text_row("job.kind", std::string(storage::to_string(job.kind)));
+  text_row("job.status", std::string(storage::to_string(job.status)));
+  text_row("job.spec_hash", job.spec_hash);
+  text_row("job.seed", std::to_string(job.job_seed));
+  text_row("job.run_count", std::to_string(job.run_count));
+  row("job.created_at", csv_number(job.created_at), html_escape(utc_time(job.created_at)));
+  for (RunStatus status : {RunStatus::kDone, RunStatus::kFailed, RunStatus::kPending, RunStatus::kRunning, RunStatus::kCancelled}) {
+    text_row("runs." + std::string(storage::to_string(status)), std::to_string(counts[status]));
+  }
+  number_row("wall_time.total_s", wall_times.empty() ? kNaN : total_wall, "s");
+  number_row("wall_time.per_run_mean_s", mean(wall_times), "s");
+  number_row("wall_time.per_run_median_s", quantile(wall_times, 0.5), "s");
+  number_row("wall_time.per_run_min_s", wall_times.empty() ? kNaN : *std::min_element(wall_times.begin(), wall_times.end()), "s");
+  number_row("wall_time.per_run_max_s", wall_times.empty() ? kNaN : *std::max_element(wall_times.begin(), wall_times.end()), "s");
+  number_row("wall_time.elapsed_s", elapsed, "s");
+  const auto provenance = flatten_json_text(job.provenance_json);
+  for (const auto& [key, value] : provenance) text_row("provenance." + key, value);
+  if (provenance.empty()) text_row("provenance", "(none stored)");
+  text_row("report.database", db_path_);
+  text_row("report.generated_at", utc_time(storage::wall_clock_seconds()));
+  text_row("report.gnuplot", gnuplot_version());
+
+  if (counts[RunStatus::kPending] + counts[RunStatus::kRunning] > 0) {
+    body_ += "<p class=\"warning\">This job is not finished: " + std::to_string(counts[RunStatus::kPending]) +
+             " runs pending and " + std::to_string(counts[RunStatus::kRunning]) +
+             " running. The statistics below cover the finished runs only.</p>\n";
+  }
+  add_table(table, html, {"field", "value"}, {"text", "text"},
+            "The job as stored: identity, run counts, wall time (per-run compute time measured by the workers; "
+            "elapsed is first start to last finish) and the provenance recorded at submission.");
+  body_ += "<h3>Spec</h3>\n<pre class=\"spec\">" + html_escape(job.spec_text) + "</pre>\n";
+  end_section();
+}
+
+// ---- One run: the seed paper's figure set --------------------------------------------------------
+
+void ReportBuilder::single_run_section(std::int64_t run_index) {
+  const RunRecord* run = data_.run(run_index);
+  if (run == nullptr) throw ReportError(fmt::format("run {} is not in job {}", run_index, data_.job.id));
+  begin_section("run", fmt::format("Run {}: the flight", run_index));
+  body_ += "<p>Seed <code>" + std::to_string(run->seed) + "</code>, status <b>" +
+           html_escape(std::string(storage::to_string(run->status))) + "</b>";
+  if (!run->failure_reason.empty()) body_ += " (" + html_escape(run->failure_reason) + ")";
+  if (run->wall_time_s) body_ += ", computed in " + html_escape(display(*run->wall_time_s)) + " s";
+  std::string sampled = parameter_lines(run_index);
+  for (std::size_t at = sampled.find("<br>"); at != std::string::npos; at = sampled.find("<br>", at)) sampled.replace(at, 4, "; ");
+  body_ += ". Sampled parameters: " + (sampled.empty() ? std::string("none") : sampled) + ". Replay: <code>" + html_escape(replay_command(run_index)) + "</code></p>\n";
+
+  std::map<std::string, SeriesRecord> series;
+  for (const std::string& channel : reader_.series_channels(data_.job.id, run_index)) {
+    if (auto record = reader_.series(data_.job.id, run_index, channel)) series.emplace(channel, std::move(*record));
+  }
+  auto usable = [&](const std::string& channel) -> const SeriesRecord* {
+    const auto found = series.find(channel);
+    return found != series.end() && has_finite(found->second.samples) ? &found->second : nullptr;
+  };
+  auto unit_of = [&](const std::string& channel, const std::string& fallback) {
+    const auto found = series.find(channel);
+    return found != series.end() && !found->second.unit.empty() && found->second.unit != "1" ? found->second.unit : fallback;
+  };
+
+  if (series.empty()) {
+    note("This run has no stored series (the job was submitted with series_period_s = 0, or the run did not run), "
+         "so its figures cannot be drawn.");
+  } else {
+    begin_figures();
+    // (a) Altitude against pitch, coloured by time, with the true maximum altitude of each level.
+    const SeriesRecord* z = usable("z_m");
+    const SeriesRecord* beta = usable("beta_deg");
+    if (z != nullptr && beta != nullptr) {
+      PlotRequest plot;
+      Datablock flight{"flight", {}};
+      double beta_low = std::numeric_limits<double>::infinity(), beta_high = -beta_low;
+      const Trace zt = trace_of(*z);
+      for (std::size_t k = 0; k < zt.t.size(); ++k) {
+        const double b = value_at(*beta, zt.t[k]);
+        if (!std::isfinite(b) || !std::isfinite(zt.y[k])) continue;
+        flight.rows.push_back({b, zt.y[k], zt.t[k]});
+        beta_low = std::min(beta_low, b);
+        beta_high = std::max(beta_high, b);
+      }
+      // True maxima per level: the stored z_max_true_m where the mean wind equals the level's.
+      Datablock levels{"levels", {}};
+      std::string labels;
+      const SeriesRecord* z_true = usable("z_max_true_m");
+      const SeriesRecord* mean_wind = usable("mean_wind_mps");
+      std::vector<std::pair<double, double>> level_maxima;  // (mean wind, z_max)
+      for (int level = 1; level < 100 && z_true != nullptr && mean_wind != nullptr; ++level) {
+        const auto wind = data_.metric(run_index, "level_" + std::to_string(level) + "_mean_wind_m_s");
+        if (!wind) break;
+        double found = kNaN;
+        for (std::size_t k = 0; k < mean_wind->samples.size(); ++k) {
+          const double tolerance = 1e-6 * std::max(1.0, std::fabs(*wind));
+          if (std::fabs(mean_wind->samples[k] - *wind) > tolerance) continue;
+          const double zm = value_at(*z_true, sample_time(*mean_wind, k));
+          if (std::isfinite(zm)) found = zm;
+        }
+        if (std::isfinite(found)) level_maxima.emplace_back(*wind, found);
+      }
+      if (level_maxima.empty() && z_true != nullptr) {  // no level metrics: the distinct stretches of z_max_true
+        double current = kNaN;
+        for (double v : z_true->samples) {
+          if (std::isfinite(v) && v != current && level_maxima.size() < 8) level_maxima.emplace_back(kNaN, v);
+          if (std::isfinite(v)) current = v;
+        }
+      }
+      for (std::size_t k = 0; k < level_maxima.size() && beta_high >= beta_low; ++k) {
+        const auto& [wind, zmax] = level_maxima[k];
+        levels.rows.push_back({beta_low, zmax});
+        levels.rows.push_back({beta_high, zmax});
+        levels.rows.push_back({});
+        const std::string text = std::isfinite(wind) ? fmt::format("level {}: {} m/s", k + 1, display(wind))
+                                                     : fmt::format("true maximum {}", k + 1);
+        labels += fmt::format("set label {} at graph 0.01, first {} offset 0,0.55 font ',9' tc rgb '#333333'\n",
+                              gp_quote(text), zmax);
+      }
+      if (!flight.rows.empty()) {
+        plot.data.push_back(flight);
+        std::string commands = kPlotPreamble + axis_settings("pitch beta [deg]", "altitude z [m]") +
+                               "set cblabel 'time [s]'\nset palette defined (0 '#440154', 1 '#3b528b', 2 '#21918c', "
+                               "3 '#5ec962', 4 '#fde725')\n" + labels +
+                               "plot $flight using 1:2:3 with lines lw 1.4 lc palette title 'flight (colour: time)'";
+        if (!levels.rows.empty()) {
+          plot.data.push_back(levels);
+          commands += ", \\\n     $levels using 1:2 with lines dt 2 lw 1.8 lc rgb '#111111' title 'true maximum altitude per level'";
+        }
+        plot.commands = commands + "\n";
+        figure(std::move(plot), "Altitude against pitch angle over the flight (colour: time), with the true maximum "
+                                "altitude at each level's mean wind (dashed) - seed Fig. 6(a).");
+      }
+    } else {
+      note("Altitude against pitch: channel z_m or beta_deg not stored.");
+    }
+
+    struct SeriesFigure {
+      std::vector<std::pair<std::string, std::string>> lines;  // (channel, legend title)
+      std::string ylabel;
+      std::string default_unit;
+      std::string caption;
+      bool dashed_second = false;
+    };
+    const std::vector<SeriesFigure> figures = {
+        {{{"beta_zmax_deg", "estimated beta|zmax"}}, "estimated beta|zmax", "deg",
+         "Estimated pitch angle of maximum altitude, beta|zmax - seed Fig. 6(b)."},
+        {{{"wind_mps", "wind speed"}, {"mean_wind_mps", "mean wind speed"}}, "wind speed", "m/s",
+         "Wind speed at the vehicle and the mean wind of the schedule - seed Fig. 6(c)."},
+        {{{"a_hat", "a_hat"}}, "a_hat", "m/rad^2", "Estimated coefficient a_hat of z = -a beta^2 + b beta + c - seed Fig. 6(d)."},
+        {{{"b_hat", "b_hat"}}, "b_hat", "m/rad", "Estimated coefficient b_hat - seed Fig. 6(e)."},
+        {{{"c_hat", "c_hat"}}, "c_hat", "m", "Estimated coefficient c_hat - seed Fig. 6(f)."},
+        {{{"e_zmax_m", "e_zmax"}}, "e_zmax", "m",
+         "Error e_zmax between the true maximum altitude and the vertex of the estimated curve - seed Fig. 6(g-i)."},
+        {{{"z_m", "altitude z"}, {"z_max_true_m", "true maximum altitude"}}, "altitude", "m",
+         "Altitude and the true maximum altitude at the current mean wind - seed Fig. 7(a).", true},
+        {{{"beta_deg", "pitch beta"}, {"beta_ref_deg", "reference beta_ref"}}, "pitch angle", "deg",
+         "Pitch angle and its reference - seed Fig. 7(b).", true},
+        {{{"u_1_nm", "u_1 (rotor 1)"}, {"u_2_nm", "u_2 (rotor 2)"}}, "braking torque", "N m",
+         "Regenerative braking torques, the control inputs - seed Fig. 7(c)."},
+        {{{"thrust_1_n", "rotor 1"}, {"thrust_2_n", "rotor 2"}}, "rotor thrust", "N", "Rotor thrusts - seed Fig. 7(d)."},
+        {{{"tension_n", "tether tension"}}, "tether tension", "N", "Tether tension at the vehicle."},
+        {{{"rotor_speed_1_rad_s", "rotor 1"}, {"rotor_speed_2_rad_s", "rotor 2"}}, "rotor speed", "rad/s", "Rotor speeds."},
+    };
+    for (const SeriesFigure& spec : figures) {
+      PlotRequest plot;
+      std::vector<Line> lines;
+      std::vector<std::string> missing;
+      for (std::size_t k = 0; k < spec.lines.size(); ++k) {
+        const SeriesRecord* record = usable(spec.lines[k].first);
+        if (record == nullptr) {
+          missing.push_back(spec.lines[k].first);
+          continue;
+        }
+        const std::string block = "s" + std::to_string(k);
+        plot.data.push_back(trace_block(block, trace_of(*record)));
+        std::string style = line_style(k);
+        if (spec.dashed_second && k == 1) style += " dt 2";
+        lines.push_back({block, spec.lines[k].second, style});
+      }
+      if (lines.empty()) {
+        note(spec.caption + " Not drawn: channel " + spec.lines.front().first + " not stored.");
+        continue;
+      }
+      const std::string unit = unit_of(spec.lines.front().first, spec.default_unit);
+      plot.commands = plot_lines(axis_settings("time [s]", with_unit(spec.ylabel, unit)), lines);
+      std::string caption = spec.caption;
+      for (const std::string& channel : missing) caption += " (" + channel + " not stored.)";
+      figure(std::move(plot), caption);
+    }
+    end_figures();
+  }
+
+  // The run's metrics and solver statistics.
+  std::vector<std::string> names;
+  for (const Quantity& q : kMainMetrics) {
+    if (data_.metrics.count(run_index) && data_.metrics.at(run_index).count(std::string(q.name))) names.emplace_back(q.name);
+  }
+  if (data_.metrics.count(run_index)) {
+    for (const auto& [name, value] : data_.metrics.at(run_index)) {
+      if (!is_main_metric(name)) names.push_back(name);
+    }
+  }
+  CsvTable metrics{"metrics", {"metric", "unit", "value"}, {}};
+  std::vector<std::vector<std::string>> html;
+  for (const std::string& name : names) {
+    const std::optional<double> value = data_.metrics.at(run_index).at(name);
+    const std::string unit = metric_unit(name);
+    metrics.rows.push_back({name, unit, value ? csv_number(*value) : ""});
+    html.push_back({"<code>" + html_escape(name) + "</code>", html_escape(metric_label(name) == name ? "" : metric_label(name)),
+                    html_escape(value ? display(*value) : "not finite"), html_escape(unit)});
+  }
+  body_ += "<h3>Metrics</h3>\n";
+  if (names.empty()) note("No metrics stored for this run.");
+  else add_table(metrics, html, {"metric", "meaning", "value", "unit"}, {"text", "text", "", "text"}, "Metrics of the run as stored.");
+  const auto solver = flatten_json_text(run->solver_json);
+  if (!solver.empty()) {
+    CsvTable table{"solver", {"field", "value"}, {}};
+    std::vector<std::vector<std::string>> rows;
+    for (const auto& [key, value] : solver) {
+      table.rows.push_back({key, value});
+      rows.push_back({"<code>" + html_escape(key) + "</code>", html_escape(value)});
+    }
+    body_ += "<h3>Solver</h3>\n";
+    add_table(table, rows, {"field", "value"}, {"text", "text"}, "Solver statistics of the run (solver_json).");
+  }
+  end_section();
+}
+
+// ---- Batch: KPI tables -------------------------------------------------------------------------
+
+std::string value_with_interval(double value, const Interval& interval) {
+  return html_escape(display(value)) + "<span class=\"ci\">[" + html_escape(display(interval.lower)) + ", " +
+         html_escape(display(interval.upper)) + "]</span>";
+}
+
+void ReportBuilder::kpi_table(const std::string& id, const std::string& title, const std::vector<std::string>& metrics,
+                              const std::string& explanation) {
+  begin_section(id, title);
+  body_ += "<p>" + html_escape(explanation) + "</p>\n";
+  CsvTable table{id, {"metric", "unit", "n", "missing", "mean", "mean_ci_lower", "mean_ci_upper", "sd", "min"}, {}};
+  for (const char* key : kProbabilityKeys) {
+    for (const char* suffix : {"", "_ci_lower", "_ci_upper", "_ci_coverage"}) table.columns.push_back(std::string(key) + suffix);
+  }
+  table.columns.push_back("max");
+  table.columns.push_back("confidence");
+  std::vector<std::string> header = {"metric", "n", "mean", "sd", "min"};
+  for (const char* label : kProbabilityLabels) header.push_back(label);
+  header.push_back("max");
+  std::vector<std::vector<std::string>> html;
+  for (const std::string& name : metrics) {
+    const std::vector<double> values = data_.plain_values(name);
+    const Summary s = summarize(values, kProbabilities, options_.confidence);
+    const std::string unit = metric_unit(name);
+    std::vector<std::string> row = {name,
+                                    unit,
+                                    std::to_string(s.n),
+                                    std::to_string(data_.finished - static_cast<std::int64_t>(s.n)),
+                                    csv_number(s.mean),
+                                    csv_number(s.mean_interval.lower),
+                                    csv_number(s.mean_interval.upper),
+                                    csv_number(s.standard_deviation),
+                                    csv_number(s.minimum)};
+    const std::string label = metric_label(name) == name ? "" : "<span class=\"name\">" + html_escape(with_unit(metric_label(name), unit)) + "</span>";
+    std::vector<std::string> shown = {
+        label + "<code>" + html_escape(name) + "</code>" + (label.empty() && !unit.empty() ? html_escape(" [" + unit + "]") : ""),
+        std::to_string(s.n), value_with_interval(s.mean, s.mean_interval), html_escape(display(s.standard_deviation)),
+        html_escape(display(s.minimum))};
+    for (const QuantileEstimate& q : s.quantiles) {
+      row.push_back(csv_number(q.value));
+      row.push_back(csv_number(q.interval.lower));
+      row.push_back(csv_number(q.interval.upper));
+      row.push_back(csv_number(q.interval.confidence));
+      shown.push_back(value_with_interval(q.value, q.interval));
+    }
+    row.push_back(csv_number(s.maximum));
+    row.push_back(csv_number(options_.confidence));
+    shown.push_back(html_escape(display(s.maximum)));
+    table.rows.push_back(std::move(row));
+    html.push_back(std::move(shown));
+  }
+  add_table(table, html, header, {"text"},
+            fmt::format("{} over {} finished runs; {:g} % confidence intervals in brackets.", title, data_.finished,
+                        100 * options_.confidence));
+  end_section();
+}
+
+void ReportBuilder::kpi_sections() {
+  std::vector<std::string> main, further;
+  for (const Quantity& q : kMainMetrics) {
+    if (data_.has_metric(std::string(q.name))) main.emplace_back(q.name);
+  }
+  for (const std::string& name : data_.metric_names) {
+    if (!is_main_metric(name) && !is_flag_or_level(name)) further.push_back(name);
+  }
+  const std::string how = fmt::format(
+      "Statistics over every finished run (done or failed) with a finite value; 'missing' counts finished runs "
+      "without one. The mean's interval is Student's t; quantiles are type 7 with distribution-free "
+      "order-statistic intervals (binomial), whose exact coverage is in the CSV. A bound shown as "
+      "\u221e cannot be given by {} runs at this level: more runs are needed.",
+      data_.finished);
+  if (main.empty()) {
+    begin_section("kpi", "Key performance indicators");
+    note("No KPI metrics are stored for this job yet.");
+    end_section();
+  } else {
+    kpi_table("kpi", "Key performance indicators", main, how);
+  }
+  if (!further.empty()) kpi_table("further-metrics", "Further metrics", further, "The same statistics for every other metric.");
+}
+
+// ---- Batch: failures ----------------------------------------------------------------------------
+
+void ReportBuilder::failure_section() {
+  begin_section("failures", "Failure rates");
+  CsvTable table{"failures", {"event", "count", "trials", "rate", "wilson_lower", "wilson_upper", "confidence"}, {}};
+  std::vector<std::vector<std::string>> html;
+  auto add = [&](const std::string& event, const std::string& meaning, std::int64_t count, std::int64_t trials) {
+    const Interval interval = wilson_interval(count, trials, options_.confidence);
+    const double rate = trials > 0 ? static_cast<double>(count) / static_cast<double>(trials) : kNaN;
+    table.rows.push_back({event, std::to_string(count), std::to_string(trials), csv_number(rate), csv_number(interval.lower),
+                          csv_number(interval.upper), csv_number(options_.confidence)});
+    html.push_back({"<code>" + html_escape(event) + "</code>", html_escape(meaning), std::to_string(count),
+                    std::to_string(trials), html_escape(display(rate)),
+                    html_escape("[" + display(interval.lower) + ", " + display(interval.upper) + "]")});
+  };
+  std::int64_t failed = 0;
+  for (const RunRecord& run : data_.runs) failed += run.status == RunStatus::kFailed;
+  add("run_failed", "run status 'failed' (any reason)", failed, data_.finished);
+  for (const std::string& name : data_.metric_names) {
+    if (!name.starts_with("failed_")) continue;
+    const auto values = data_.values(name);
+    std::int64_t count = 0;
+    for (const auto& [index, value] : values) count += value > 0.5;
+    add(name, "flag " + name.substr(7) + " set", count, static_cast<std::int64_t>(values.size()));
+  }
+  if (data_.has_metric("time_above_tension_limit_s")) {
+    const auto values = data_.values("time_above_tension_limit_s");
+    std::int64_t count = 0;
+    for (const auto& [index, value] : values) count += value > 0.0;
+    add("tension_above_limit", "P(max tension > limit): time_above_tension_limit_s > 0", count,
+        static_cast<std::int64_t>(values.size()));
+  }
+  add_table(table, html, {"event", "meaning", "runs", "of", "rate", fmt::format("Wilson {:g} % CI", 100 * options_.confidence)},
+            {"text", "text"}, "Failure and constraint-violation rates with Wilson score intervals.");
+
+  std::map<std::string, std::vector<std::int64_t>> reasons;
+  for (const RunRecord& run : data_.runs) {
+    if (run.status == RunStatus::kFailed) reasons[run.failure_reason.empty() ? "(no reason stored)" : run.failure_reason].push_back(run.run_index);
+  }
+  if (!reasons.empty()) {
+    std::vector<std::pair<std::string, std::vector<std::int64_t>>> sorted(reasons.begin(), reasons.end());
+    std::stable_sort(sorted.begin(), sorted.end(), [](const auto& a, const auto& b) { return a.second.size() > b.second.size(); });
+    CsvTable reason_table{"failure-reasons", {"reason", "count", "runs"}, {}};
+    std::vector<std::vector<std::string>> rows;
+    for (const auto& [reason, indices] : sorted) {
+      std::string list;
+      for (std::size_t k = 0; k < indices.size(); ++k) {
+        if (k) list += ' ';
+        list += std::to_string(indices[k]);
+      }
+      std::string shown = list;
+      if (indices.size() > 30) {
+        shown.clear();
+        for (std::size_t k = 0; k < 30; ++k) {
+          if (k) shown += ' ';
+          shown += std::to_string(indices[k]);
+        }
+        shown += " ...";
+      }
+      reason_table.rows.push_back({reason, std::to_string(indices.size()), list});
+      rows.push_back({html_escape(reason), std::to_string(indices.size()), html_escape(shown)});
+    }
+    add_table(reason_table, rows, {"reason", "runs", "run indices"}, {"text", "", "text"}, "Why runs failed.");
+  }
+  end_section();
+}
+
+// ---- Batch: inputs -----------------------------------------------------------------------------
+
+void ReportBuilder::inputs_section() {
+  begin_section("inputs", "Sampled inputs");
+  if (data_.parameter_names.empty()) {
+    note("No sampled parameters are stored for the runs of this job (every run has the same scenario apart from its "
+         "wind seed).");
+    end_section();
+    return;
+  }
+  CsvTable table{"inputs", {"parameter", "n", "min", "mean", "max", "sd", "distinct_values"}, {}};
+  std::vector<std::vector<std::string>> html;
+  for (const std::string& name : data_.parameter_names) {
+    std::vector<double> values;
+    for (const auto& [run, parameters] : data_.parameters) {
+      if (const auto found = parameters.find(name); found != parameters.end() && std::isfinite(found->second)) values.push_back(found->second);
+    }
+    const std::set<double> distinct(values.begin(), values.end());
+    const double low = values.empty() ? kNaN : *std::min_element(values.begin(), values.end());
+    const double high = values.empty() ? kNaN : *std::max_element(values.begin(), values.end());
+    table.rows.push_back({name, std::to_string(values.size()), csv_number(low), csv_number(mean(values)), csv_number(high),
+                          csv_number(standard_deviation(values)), std::to_string(distinct.size())});
+    html.push_back({"<code>" + html_escape(name) + "</code>", std::to_string(values.size()), html_escape(display(low)),
+                    html_escape(display(mean(values))), html_escape(display(high)),
+                    html_escape(display(standard_deviation(values))), std::to_string(distinct.size())});
+  }
+  add_table(table, html, {"parameter", "n", "min", "mean", "max", "sd", "distinct"}, {"text"},
+            "The design actually used: the sampled values stored with the runs.");
+  end_section();
+}
+
+// ---- Batch: distributions ----------------------------------------------------------------------
+
+void ReportBuilder::distribution_section() {
+  begin_section("distributions", "Distributions");
+  begin_figures();
+  for (const std::string name : {"tension_max_n", "altitude_deficit_mean_m"}) {
+    const std::vector<double> values = data_.plain_values(name);
+    const std::string axis = with_unit(metric_label(name), metric_unit(name));
+    if (values.size() < 2) {
+      note(fmt::format("{}: {} finite value(s); no distribution to draw.", name, values.size()));
+      continue;
+    }
+    const Histogram bins = histogram(values, default_bin_count(values.size()));
+    PlotRequest hist;
+    Datablock block{"h", {}};
+    double highest = 0;
+    for (std::size_t k = 0; k < bins.counts.size(); ++k) {
+      block.rows.push_back({bins.bin_center(k), static_cast<double>(bins.counts[k])});
+      highest = std::max(highest, static_cast<double>(bins.counts[k]));
+    }
+    const double p50 = quantile(values, 0.5), p95 = quantile(values, 0.95);
+    hist.data = {block, Datablock{"p50", {{p50, 0}, {p50, highest * 1.05}}}, Datablock{"p95", {{p95, 0}, {p95, highest * 1.05}}}};
+    hist.commands = plot_lines(axis_settings(axis, "runs") + fmt::format("set boxwidth {} absolute\nset style fill solid 0.55 border "
+                                                                         "lc rgb '#1f4e79'\nset yrange [0:{}]\n"
+                                                                         "set key inside top right opaque box lc rgb '#bbbbbb'\n",
+                                                                         bins.bin_width * 0.92, highest * 1.4 + 0.5),
+                               {{"h", fmt::format("runs (n = {})", values.size()), "with boxes lc rgb '#1f77b4'"},
+                                {"p50", "P50 = " + display(p50), "with lines dt 2 lw 2 lc rgb '#2ca02c'"},
+                                {"p95", "P95 = " + display(p95), "with lines dt 2 lw 2 lc rgb '#d62728'"}});
+    figure(std::move(hist), fmt::format("Histogram of {} ({}) over {} runs.", metric_label(name), name, values.size()));
+
+    const std::vector<ExceedancePoint> curve = exceedance_curve(values);
+    PlotRequest exceed;
+    Datablock points{"e", {}};
+    // Every point of the upper tail (the last kMaximumPlotPoints / 2), every k-th point below it.
+    const std::size_t tail_from = curve.size() > kMaximumPlotPoints ? curve.size() - kMaximumPlotPoints / 2 : 0;
+    const std::size_t stride = tail_from > 0 ? (tail_from + kMaximumPlotPoints / 2 - 1) / (kMaximumPlotPoints / 2) : 1;
+    for (std::size_t k = 0; k < curve.size(); ++k) {
+      if (k < tail_from && k % stride != 0) continue;
+      points.rows.push_back({curve[k].value, curve[k].probability});
+    }
+    exceed.data = {points};
+    const double floor_probability = 1.0 / static_cast<double>(values.size());
+    exceed.commands = plot_lines(axis_settings(axis, "fraction of runs >= x") +
+                                     fmt::format("set logscale y\nset yrange [{}:1.15]\nset format y '%g'\nset ytics ("
+                                                 "1, 0.5, 0.2, 0.1, 0.05, 0.02, 0.01, 0.005, 0.002, 0.001, 0.0005, 0.0002, "
+                                                 "0.0001, 0.00005, 0.00002, 0.00001)\n",
+                                                 floor_probability * 0.7),
+                                 {{"e", "empirical P(X >= x)", "with fsteps lw 1.8 lc rgb '#1f77b4'"},
+                                  {"e", "", "with points pt 7 ps 0.55 lc rgb '#1f77b4'"}});
+    figure(std::move(exceed), fmt::format("Exceedance curve of {} ({}), log scale: the fraction of runs at or above each value; "
+                                          "the smallest fraction {} runs can show is 1/{} = {}.",
+                                          metric_label(name), name, values.size(), values.size(), display(floor_probability)));
+  }
+  end_figures();
+  end_section();
+}
+
+// ---- Batch: sensitivity ------------------------------------------------------------------------
+
+void ReportBuilder::sensitivity_section() {
+  begin_section("sensitivity", "Sensitivity to the sampled inputs");
+  const std::vector<std::string> varied = varied_parameters();
+  if (varied.empty()) {
+    note("No sampled parameter varies across the runs, so there is nothing to correlate with (the runs differ by "
+         "their wind seed only).");
+    end_section();
+    return;
+  }
+  std::vector<std::string> metrics;
+  for (const Quantity& q : kMainMetrics) {
+    if (data_.has_metric(std::string(q.name))) metrics.emplace_back(q.name);
+  }
+  auto pairs = [&](const std::string& parameter, const std::string& metric) {
+    std::vector<double> x, y;
+    std::vector<bool> failed;
+    for (const RunRecord& run : data_.runs) {
+      if (!JobData::is_finished(run)) continue;
+      const auto p = data_.parameters.find(run.run_index);
+      if (p == data_.parameters.end()) continue;
+      const auto value = p->second.find(parameter);
+      const auto m = data_.metric(run.run_index, metric);
+      if (value == p->second.end() || !std::isfinite(value->second) || !m) continue;
+      x.push_back(value->second);
+      y.push_back(*m);
+      failed.push_back(run.status == RunStatus::kFailed);
+    }
+    return std::make_tuple(x, y, failed);
+  };
+
+  CsvTable table{"sensitivity", {"parameter", "metric", "n", "spearman_rho", "p_value"}, {}};
+  std::vector<std::vector<std::string>> html;
+  std::map<std::pair<std::string, std::string>, RankCorrelation> correlations;
+  for (const std::string& parameter : varied) {
+    std::vector<std::string> row = {"<code>" + html_escape(parameter) + "</code>"};
+    for (const std::string& metric : metrics) {
+      const auto [x, y, failed] = pairs(parameter, metric);
+      const RankCorrelation r = spearman(x, y);
+      correlations[{parameter, metric}] = r;
+      table.rows.push_back({parameter, metric, std::to_string(r.n), csv_number(r.rho), csv_number(r.p_value)});
+      std::string cell = html_escape(display(r.rho));
+      if (std::isfinite(r.rho)) {
+        const double alpha = std::min(0.85, std::fabs(r.rho)) * 0.6;
+        const char* colour = r.rho >= 0 ? "31,119,180" : "214,39,40";
+        cell = fmt::format("<span class=\"rho\" style=\"background: rgba({},{:.2f})\">{}</span>", colour, alpha, cell);
+        if (std::isfinite(r.p_value) && r.p_value < 0.05) cell += "<span class=\"ci\">p = " + html_escape(display(r.p_value)) + "</span>";
+      }
+      row.push_back(cell);
+    }
+    html.push_back(std::move(row));
+  }
+  std::vector<std::string> header = {"parameter"};
+  for (const std::string& metric : metrics) header.push_back("<code>" + html_escape(metric) + "</code>");
+  add_table(table, html, header, {"text"},
+            "Spearman rank correlation of each KPI with each sampled parameter that varies (p < 0.05 shown under rho; "
+            "p from the t approximation). Blue: the KPI grows with the parameter; red: it falls.");
+
+  // Scatter plots, strongest |rho| first when there are too many.
+  struct Scatter {
+    std::string parameter, metric;
+    RankCorrelation r;
+  };
+  std::vector<Scatter> scatters;
+  for (const std::string_view metric_view : kScatterMetrics) {
+    const std::string metric(metric_view);
+    if (!data_.has_metric(metric)) continue;
+    for (const std::string& parameter : varied) scatters.push_back({parameter, metric, correlations[{parameter, metric}]});
+  }
+  if (static_cast<int>(scatters.size()) > kMaximumScatterPlots) {
+    std::stable_sort(scatters.begin(), scatters.end(), [](const Scatter& a, const Scatter& b) {
+      const double ra = std::isfinite(a.r.rho) ? std::fabs(a.r.rho) : -1, rb = std::isfinite(b.r.rho) ? std::fabs(b.r.rho) : -1;
+      return ra > rb;
+    });
+    note(fmt::format("{} scatter plots would be drawn; the {} with the strongest |rho| are shown.", scatters.size(),
+                     kMaximumScatterPlots));
+    scatters.resize(kMaximumScatterPlots);
+  }
+  begin_figures(true);
+  for (const Scatter& s : scatters) {
+    const auto [x, y, failed] = pairs(s.parameter, s.metric);
+    if (x.empty()) continue;
+    Datablock done{"done", {}}, bad{"bad", {}};
+    // At most kMaximumPlotPoints points per plot (every k-th run, every failed run).
+    const std::size_t stride = (x.size() + kMaximumPlotPoints - 1) / kMaximumPlotPoints;
+    std::size_t shown = 0;
+    for (std::size_t k = 0; k < x.size(); ++k) {
+      if (!failed[k] && k % stride != 0) continue;
+      (failed[k] ? bad : done).rows.push_back({x[k], y[k]});
+      ++shown;
+    }
+    PlotRequest plot;
+    plot.width_px = 460;
+    plot.height_px = 320;
+    std::vector<Line> lines;
+    if (!done.rows.empty()) {
+      plot.data.push_back(done);
+      lines.push_back({"done", "done", "with points pt 7 ps 0.7 lc rgb '#1f77b4'"});
+    }
+    if (!bad.rows.empty()) {
+      plot.data.push_back(bad);
+      lines.push_back({"bad", "failed", "with points pt 2 ps 1.0 lw 1.5 lc rgb '#d62728'"});
+    }
+    plot.commands = plot_lines(axis_settings(s.parameter, with_unit(metric_label(s.metric), metric_unit(s.metric))) +
+                                   "set xtics rotate by -30\n",
+                               lines);
+    std::string caption = fmt::format("{} against {}: Spearman rho = {}", s.metric, s.parameter, display(s.r.rho));
+    if (std::isfinite(s.r.p_value)) caption += fmt::format(" (p = {})", display(s.r.p_value));
+    caption += fmt::format(", n = {}.", s.r.n);
+    if (shown < x.size()) caption += fmt::format(" One run in {} and every failed run drawn ({} points).", stride, shown);
+    figure(std::move(plot), caption);
+  }
+  end_figures();
+  end_section();
+}
+
+// ---- Batch: per level --------------------------------------------------------------------------
+
+void ReportBuilder::levels_section() {
+  std::map<int, std::set<std::string>> levels;  // level -> quantities
+  for (const std::string& name : data_.metric_names) {
+    if (!name.starts_with("level_")) continue;
+    const std::size_t end = name.find('_', 6);
+    if (end == std::string::npos || end == 6) continue;
+    const std::string digits = name.substr(6, end - 6);
+    if (digits.find_first_not_of("0123456789") != std::string::npos || digits.size() > 6) continue;
+    levels[std::stoi(digits)].insert(name.substr(end + 1));
+  }
+  begin_section("levels", "Per wind level");
+  if (levels.empty()) {
+    note("No per-level metrics (level_K_*) are stored for this job.");
+    end_section();
+    return;
+  }
+  CsvTable table{"levels", {"level", "mean_wind_m_s", "metric", "unit", "n", "mean", "sd", "p5", "p50", "p95", "max"}, {}};
+  std::vector<std::vector<std::string>> html;
+  for (const auto& [level, quantities] : levels) {
+    const std::string prefix = "level_" + std::to_string(level) + "_";
+    const double wind = mean(data_.plain_values(prefix + "mean_wind_m_s"));
+    std::vector<std::string> ordered;
+    for (std::string_view q : kLevelQuantities) {
+      if (quantities.count(std::string(q))) ordered.emplace_back(q);
+    }
+    for (const std::string& q : quantities) {
+      if (q != "mean_wind_m_s" && std::find(ordered.begin(), ordered.end(), q) == ordered.end()) ordered.push_back(q);
+    }
+    bool first = true;
+    for (const std::string& q : ordered) {
+      const std::vector<double> values = data_.plain_values(prefix + q);
+      std::vector<double> sorted = values;
+      std::sort(sorted.begin(), sorted.end());
+      const std::string unit = unit_from_name(q);
+      const double max = sorted.empty() ? kNaN : sorted.back();
+      table.rows.push_back({std::to_string(level), csv_number(wind), q, unit, std::to_string(values.size()),
+                            csv_number(mean(values)), csv_number(standard_deviation(values)),
+                            csv_number(quantile_sorted(sorted, 0.05)), csv_number(quantile_sorted(sorted, 0.5)),
+                            csv_number(quantile_sorted(sorted, 0.95)), csv_number(max)});
+      html.push_back({first ? std::to_string(level) : "", first ? html_escape(display(wind)) : "",
+                      "<code>" + html_escape(q) + "</code>", html_escape(unit), std::to_string(values.size()),
+                      html_escape(display(mean(values))), html_escape(display(standard_deviation(values))),
+                      html_escape(display(quantile_sorted(sorted, 0.05))), html_escape(display(quantile_sorted(sorted, 0.5))),
+                      html_escape(display(quantile_sorted(sorted, 0.95))), html_escape(display(max))});
+      first = false;
+    }
+  }
+  add_table(table, html, {"level", "mean wind [m/s]", "quantity", "unit", "n", "mean", "sd", "P5", "P50", "P95", "max"},
+            {"", "", "text", "text"},
+            "Per-level metrics over the runs (e_zmax at the level's end; averages over the settled part of each level).");
+  end_section();
+}
+
+// ---- Batch: worst runs and overlays ------------------------------------------------------------
+
+std::vector<std::pair<std::int64_t, double>> worst(const JobData& data, const std::string& metric, std::size_t count) {
+  std::vector<std::pair<std::int64_t, double>> values = data.values(metric);
+  std::stable_sort(values.begin(), values.end(), [](const auto& a, const auto& b) { return a.second > b.second; });
+  if (values.size() > count) values.resize(count);
+  return values;
+}
+
+void ReportBuilder::worst_runs_section() {
+  begin_section("worst-runs", "Worst runs");
+  CsvTable table{"worst-runs",
+                 {"criterion", "rank", "run_index", "seed", "value", "status", "failure_reason", "parameters_json", "replay_command"},
+                 {}};
+  std::vector<std::vector<std::string>> html;
+  for (const std::string criterion : {"altitude_deficit_mean_m", "tension_max_n"}) {
+    const auto ranked = worst(data_, criterion, static_cast<std::size_t>(options_.worst_run_count));
+    for (std::size_t k = 0; k < ranked.size(); ++k) {
+      const RunRecord* run = data_.run(ranked[k].first);
+      const std::string command = replay_command(ranked[k].first);
+      const std::string status(storage::to_string(run->status));
+      table.rows.push_back({criterion, std::to_string(k + 1), std::to_string(run->run_index), std::to_string(run->seed),
+                            csv_number(ranked[k].second), status, run->failure_reason, run->parameters_json, command});
+      html.push_back({k == 0 ? "<code>" + html_escape(criterion) + "</code>" : "", std::to_string(k + 1),
+                      std::to_string(run->run_index), "<code>" + std::to_string(run->seed) + "</code>",
+                      html_escape(display(ranked[k].second) + " " + metric_unit(criterion)),
+                      html_escape(status) + (run->failure_reason.empty() ? "" : "<span class=\"ci\">" + html_escape(run->failure_reason) + "</span>"),
+                      parameter_lines(run->run_index),
+                      "<code class=\"command\">" + html_escape(command) + "</code>"});
+    }
+  }
+  if (table.rows.empty()) {
+    note("No run has altitude_deficit_mean_m or tension_max_n yet.");
+  } else {
+    add_table(table, html, {"criterion", "rank", "run", "seed", "value", "status", "sampled parameters", "replay"},
+              {"text", "", "", "", "", "text", "text params", "text command"},
+              fmt::format("The {} runs with the largest mean altitude deficit and the largest tether tension; each "
+                          "replay command reruns the run alone and checks it reproduces its stored metrics.",
+                          options_.worst_run_count));
+  }
+  end_section();
+}
+
+void ReportBuilder::overlay_section() {
+  begin_section("overlays", "Worst and median runs over time");
+  struct Chosen {
+    std::int64_t run;
+    std::string role;   // for the text
+    std::string label;  // short, for the legend
+  };
+  std::vector<Chosen> chosen;
+  auto choose = [&](std::int64_t run, const std::string& role, const std::string& label) {
+    for (Chosen& c : chosen) {
+      if (c.run == run) {
+        c.role += ", " + role;
+        c.label += ", " + label;
+        return;
+      }
+    }
+    chosen.push_back({run, role, label});
+  };
+  if (const auto w = worst(data_, "altitude_deficit_mean_m", 1); !w.empty()) choose(w[0].first, "worst altitude deficit", "worst deficit");
+  if (const auto w = worst(data_, "tension_max_n", 1); !w.empty()) choose(w[0].first, "highest tension", "max tension");
+  {
+    const std::string median_metric = data_.has_metric("altitude_deficit_mean_m") ? "altitude_deficit_mean_m" : "tension_max_n";
+    auto values = data_.values(median_metric);
+    std::stable_sort(values.begin(), values.end(), [](const auto& a, const auto& b) { return a.second < b.second; });
+    if (!values.empty()) choose(values[(values.size() - 1) / 2].first, "median " + median_metric, "median");
+  }
+  if (chosen.empty()) {
+    note("No run has the metrics to choose worst and median runs by.");
+    end_section();
+    return;
+  }
+  struct Overlay {
+    std::string channel, ylabel, caption;
+  };
+  const Overlay overlays[] = {
+      {"z_m", "altitude z [m]", "Altitude of the worst and median runs."},
+      {"tension_n", "tether tension [N]", "Tether tension of the worst and median runs."},
+      {"wind_mps", "wind speed [m/s]", "Wind at the vehicle in the worst and median runs."},
+  };
+  std::string legend;
+  for (const Chosen& c : chosen) legend += fmt::format("{}run {}: {}", legend.empty() ? "" : "; ", c.run, c.role);
+  body_ += "<p>Runs shown: " + html_escape(legend) + ".</p>\n";
+  begin_figures();
+  for (const Overlay& overlay : overlays) {
+    PlotRequest plot;
+    std::vector<Line> lines;
+    std::vector<std::int64_t> without;
+    for (std::size_t k = 0; k < chosen.size(); ++k) {
+      const std::optional<SeriesRecord> series = reader_.series(data_.job.id, chosen[k].run, overlay.channel);
+      if (!series || !has_finite(series->samples)) {
+        without.push_back(chosen[k].run);
+        continue;
+      }
+      const std::string block = "r" + std::to_string(k);
+      plot.data.push_back(trace_block(block, trace_of(*series)));
+      lines.push_back({block, fmt::format("run {} ({})", chosen[k].run, chosen[k].label), line_style(k, 1.3)});
+    }
+    if (lines.empty()) {
+      note(overlay.caption + " Not drawn: no stored " + overlay.channel + " series for these runs.");
+      continue;
+    }
+    plot.commands = plot_lines(axis_settings("time [s]", overlay.ylabel), lines);
+    std::string caption = overlay.caption;
+    for (std::int64_t run : without) caption += fmt::format(" (run {} has no stored {}.)", run, overlay.channel);
+    figure(std::move(plot), caption);
+  }
+  end_figures();
+  end_section();
+}
+
+// ---- Runs, campaign ----------------------------------------------------------------------------
+
+void ReportBuilder::runs_section() {
+  begin_section("runs", "All runs");
+  CsvTable table{"runs", {"run_index", "seed", "status", "attempts", "wall_time_s", "failure_reason", "parameters_json"}, {}};
+  for (const std::string& name : data_.parameter_names) table.columns.push_back("parameter:" + name);
+  for (const std::string& name : data_.metric_names) table.columns.push_back(name);
+  std::vector<std::vector<std::string>> html;
+  for (const RunRecord& run : data_.runs) {
+    std::vector<std::string> row = {std::to_string(run.run_index), std::to_string(run.seed), std::string(storage::to_string(run.status)),
+                                    std::to_string(run.attempts), run.wall_time_s ? csv_number(*run.wall_time_s) : "",
+                                    run.failure_reason, run.parameters_json};
+    const auto parameters = data_.parameters.find(run.run_index);
+    for (const std::string& name : data_.parameter_names) {
+      double value = kNaN;
+      if (parameters != data_.parameters.end()) {
+        if (const auto found = parameters->second.find(name); found != parameters->second.end()) value = found->second;
+      }
+      row.push_back(csv_number(value));
+    }
+    const auto metrics = data_.metrics.find(run.run_index);
+    for (const std::string& name : data_.metric_names) {
+      std::string cell;
+      if (metrics != data_.metrics.end()) {
+        if (const auto found = metrics->second.find(name); found != metrics->second.end() && found->second) cell = csv_number(*found->second);
+      }
+      row.push_back(cell);
+    }
+    table.rows.push_back(std::move(row));
+    if (html.size() < kMaximumHtmlRunRows) {
+      html.push_back({std::to_string(run.run_index), "<code>" + std::to_string(run.seed) + "</code>",
+                      html_escape(std::string(storage::to_string(run.status))), std::to_string(run.attempts),
+                      html_escape(run.wall_time_s ? display(*run.wall_time_s) : display(kNaN)), html_escape(run.failure_reason),
+                      parameter_lines(run.run_index)});
+    }
+  }
+  if (data_.runs.size() > kMaximumHtmlRunRows) {
+    note(fmt::format("The first {} of {} runs are listed; the CSV has them all, with every parameter and metric.",
+                     kMaximumHtmlRunRows, data_.runs.size()));
+  }
+  add_table(table, html, {"run", "seed", "status", "attempts", "wall time [s]", "failure reason", "sampled parameters"},
+            {"", "", "text", "", "", "text", "text params"}, "Every run of the job (the CSV adds every parameter and metric).");
+  end_section();
+}
+
+void ReportBuilder::campaign_section() {
+  begin_section("campaign", "Campaign");
+  body_ += "<p class=\"warning\">Campaign reports are not built yet: this page shows the campaign's provenance only. "
+           "Its evaluations are in the database (" +
+           std::to_string(data_.runs.size()) + " runs) and can be exported with the runs CSV of a later version.</p>\n";
+  end_section();
+}
+
+// ---- Assembly ----------------------------------------------------------------------------------
+
+const char* const kStyle = R"css(
+:root { color-scheme: light; }
+* { box-sizing: border-box; }
+body { margin: 0; background: #f4f5f7; color: #1d232b; line-height: 1.45;
+  font-family: "DejaVu Sans", "Liberation Sans", Arial, Helvetica, sans-serif; font-size: 15px; }
+header { background: #1f3b57; color: #fff; padding: 1.2rem 2rem; }
+header h1 { margin: 0 0 0.25rem; font-size: 1.5rem; font-weight: 600; }
+header p { margin: 0; opacity: 0.9; }
+nav { background: #fff; border-bottom: 1px solid #d5d9df; padding: 0.5rem 2rem; font-size: 0.9rem;
+  display: flex; flex-wrap: wrap; gap: 0.25rem 1.1rem; }
+nav a { color: #1f5f99; text-decoration: none; white-space: nowrap; }
+main { max-width: 1400px; margin: 0 auto; padding: 0.5rem 2rem 3rem; }
+section { background: #fff; border: 1px solid #d5d9df; border-radius: 8px; padding: 0.8rem 1.4rem 1.1rem; margin: 1.1rem 0; }
+h2 { font-size: 1.25rem; margin: 0.3rem 0 0.8rem; color: #1f3b57; border-bottom: 2px solid #e4e8ee; padding-bottom: 0.3rem; }
+h3 { font-size: 1.05rem; margin: 1.2rem 0 0.5rem; color: #2b3e52; }
+.table-wrap { overflow-x: auto; }
+table { border-collapse: collapse; font-size: 0.86rem; font-variant-numeric: tabular-nums; margin: 0.3rem 0; }
+caption { caption-side: top; text-align: left; font-size: 0.85rem; color: #4a5562; padding: 0.2rem 0 0.4rem; }
+th, td { padding: 0.28rem 0.6rem; border-bottom: 1px solid #e6e9ed; text-align: right; vertical-align: top; }
+th { background: #eef1f5; font-weight: 600; white-space: nowrap; }
+tbody tr:nth-child(even) { background: #fafbfc; }
+td:not(.text) { white-space: nowrap; }
+.text { text-align: left; }
+td.params { font-size: 0.74rem; color: #3d4853; }
+td.params .kv { white-space: nowrap; }
+td .name { display: block; font-weight: 600; }
+.ci { display: block; color: #5d6773; font-size: 0.76rem; white-space: nowrap; }
+.rho { padding: 0.05rem 0.35rem; border-radius: 3px; }
+code { font-family: "DejaVu Sans Mono", "Liberation Mono", monospace; font-size: 0.8rem; }
+code.small { font-size: 0.72rem; color: #3d4853; word-break: break-all; }
+code.command { font-size: 0.74rem; word-break: break-all; }
+td.command { min-width: 22rem; }
+pre.spec { background: #f3f4f6; border: 1px solid #e1e4e8; border-radius: 5px; padding: 0.7rem; max-height: 30rem;
+  overflow: auto; font-size: 0.78rem; }
+.figures { display: grid; grid-template-columns: repeat(auto-fill, minmax(520px, 1fr)); gap: 1rem; margin: 0.6rem 0; }
+.figures.small { grid-template-columns: repeat(auto-fill, minmax(380px, 1fr)); }
+figure { margin: 0; border: 1px solid #e3e6ea; border-radius: 6px; padding: 0.4rem 0.5rem 0.5rem; background: #fff; }
+figure svg { display: block; width: 100%; height: auto; }
+figcaption { font-size: 0.83rem; color: #39434e; margin-top: 0.25rem; }
+.note { color: #5d6773; font-size: 0.86rem; }
+.csv { font-size: 0.8rem; margin: 0.2rem 0 0.8rem; }
+.csv a { color: #1f5f99; }
+.warning { background: #fff5e6; border-left: 4px solid #e89a1c; padding: 0.5rem 0.8rem; }
+.plot-error { background: #fdecec; border-left: 4px solid #c62828; padding: 0.8rem; font-size: 0.85rem; }
+footer { color: #6b7480; font-size: 0.8rem; text-align: center; padding: 1rem; }
+@media print { body { background: #fff; } section { break-inside: avoid; border: none; } nav { display: none; } }
+)css";
+
+ReportFiles ReportBuilder::build() {
+  const storage::JobRecord& job = data_.job;
+  provenance_section();
+  const bool campaign = job.kind == JobKind::kCampaign;
+  const bool single = !campaign && (job.run_count == 1 || data_.runs.size() == 1);
+  if (campaign) {
+    campaign_section();
+  } else if (single) {
+    single_run_section(options_.run_index.value_or(data_.runs.empty() ? 0 : data_.runs.front().run_index));
+  } else {
+    if (options_.run_index) single_run_section(*options_.run_index);
+    kpi_sections();
+    failure_section();
+    inputs_section();
+    distribution_section();
+    sensitivity_section();
+    levels_section();
+    worst_runs_section();
+    overlay_section();
+    runs_section();
+  }
+  render_figures();
+
+  std::string page = "<!DOCTYPE html>\n<html lang=\"en\">\n<head>\n<meta charset=\"utf-8\">\n"
+                     "<meta name=\"viewport\" content=\"width=device-width, initial-scale=1\">\n"
+                     "<meta name=\"generator\" content=\"autogyro report\">\n<title>" +
+                     html_escape(fmt::format("Job {}: {} - autogyro report", job.id, job.name)) + "</title>\n<style>" + kStyle +
+                     "</style>\n</head>\n<body>\n<header>\n<h1>" + html_escape(fmt::format("Job {}: {}", job.id, job.name)) +
+                     "</h1>\n<p>" +
+                     html_escape(fmt::format("{} job, {} run{}, {} finished; spec {}; generated {}", storage::to_string(job.kind),
+                                             job.run_count, job.run_count == 1 ? "" : "s", data_.finished,
+                                             job.spec_hash.substr(0, std::min<std::size_t>(job.spec_hash.size(), 16)),
+                                             utc_time(storage::wall_clock_seconds()))) +
+                     "</p>\n</header>\n<nav>";
+  for (const auto& [id, title] : navigation_) page += "<a href=\"#" + html_escape(id) + "\">" + html_escape(title) + "</a>";
+  page += "</nav>\n<main>\n";
+  // The body with each figure marker replaced by its SVG (all text in the body is escaped, so the
+  // marker cannot occur in it otherwise).
+  const std::string marker = "<!--autogyro-figure-";
+  std::size_t position = 0;
+  while (true) {
+    const std::size_t at = body_.find(marker, position);
+    if (at == std::string::npos) {
+      page.append(body_, position, std::string::npos);
+      break;
+    }
+    page.append(body_, position, at - position);
+    const std::size_t end = body_.find("-->", at);
+    const std::size_t index = std::stoul(body_.substr(at + marker.size(), end - at - marker.size()));
+    page += figure_html_.at(index);
+    position = end + 3;
+  }
+  page += "</main>\n<footer>Written by autogyro report from " + html_escape(db_path_) +
+          ". Self-contained: no script, no external resource.</footer>\n</body>\n</html>\n";
+  write_text_file(out_html_, page);
+  files_.html_path = out_html_;
+  return files_;
+}
+
+}  // namespace
+
+std::string html_escape(std::string_view text) {
+  std::string escaped;
+  escaped.reserve(text.size() + text.size() / 8);
+  for (char c : text) {
+    switch (c) {
+      case '&': escaped += "&amp;"; break;
+      case '<': escaped += "&lt;"; break;
+      case '>': escaped += "&gt;"; break;
+      case '"': escaped += "&quot;"; break;
+      case '\'': escaped += "&#39;"; break;
+      default: escaped += c;
+    }
+  }
+  return escaped;
+}
+
+std::string csv_path_for(const std::string& out_html, const std::string& table) {
+  const fs::path path(out_html);
+  return (path.parent_path() / path.stem()).string() + "-" + table + ".csv";
+}
+
+ReportFiles write_job_report(const std::string& db_path, std::int64_t job_id, const std::string& out_html,
+                             const ReportOptions& options) {
+  if (!(options.confidence > 0.0 && options.confidence < 1.0)) {
+    throw std::invalid_argument(fmt::format("report confidence {} is outside (0, 1)", options.confidence));
+  }
+  if (options.worst_run_count < 1) {
+    throw std::invalid_argument(fmt::format("report worst_run_count {} must be >= 1", options.worst_run_count));
+  }
+  if (out_html.empty()) throw ReportError("no output file given for the report");
+  if (!fs::exists(db_path)) throw ReportError("no database at '" + db_path + "'");
+  storage::ResultsReader reader(db_path);
+  JobData data = load_job(reader, job_id, db_path);
+  if (options.run_index && data.run(*options.run_index) == nullptr) {
+    throw ReportError(fmt::format("run {} is not in job {} (runs 0..{})", *options.run_index, job_id, data.job.run_count - 1));
+  }
+  const fs::path parent = fs::path(out_html).parent_path();
+  if (!parent.empty()) {
+    std::error_code error;
+    fs::create_directories(parent, error);
+    if (error) throw ReportError("cannot create the directory " + parent.string() + ": " + error.message());
+  }
+  ReportBuilder builder(reader, data, db_path, out_html, options);
+  return builder.build();
+}
+
+}  // namespace autogyro::reports

@@ -1,0 +1,126 @@
+// Self-contained HTML reports of a job, read from the results database (engineering-notes A6,
+// "What a robustness statistics report usually contains"; the seed paper's figures 6 and 7 for
+// one flight).
+//
+// write_job_report() opens the database with a read-only storage::ResultsReader and writes
+//   <out_html>              ONE page: inline CSS, figures as inline SVG (drawn by gnuplot), no
+//                           script, no font, image or style sheet from anywhere: it opens offline;
+//   <stem>-<table>.csv      every table of the page beside it, where <stem> is out_html without
+//                           its extension ("report.html" -> "report-kpi.csv", ...).
+//
+// The page, by <section id="...">:
+//   provenance      job id, name, kind, status counts, the spec (escaped, in a <pre>), its hash,
+//                   the job seed, run count, created time, every provenance_json field (git
+//                   commit, library versions, host, flattened to dotted keys), total, per-run and
+//                   elapsed wall time, the report's own generation time and gnuplot version.
+//   run             (a job of one run, or ReportOptions::run_index) the seed's figure set from the
+//                   run's stored series: altitude vs pitch coloured by time with the true maximum
+//                   altitude of each wind level marked; estimated beta|zmax; wind and mean wind;
+//                   a_hat, b_hat, c_hat; e_zmax; altitude with z_max_true; pitch and beta_ref;
+//                   braking torques; rotor thrusts; tether tension; rotor speeds (13 figures when
+//                   every channel is stored; a missing channel gives a note instead of a figure),
+//                   then the run's metrics and solver statistics.
+//   kpi, further-metrics   (run_count > 1) per metric: n, missing, mean with its Student-t CI,
+//                   sd, min, P5, P50, P95, P99 with distribution-free order-statistic CIs, max.
+//   failures        failure rates with Wilson intervals: any failure (run status 'failed'), each
+//                   failed_* flag, and tension above its limit (time_above_tension_limit_s > 0);
+//                   then the failure reasons with their counts.
+//   inputs          the sampled parameters (keys of run.parameters_json): n, min, mean, max, sd.
+//   distributions   histogram and exceedance curve (log y) of tension_max_n and of
+//                   altitude_deficit_mean_m (4 figures).
+//   sensitivity     Spearman rho (and p) of every KPI against every sampled parameter that varies;
+//                   scatter plots of e_zmax_rms_m, altitude_deficit_mean_m, tension_max_n and
+//                   pitch_tracking_rms_deg against each such parameter, failed runs marked, rho in
+//                   the caption (at most kMaximumScatterPlots, the strongest |rho| first).
+//   levels          per wind level K: the level_K_* metrics summarised over the runs.
+//   worst-runs      the ReportOptions::worst_run_count runs with the largest altitude deficit and
+//                   the largest tension, each with the command that replays it:
+//                   autogyro replay <job> <run> --db <db> --out replay-<job>-<run>
+//   overlays        altitude, tension and wind vs time of the worst runs and the median run
+//                   (by altitude deficit) overlaid (3 figures).
+//   runs            one row per run: seed, status, attempts, wall time, failure reason.
+//   campaign        (kind campaign) a notice that campaign reports are not built yet.
+//
+// Large jobs: the page lists the first 200 runs (the runs CSV has all), plots at most 4000 points
+// per curve (min/max per bucket for time series, so peaks survive; every k-th run in scatter plots,
+// failed runs always; the upper tail of exceedance curves in full).
+//
+// Statistics are over every finished run (status done or failed) with a finite stored value of
+// the metric: failed runs' partial metrics are included, so tails are not made optimistic by
+// leaving crashes out; "missing" counts finished runs without a finite value. Tables show 4
+// significant digits; the CSV files carry each number with 17 (the stored double exactly).
+//
+// CSV files (header row, RFC 4180 quoting; "" for a missing value, "inf" / "-inf" for an interval
+// end the data cannot bound at this n):
+//   provenance       field,value
+//   runs             run_index,seed,status,attempts,wall_time_s,failure_reason,parameters_json,
+//                    <every parameter>,<every metric>
+//   metrics          (run section) metric,unit,value          solver  (run section) field,value
+//   kpi, further-metrics
+//                    metric,unit,n,missing,mean,mean_ci_lower,mean_ci_upper,sd,min,
+//                    p5,p5_ci_lower,p5_ci_upper,p5_ci_coverage, (the same for p50, p95, p99),max,
+//                    confidence
+//   failures         event,count,trials,rate,wilson_lower,wilson_upper,confidence
+//   failure-reasons  reason,count,runs
+//   inputs           parameter,n,min,mean,max,sd,distinct_values
+//   sensitivity      parameter,metric,n,spearman_rho,p_value
+//   levels           level,mean_wind_m_s,metric,unit,n,mean,sd,p5,p50,p95,max
+//   worst-runs       criterion,rank,run_index,seed,value,status,failure_reason,parameters_json,
+//                    replay_command
+//
+// Errors: ReportError for a database file that does not exist, a job that is not in it, a run
+// index not in the job, or an output file that cannot be written; storage::StorageError (its
+// what() names the file) for a database that is unreadable, corrupt or not an autogyro results
+// file. Nothing is written when the job or the database is refused. A figure gnuplot cannot
+// draw does not stop the report: the page shows the message in its place and ReportFiles::warnings
+// lists it.
+//
+// Thread safety: write_job_report() may run concurrently for different output files (each call
+// opens its own reader; figures are drawn by parallel gnuplot processes of its own).
+#pragma once
+
+#include <cstdint>
+#include <optional>
+#include <stdexcept>
+#include <string>
+#include <string_view>
+#include <vector>
+
+namespace autogyro::reports {
+
+class ReportError : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+
+inline constexpr int kMaximumScatterPlots = 40;
+
+struct ReportOptions {
+  // Also draw the single-run figure set of this run (a job of one run always gets run 0's).
+  std::optional<std::int64_t> run_index;
+  double confidence = 0.95;         // two-sided level of every interval, in (0, 1)
+  int worst_run_count = 5;          // rows per criterion in worst-runs, >= 1
+  std::string replay_database;      // the --db shown in replay commands ("": the db_path given)
+  int plot_threads = 0;             // parallel gnuplot processes (0: hardware threads, at most 8)
+};
+
+struct ReportFiles {
+  std::string html_path;
+  std::vector<std::string> csv_paths;  // in the order of the page
+  int figure_count = 0;                // inline SVG figures drawn
+  std::vector<std::string> warnings;   // figures not drawn, with gnuplot's message
+};
+
+// Writes the page and its CSV tables (see the top of this file); returns their paths.
+// @throws ReportError, storage::StorageError as described above; std::invalid_argument for
+//   options out of range.
+ReportFiles write_job_report(const std::string& db_path, std::int64_t job_id, const std::string& out_html,
+                             const ReportOptions& options = {});
+
+// The CSV path of `table` beside `out_html`: stem + "-" + table + ".csv".
+std::string csv_path_for(const std::string& out_html, const std::string& table);
+
+// Text for HTML element content and attribute values: & < > " ' escaped.
+std::string html_escape(std::string_view text);
+
+}  // namespace autogyro::reports
