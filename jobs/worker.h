@@ -82,7 +82,8 @@ WorkerSummary run_worker(const WorkerOptions& options, std::ostream& out, std::o
 // "host:pid:8 hex digits".
 std::string make_worker_id();
 
-// The summary as one line: "6 runs done, 0 failed in 12.3 s (29.3 runs/min, 2 threads); storage 0.4 % of wall time".
+// The summary as one line: "6 runs done, 0 failed in 12.3 s (29.3 runs/min on 2 threads); storage
+// 0.05 % of the time (0.002 s storing results)", plus refusals and interruption when there were any.
 std::string describe(const WorkerSummary& summary);
 
 // True from the first SIGINT/SIGTERM received during run_worker() until the next run_worker().
