@@ -141,8 +141,9 @@ std::string point_json(const CampaignSpec& spec, const std::vector<double>& poin
 core::ClosedLoopScenario scenario_for_point(const CampaignSpec& spec, const std::vector<double>& point,
                                             std::uint64_t run_seed);
 
-// The run seeds of stage `stage` (0-based; nested: stage k uses the first stages[k] training
-// seeds) and of the validation set (a separate stream). Pure functions of the campaign seed.
+// The first `count` training seeds (stage k flies training_seeds(spec, stages[k]), so the stages'
+// seed sets are nested) and the validation seeds (a separate stream, disjoint from them). Pure
+// functions of the campaign seed.
 std::vector<std::uint64_t> training_seeds(const CampaignSpec& spec, std::size_t count);
 std::vector<std::uint64_t> validation_seeds(const CampaignSpec& spec);
 

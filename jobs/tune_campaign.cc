@@ -558,7 +558,8 @@ void print_campaign_report(std::ostream& out, const CampaignSpec& spec, const Ca
     const StageSummary& stage = result.stages[s];
     std::string terminations;
     for (const std::string& t : stage.terminations) terminations += (terminations.empty() ? "" : ", ") + t;
-    out << fmt::format("  stage {} ({} seeds): {} evaluations, {}; best {:.4g} ({})\n", s + 1, stage.seeds, stage.evaluations,
+    out << fmt::format("  stage {} ({} seed{}): {} evaluations, {}; best {:.4g} ({})\n", s + 1, stage.seeds,
+                       stage.seeds == 1 ? "" : "s", stage.evaluations,
                        terminations, stage.best.objective, stage.best.feasible ? "feasible" : "infeasible");
   }
   if (result.watchdog_fired) out << "  the watchdog (max_time_s) ended the optimisation early; the best point so far is reported\n";
@@ -576,7 +577,8 @@ void print_campaign_report(std::ostream& out, const CampaignSpec& spec, const Ca
   };
   const std::size_t label = 44;
   out << fmt::format("\n{:<{}}{:<26}{}\n", "", label, "best", reference);
-  out << fmt::format("in sample ({}, {} seeds)\n", result.best_in_sample.seed_set, result.best_in_sample.seeds.size());
+  out << fmt::format("in sample ({}, {} seed{})\n", result.best_in_sample.seed_set, result.best_in_sample.seeds.size(),
+                     result.best_in_sample.seeds.size() == 1 ? "" : "s");
   out << fmt::format("  {:<{}}{:<26.5g}{:.5g}\n", spec.objective.describe(), label - 2, result.best_in_sample.objective,
                      result.reference_in_sample.objective);
   for (std::size_t c = 0; c < spec.constraints.size(); ++c) {
@@ -588,7 +590,8 @@ void print_campaign_report(std::ostream& out, const CampaignSpec& spec, const Ca
                      fmt::format("{} of {}", result.reference_in_sample.failures, result.reference_in_sample.seeds.size()));
   if (result.validated) {
     const ValidationSummary& v = result.validation;
-    out << fmt::format("out of sample ({}, {} fresh seeds)\n", result.best_validation.seed_set, result.best_validation.seeds.size());
+    out << fmt::format("out of sample ({}, {} fresh seed{})\n", result.best_validation.seed_set, result.best_validation.seeds.size(),
+                       result.best_validation.seeds.size() == 1 ? "" : "s");
     out << fmt::format("  {:<{}}{:<26.5g}{:.5g}\n", spec.objective.describe(), label - 2, result.best_validation.objective,
                        result.reference_validation.objective);
     out << fmt::format("  {:<{}}{:<26}{}\n", "mean " + spec.objective.metric + " [95% CI]", label - 2,

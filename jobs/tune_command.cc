@@ -3,6 +3,8 @@
 #include <CLI/CLI.hpp>
 #include <atomic>
 #include <csignal>
+#include <filesystem>
+#include <stdexcept>
 #include <ostream>
 
 #include <unistd.h>
@@ -65,6 +67,13 @@ void add_tune_options(CLI::App& command, TuneArguments& arguments) {
 
 int run_tune(const TuneArguments& arguments, std::ostream& out, std::ostream& err) {
   const CampaignSpec spec = load_campaign_spec_file(arguments.campaign_path);
+  // A new user's `--db results/tuning.db`: create the directory.
+  const std::filesystem::path directory = std::filesystem::path(arguments.database_path).parent_path();
+  if (!directory.empty()) {
+    std::error_code error;
+    std::filesystem::create_directories(directory, error);
+    if (error) throw std::invalid_argument("--db: cannot create the directory '" + directory.string() + "': " + error.message());
+  }
   storage::ResultsStore store(arguments.database_path);
   const TuneSignals signals;
   CampaignOptions options;

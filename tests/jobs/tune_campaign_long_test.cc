@@ -39,29 +39,29 @@ struct TemporaryDirectory {
 };
 
 TEST(TuneCampaignLong, TheTunerBeatsTheSeedGainsWithTheTensionConstraintMetOutOfSample) {
-  // k3 alone: a larger k3 makes the estimate follow the altitude through c_hat, keeping beta
-  // nearer the maximum after the step and the peak tension lower.
+  // k1 alone: a positive k1 (the seed's is -0.0003) keeps beta_r lower after the step, closer
+  // to the maximum and with a lower peak tension (examples/tuning-campaign.toml finds the same).
   const std::string spec_text = R"(
 [campaign]
 name = "long-test"
 seed = 99
 algorithm = "LN_COBYLA"
-max_evaluations = 6
+max_evaluations = 5
 stages = [2]
-validation_seeds = 2
-initial_step = 0.3
+validation_seeds = 3
+initial_step = 0.25
 x_tolerance = 0.02
 
 [[variable]]
-key = "k3"
-lower = 0.003
-upper = 0.3
-scale = "log"
+key = "k1"
+lower = -0.003
+upper = 0.003
 
 [[constraint]]
 metric = "tension_max_n"
 statistic = "p95"
 limit = 1450.0
+in_sample_margin = 0.03
 
 [[constraint]]
 metric = "failure_rate"
@@ -77,7 +77,7 @@ limit = 0.5
   ASSERT_EQ(code, 0) << out.str() << err.str();
   const std::string report = out.str();
   for (const char* expected : {"best gains:", "seed paper gains:", "in sample (training[0:2], 2 seeds)",
-                               "out of sample (validation[0:2], 2 fresh seeds)", "tension_max_n p95 <= 1450",
+                               "out of sample (validation[0:3], 3 fresh seeds)", "tension_max_n p95 <= 1450",
                                "constraints met out of sample: yes"}) {
     EXPECT_NE(report.find(expected), std::string::npos) << expected << " in\n" << report;
   }
@@ -100,10 +100,10 @@ limit = 0.5
   ASSERT_TRUE(result.feasible_found);
   EXPECT_LT(result.best_in_sample.objective, result.reference_in_sample.objective);
   EXPECT_LT(result.best_validation.objective, result.reference_validation.objective)
-      << "best k3 = " << result.best_in_sample.point[0];
+      << "best k1 = " << result.best_in_sample.point[0];
   EXPECT_LE(result.best_validation.constraint_values[0], 1450.0);
   EXPECT_EQ(result.best_validation.failures, 0);
-  EXPECT_NE(result.best_in_sample.point[0], 0.01);
+  EXPECT_GT(result.best_in_sample.point[0], 0.0);
 }
 
 TEST(TuneCampaignLong, RealFlightsGiveTheSameCampaignWithOneAndTwoThreads) {
