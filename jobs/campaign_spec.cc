@@ -88,31 +88,6 @@ std::string known_metrics_text(std::size_t level_count) {
   return text;
 }
 
-// Writes `value` at a dotted key of a scenario table, creating tables as needed.
-void assign(toml::table& scenario, const std::string& key, double value) {
-  toml::table* table = &scenario;
-  std::stringstream stream(key);
-  std::vector<std::string> parts;
-  for (std::string part; std::getline(stream, part, '.');) parts.push_back(part);
-  for (std::size_t k = 0; k + 1 < parts.size(); ++k) {
-    toml::node* next = table->get(parts[k]);
-    if (next == nullptr) {
-      table->insert_or_assign(parts[k], toml::table{});
-      next = table->get(parts[k]);
-    }
-    if (!next->is_table()) throw SpecError("scenario key '" + parts[k] + "' is not a table");
-    table = next->as_table();
-  }
-  table->insert_or_assign(parts.back(), value);
-}
-
-core::ClosedLoopScenario read_scenario_table(const toml::table& table, const std::string& source) {
-  TableReader reader(table, "scenario", source);
-  core::ClosedLoopScenario scenario = read_scenario(reader);
-  reader.finish();
-  return scenario;
-}
-
 std::vector<std::int64_t> integers(TableReader& reader, const std::string& key, std::int64_t lower, std::int64_t upper) {
   std::vector<std::int64_t> values;
   const toml::node* node = reader.node(key);
@@ -308,10 +283,7 @@ CampaignSpec parse_campaign_spec(const std::string& text, const std::string& sou
   TableReader root(root_table, "", source);
 
   // The scenario first: variables take their defaults from it.
-  if (const toml::node* scenario = root.node("scenario")) {
-    if (!scenario->is_table()) root.refuse("scenario", describe(*scenario), "a table [scenario]");
-    spec.scenario_table = *scenario->as_table();
-  }
+  spec.scenario_table = embedded_scenario_table(root);
   spec.base = read_scenario_table(spec.scenario_table, source);
   const std::size_t level_count = spec.base.wind.schedule.levels.size();
 
@@ -462,7 +434,7 @@ core::ClosedLoopScenario scenario_for_point(const CampaignSpec& spec, const std:
                                 std::to_string(spec.variables.size()) + " variables");
   }
   toml::table table = spec.scenario_table;
-  for (std::size_t k = 0; k < point.size(); ++k) assign(table, spec.variables[k].scenario_key, point[k]);
+  for (std::size_t k = 0; k < point.size(); ++k) assign_scenario_value(table, spec.variables[k].scenario_key, point[k]);
   core::ClosedLoopScenario scenario = read_scenario_table(table, spec.source);
   scenario.wind.turbulence.seed = batch::derive_stream_seed(run_seed, kWindStream);
   return scenario;

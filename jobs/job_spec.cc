@@ -77,68 +77,6 @@ RunDesign design_with(const JobSpec& spec, std::int64_t run_index, const std::ve
   return design;
 }
 
-// Splits "wind.speeds_m_s[1]" into {"wind", "speeds_m_s"} and index 1 (-1 without an index).
-std::vector<std::string> split_key(const std::string& key, long& index) {
-  index = -1;
-  std::string path = key;
-  const auto bracket = path.find('[');
-  if (bracket != std::string::npos) {
-    if (path.back() != ']') throw std::invalid_argument("malformed index");
-    index = std::stol(path.substr(bracket + 1, path.size() - bracket - 2));
-    if (index < 0) throw std::invalid_argument("negative index");
-    path = path.substr(0, bracket);
-  }
-  std::vector<std::string> parts;
-  std::stringstream stream(path);
-  for (std::string part; std::getline(stream, part, '.');) {
-    if (part.empty()) throw std::invalid_argument("empty path element");
-    parts.push_back(part);
-  }
-  if (parts.empty()) throw std::invalid_argument("empty key");
-  return parts;
-}
-
-// Writes `value` at the dotted key of a scenario table (creating tables as needed).
-void assign(toml::table& scenario, const std::string& key, double value) {
-  long index = -1;
-  const std::vector<std::string> parts = split_key(key, index);
-  toml::table* table = &scenario;
-  for (std::size_t k = 0; k + 1 < parts.size(); ++k) {
-    toml::node* next = table->get(parts[k]);
-    if (next == nullptr) {
-      table->insert_or_assign(parts[k], toml::table{});
-      next = table->get(parts[k]);
-    }
-    if (!next->is_table()) throw std::invalid_argument("'" + parts[k] + "' is not a table");
-    table = next->as_table();
-  }
-  const std::string& leaf = parts.back();
-  const bool integral = value == std::floor(value) && std::abs(value) < 9e15;
-  if (index >= 0) {
-    toml::array* array = table->get(leaf) != nullptr ? table->get(leaf)->as_array() : nullptr;
-    if (array == nullptr) throw std::invalid_argument("the scenario has no array '" + leaf + "' to index");
-    if (static_cast<std::size_t>(index) >= array->size()) {
-      throw std::invalid_argument("index " + std::to_string(index) + " is beyond the " + std::to_string(array->size()) +
-                                  " elements of '" + leaf + "'");
-    }
-    array->replace(array->begin() + index, value);
-    return;
-  }
-  const toml::node* existing = table->get(leaf);
-  if (existing != nullptr && existing->is_integer() && integral) {
-    table->insert_or_assign(leaf, static_cast<std::int64_t>(value));
-  } else {
-    table->insert_or_assign(leaf, value);
-  }
-}
-
-core::ClosedLoopScenario read_scenario_table(const toml::table& table, const std::string& source) {
-  TableReader reader(table, "scenario", source);
-  core::ClosedLoopScenario scenario = read_scenario(reader);
-  reader.finish();
-  return scenario;
-}
-
 VariedParameter read_varied(TableReader& reader) {
   VariedParameter parameter;
   const std::optional<std::string> key = reader.optional_text("key");
@@ -209,10 +147,7 @@ JobSpec parse_job_spec(const std::string& text, const std::string& source) {
     spec.vary_wind_seed = job->boolean("vary_wind_seed", true);
     job->finish();
   }
-  if (const toml::node* scenario = root.node("scenario")) {
-    if (!scenario->is_table()) root.refuse("scenario", describe(*scenario), "a table [scenario]");
-    spec.scenario_table = *scenario->as_table();
-  }
+  spec.scenario_table = embedded_scenario_table(root);
   spec.base = read_scenario_table(spec.scenario_table, source);
   if (spec.name.empty()) spec.name = spec.base.name;
 
@@ -238,7 +173,7 @@ JobSpec parse_job_spec(const std::string& text, const std::string& source) {
       for (double probe : probes) {
         toml::table trial = spec.scenario_table;
         try {
-          assign(trial, parameter.key, probe);
+          assign_scenario_value(trial, parameter.key, probe);
         } catch (const std::invalid_argument& error) {
           reader.refuse("key", "\"" + parameter.key + "\"", std::string("a numeric scenario key: ") + error.what());
         }
@@ -289,7 +224,7 @@ core::ClosedLoopScenario scenario_for_run(const JobSpec& spec, std::uint64_t see
   const nlohmann::json values = nlohmann::json::parse(parameters_json.empty() ? "{}" : parameters_json);
   for (const auto& [key, value] : values.items()) {
     try {
-      assign(table, key, value.get<double>());
+      assign_scenario_value(table, key, value.get<double>());
     } catch (const std::exception& error) {
       throw SpecError(spec.source + ": sampled " + key + ": " + error.what());
     }

@@ -209,6 +209,7 @@ core::ClosedLoopScenario read_scenario(TableReader& root) {
   core::ClosedLoopScenario scenario;
   if (auto name = root.optional_text("name")) scenario.name = *name;
   scenario.duration_s = root.real("duration_s", scenario.duration_s, 0.0, kMaximumDurationS, true);
+  scenario.fidelity = core::parse_model_fidelity(root.choice("fidelity", "full", {"full", "reduced"}));
   read_model(root, scenario);
   read_wind(root, scenario);
   read_controller(root, scenario);
@@ -259,6 +260,81 @@ core::ClosedLoopScenario load_scenario_file(const std::string& path) {
   core::ClosedLoopScenario scenario = read_scenario(reader);
   reader.finish();
   return scenario;
+}
+
+namespace {
+
+// Splits "wind.speeds_m_s[1]" into {"wind", "speeds_m_s"} and index 1 (-1 without an index).
+std::vector<std::string> split_key(const std::string& key, long& index) {
+  index = -1;
+  std::string path = key;
+  const auto bracket = path.find('[');
+  if (bracket != std::string::npos) {
+    if (path.back() != ']') throw SpecError("malformed index");
+    const std::string digits = path.substr(bracket + 1, path.size() - bracket - 2);
+    if (digits.empty() || digits.find_first_not_of("0123456789") != std::string::npos || digits.size() > 9) {
+      throw SpecError("malformed index '[" + digits + "]'");
+    }
+    index = std::stol(digits);
+    path = path.substr(0, bracket);
+  }
+  std::vector<std::string> parts;
+  std::stringstream stream(path);
+  for (std::string part; std::getline(stream, part, '.');) {
+    if (part.empty()) throw SpecError("empty path element");
+    parts.push_back(part);
+  }
+  if (parts.empty()) throw SpecError("empty key");
+  return parts;
+}
+
+}  // namespace
+
+void assign_scenario_value(toml::table& scenario, const std::string& key, double value) {
+  long index = -1;
+  const std::vector<std::string> parts = split_key(key, index);
+  toml::table* table = &scenario;
+  for (std::size_t k = 0; k + 1 < parts.size(); ++k) {
+    toml::node* next = table->get(parts[k]);
+    if (next == nullptr) {
+      table->insert_or_assign(parts[k], toml::table{});
+      next = table->get(parts[k]);
+    }
+    if (!next->is_table()) throw SpecError("'" + parts[k] + "' is not a table");
+    table = next->as_table();
+  }
+  const std::string& leaf = parts.back();
+  const bool integral = value == std::floor(value) && std::abs(value) < 9e15;
+  if (index >= 0) {
+    toml::array* array = table->get(leaf) != nullptr ? table->get(leaf)->as_array() : nullptr;
+    if (array == nullptr) throw SpecError("the scenario has no array '" + leaf + "' to index");
+    if (static_cast<std::size_t>(index) >= array->size()) {
+      throw SpecError("index " + std::to_string(index) + " is beyond the " + std::to_string(array->size()) +
+                      " elements of '" + leaf + "'");
+    }
+    array->replace(array->begin() + index, value);
+    return;
+  }
+  const toml::node* existing = table->get(leaf);
+  if (existing != nullptr && existing->is_integer() && integral) {
+    table->insert_or_assign(leaf, static_cast<std::int64_t>(value));
+  } else {
+    table->insert_or_assign(leaf, value);
+  }
+}
+
+core::ClosedLoopScenario read_scenario_table(const toml::table& table, const std::string& source) {
+  TableReader reader(table, "scenario", source);
+  core::ClosedLoopScenario scenario = read_scenario(reader);
+  reader.finish();
+  return scenario;
+}
+
+toml::table embedded_scenario_table(TableReader& root) {
+  const toml::node* scenario = root.node("scenario");
+  if (scenario == nullptr) return {};
+  if (!scenario->is_table()) root.refuse("scenario", describe(*scenario), "a table [scenario]");
+  return *scenario->as_table();
 }
 
 }  // namespace autogyro::jobs

@@ -21,6 +21,20 @@ core::ClosedLoopScenario read_scenario(TableReader& reader);
 // Reads a scenario file. @throws SpecError (also for a file that is missing or not TOML).
 core::ClosedLoopScenario load_scenario_file(const std::string& path);
 
+// Reads a scenario table held apart from its file (a job's or campaign's [scenario], after values
+// were written into it); every key is checked as in a scenario file. @throws SpecError.
+core::ClosedLoopScenario read_scenario_table(const toml::table& table, const std::string& source);
+
+// The optional [scenario] table of a job or campaign spec's root (empty when absent).
+// @throws SpecError when `scenario` is not a table.
+toml::table embedded_scenario_table(TableReader& root);
+
+// Writes `value` at a dotted scenario key, e.g. "controller.k1" or "wind.speeds_m_s[1]", creating
+// tables as needed; an existing integer node stays an integer when the value is whole. The value
+// is not checked here: read_scenario_table() checks it as a hand-written one.
+// @throws SpecError for a malformed key, a path through a non-table, or an index past an array.
+void assign_scenario_value(toml::table& scenario, const std::string& key, double value);
+
 // Parses TOML text; `source` names it in messages. @throws SpecError.
 toml::table parse_toml(const std::string& text, const std::string& source);
 toml::table parse_toml_file(const std::string& path);
