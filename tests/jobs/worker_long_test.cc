@@ -10,46 +10,13 @@
 
 #include "jobs/worker.h"
 #include "tests/jobs/worker_test_support.h"
+#include "tests/support/csv.h"
 
 namespace autogyro::jobs {
 namespace {
 
 using namespace testing_support;
-
-std::vector<std::string> split_csv_line(const std::string& line) {
-  std::vector<std::string> fields;
-  std::string field;
-  bool quoted = false;
-  for (std::size_t k = 0; k < line.size(); ++k) {
-    const char c = line[k];
-    if (quoted) {
-      if (c == '"' && k + 1 < line.size() && line[k + 1] == '"') {
-        field += '"';
-        ++k;
-      } else if (c == '"') {
-        quoted = false;
-      } else {
-        field += c;
-      }
-    } else if (c == '"') {
-      quoted = true;
-    } else if (c == ',') {
-      fields.push_back(field);
-      field.clear();
-    } else {
-      field += c;
-    }
-  }
-  fields.push_back(field);
-  return fields;
-}
-
-std::vector<std::string> lines_of(const std::string& text) {
-  std::vector<std::string> lines;
-  std::istringstream stream(text);
-  for (std::string line; std::getline(stream, line);) lines.push_back(line);
-  return lines;
-}
+using test_support::parse_csv;
 
 TEST(WorkerService, RunDoesEveryRunAndTheThreadCountChangesNothing) {
   const std::string dir = fresh_directory("run-threads");
@@ -97,9 +64,9 @@ TEST(WorkerService, RunDoesEveryRunAndTheThreadCountChangesNothing) {
   const std::string csv = dir + "/runs.csv";
   const CliOutcome exported = cli({"export", "1", "--csv", csv, "--db", dir + "/one.db"});
   ASSERT_EQ(exported.exit_code, 0) << exported.err;
-  const std::vector<std::string> lines = lines_of(read_text(csv));
-  ASSERT_EQ(lines.size(), 7u);
-  const std::vector<std::string> header = split_csv_line(lines[0]);
+  const std::vector<std::vector<std::string>> rows = parse_csv(read_text(csv));
+  ASSERT_EQ(rows.size(), 7u);
+  const std::vector<std::string>& header = rows[0];
   ASSERT_GE(header.size(), 6u);
   EXPECT_EQ(std::vector<std::string>(header.begin(), header.begin() + 6),
             (std::vector<std::string>{"run_index", "seed", "status", "failure_reason", "controller.adaptive.k1",
@@ -112,8 +79,8 @@ TEST(WorkerService, RunDoesEveryRunAndTheThreadCountChangesNothing) {
   const std::size_t tension_column = 6 + static_cast<std::size_t>(
       std::find(metric_names.begin(), metric_names.end(), "tension_max_n") - metric_names.begin());
   for (std::size_t k = 0; k < runs.size(); ++k) {
-    const std::vector<std::string> row = split_csv_line(lines[k + 1]);
-    ASSERT_EQ(row.size(), header.size()) << lines[k + 1];
+    const std::vector<std::string>& row = rows[k + 1];
+    ASSERT_EQ(row.size(), header.size()) << "row " << k + 1;
     EXPECT_EQ(row[0], std::to_string(runs[k].run_index));
     EXPECT_EQ(row[1], std::to_string(runs[k].seed));
     EXPECT_EQ(row[2], "done");

@@ -17,6 +17,7 @@
 #include <vector>
 
 #include "storage/results_store.h"
+#include "tests/support/csv.h"
 
 namespace autogyro::reports::testing {
 
@@ -168,47 +169,7 @@ inline StoredJob add_job(storage::ResultsStore& store, std::int64_t run_count, s
   return stored;
 }
 
-// RFC 4180 CSV into rows of fields.
-inline std::vector<std::vector<std::string>> parse_csv(const std::string& text) {
-  std::vector<std::vector<std::string>> rows;
-  std::vector<std::string> row;
-  std::string field;
-  bool quoted = false, any = false;
-  for (std::size_t k = 0; k < text.size(); ++k) {
-    const char c = text[k];
-    if (quoted) {
-      if (c == '"' && k + 1 < text.size() && text[k + 1] == '"') {
-        field += '"';
-        ++k;
-      } else if (c == '"') {
-        quoted = false;
-      } else {
-        field += c;
-      }
-    } else if (c == '"') {
-      quoted = true;
-      any = true;
-    } else if (c == ',') {
-      row.push_back(field);
-      field.clear();
-      any = true;
-    } else if (c == '\n') {
-      row.push_back(field);
-      rows.push_back(row);
-      row.clear();
-      field.clear();
-      any = false;
-    } else if (c != '\r') {
-      field += c;
-      any = true;
-    }
-  }
-  if (any) {
-    row.push_back(field);
-    rows.push_back(row);
-  }
-  return rows;
-}
+using autogyro::test_support::parse_csv;
 
 inline std::string read_text(const std::string& path) {
   std::ifstream in(path, std::ios::binary);
