@@ -19,6 +19,8 @@ add_library(autogyro_jobs
   campaign_spec.cc
   tune_campaign.cc
   tune_command.cc
+  campaign_report.cc
+  flight_runner.cc
   ${AUTOGYRO_GENERATED_DIR}/build_info.cc
 )
 add_dependencies(autogyro_jobs autogyro_build_info)

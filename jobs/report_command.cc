@@ -4,11 +4,14 @@
 
 #include <CLI/CLI.hpp>
 #include <chrono>
+#include <filesystem>
 #include <ostream>
 
+#include "jobs/campaign_report.h"
 #include "reports/gnuplot.h"
 #include "reports/html_report.h"
 #include "storage/database.h"
+#include "storage/results_store.h"
 
 namespace autogyro::jobs {
 
@@ -24,6 +27,19 @@ void add_report_options(CLI::App& command, ReportArguments& arguments) {
       ->capture_default_str();
 }
 
+namespace {
+
+// Whether the job is a tuning campaign (its page is jobs/campaign_report.h); false when the
+// database or the job is missing (the batch report then says so).
+bool is_campaign(const std::string& database_path, std::int64_t job_id) {
+  if (!std::filesystem::exists(database_path)) return false;
+  storage::ResultsReader reader(database_path);
+  const auto job = reader.job(job_id);
+  return job && job->kind == storage::JobKind::kCampaign;
+}
+
+}  // namespace
+
 int run_report(const ReportArguments& arguments, std::ostream& out, std::ostream& err) {
   reports::ReportOptions options;
   if (arguments.run_index >= 0) options.run_index = arguments.run_index;
@@ -31,7 +47,18 @@ int run_report(const ReportArguments& arguments, std::ostream& out, std::ostream
   const auto start = std::chrono::steady_clock::now();
   reports::ReportFiles files;
   try {
-    files = reports::write_job_report(arguments.database_path, arguments.job_id, arguments.out_html, options);
+    if (is_campaign(arguments.database_path, arguments.job_id)) {
+      if (arguments.run_index >= 0) {
+        err << "autogyro report: --run " << arguments.run_index << ": job " << arguments.job_id
+            << " is a tuning campaign, which has no runs to draw (its flights are in the evaluations table)\n";
+        return 2;
+      }
+      CampaignReportOptions campaign;
+      campaign.confidence = arguments.confidence;
+      files = write_campaign_report(arguments.database_path, arguments.job_id, arguments.out_html, campaign);
+    } else {
+      files = reports::write_job_report(arguments.database_path, arguments.job_id, arguments.out_html, options);
+    }
   } catch (const storage::StorageError& error) {
     err << "autogyro report: cannot read the database: " << error.what() << "\n";
     return 2;

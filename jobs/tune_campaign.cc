@@ -1,11 +1,11 @@
 #include "jobs/tune_campaign.h"
 
 #include <fmt/format.h>
-#include <omp.h>
 
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <cstdlib>
 #include <limits>
 #include <memory>
 #include <nlohmann/json.hpp>
@@ -16,6 +16,7 @@
 #include "batch/seeds.h"
 #include "core/turbulent_wind.h"
 #include "jobs/build_info.h"
+#include "jobs/flight_runner.h"
 #include "jobs/progress.h"
 #include "jobs/provenance.h"
 #include "optimize/nlopt_bridge.h"
@@ -77,13 +78,96 @@ std::string gains_text(const CampaignSpec& spec, const std::vector<double>& poin
   return text;
 }
 
+// Scaled constraints, feasibility and violation from the constraint values (the in-sample
+// margin applies on training stages, the plain limit on the validation stage).
+void score_constraints(const CampaignSpec& spec, PointEvaluation& evaluation) {
+  const bool in_sample = evaluation.stage < static_cast<std::int64_t>(spec.stages.size());
+  evaluation.scaled_constraints.clear();
+  evaluation.feasible = true;
+  evaluation.violation = 0.0;
+  for (std::size_t c = 0; c < spec.constraints.size(); ++c) {
+    const double scaled = spec.constraints[c].scaled(evaluation.constraint_values[c], in_sample);
+    evaluation.scaled_constraints.push_back(scaled);
+    if (scaled > 0) {
+      evaluation.feasible = false;
+      evaluation.violation += scaled;
+    }
+  }
+}
+
+// Statistics of a point from its flights (in seed order).
+PointEvaluation summarise(const CampaignSpec& spec, const std::vector<double>& point, std::int64_t stage,
+                          const std::string& seed_set, const std::vector<std::uint64_t>& seeds,
+                          const std::vector<FlightOutcome>& flights) {
+  PointEvaluation evaluation;
+  evaluation.point = point;
+  evaluation.stage = stage;
+  evaluation.seed_set = seed_set;
+  evaluation.seeds = seeds;
+  auto value_of = [](const FlightOutcome& flight, const std::string& metric, double failure_value) {
+    if (!flight.completed) return failure_value;
+    const auto found = flight.metrics.find(metric);
+    return found != flight.metrics.end() && std::isfinite(found->second) ? found->second : failure_value;
+  };
+  evaluation.constraint_samples.resize(spec.constraints.size());
+  for (const FlightOutcome& flight : flights) {
+    if (flight.failed) ++evaluation.failures;
+    evaluation.objective_samples.push_back(value_of(flight, spec.objective.metric, spec.objective.failure_value));
+    for (std::size_t c = 0; c < spec.constraints.size(); ++c) {
+      const ConstraintSpec& constraint = spec.constraints[c];
+      evaluation.constraint_samples[c].push_back(constraint.failure_rate() ? (flight.failed ? 1.0 : 0.0)
+                                                                           : value_of(flight, constraint.metric, constraint.failure_value));
+    }
+  }
+  evaluation.objective = optimize::evaluate_statistic(spec.objective.statistic, evaluation.objective_samples);
+  for (std::size_t c = 0; c < spec.constraints.size(); ++c) {
+    evaluation.constraint_values.push_back(optimize::evaluate_statistic(spec.constraints[c].statistic, evaluation.constraint_samples[c]));
+  }
+  score_constraints(spec, evaluation);
+  evaluation.status = evaluation.failures > 0 ? "failures" : "ok";
+  for (const FlightOutcome& flight : flights) {
+    if (flight.failed) {
+      evaluation.message = flight.failure_reason;
+      break;
+    }
+  }
+  return evaluation;
+}
+
+// The point of a stored key ("k1=<hex float>;k2=..."), in the spec's variable order.
+std::vector<double> point_from_key(const CampaignSpec& spec, const std::string& key) {
+  std::map<std::string, double> values;
+  std::size_t begin = 0;
+  while (begin < key.size()) {
+    std::size_t end = key.find(';', begin);
+    if (end == std::string::npos) end = key.size();
+    const std::string item = key.substr(begin, end - begin);
+    const std::size_t equals = item.find('=');
+    if (equals != std::string::npos) values[item.substr(0, equals)] = std::strtod(item.c_str() + equals + 1, nullptr);
+    begin = end + 1;
+  }
+  std::vector<double> point;
+  for (const DecisionVariable& variable : spec.variables) {
+    const auto found = values.find(variable.name);
+    if (found == values.end()) {
+      throw std::invalid_argument(fmt::format("stored point '{}' has no value of the variable {}", key, variable.name));
+    }
+    point.push_back(found->second);
+  }
+  return point;
+}
+
 class Campaign {
  public:
   Campaign(const CampaignSpec& spec, storage::ResultsStore& store, const CampaignOptions& options)
       : spec_(spec), store_(store), options_(options), start_(Clock::now()) {
     if (options.threads < 0) throw std::invalid_argument("threads must be >= 0, got " + std::to_string(options.threads));
-    simulator_ = options.simulator ? options.simulator : FlightSimulator(simulate_flight);
-    threads_ = options.threads > 0 ? options.threads : std::max(1, omp_get_max_threads());
+    if (options.runner != nullptr) {
+      runner_ = options.runner;
+    } else {
+      own_runner_ = std::make_unique<OpenMpFlightRunner>(options.threads, options.simulator);
+      runner_ = own_runner_.get();
+    }
     if (spec.max_time_s > 0) deadline_ = start_ + std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(spec.max_time_s));
   }
 
@@ -142,62 +226,6 @@ class Campaign {
 
   // ---- One evaluation ------------------------------------------------------------------------------
 
-  // Statistics of a point from its flights (in seed order).
-  PointEvaluation summarise(const std::vector<double>& point, std::int64_t stage, const std::string& seed_set,
-                            const std::vector<std::uint64_t>& seeds, const std::vector<FlightOutcome>& flights) const {
-    PointEvaluation evaluation;
-    evaluation.point = point;
-    evaluation.stage = stage;
-    evaluation.seed_set = seed_set;
-    evaluation.seeds = seeds;
-    auto value_of = [](const FlightOutcome& flight, const std::string& metric, double failure_value) {
-      if (!flight.completed) return failure_value;
-      const auto found = flight.metrics.find(metric);
-      return found != flight.metrics.end() && std::isfinite(found->second) ? found->second : failure_value;
-    };
-    evaluation.constraint_samples.resize(spec_.constraints.size());
-    for (const FlightOutcome& flight : flights) {
-      if (flight.failed) ++evaluation.failures;
-      evaluation.objective_samples.push_back(value_of(flight, spec_.objective.metric, spec_.objective.failure_value));
-      for (std::size_t c = 0; c < spec_.constraints.size(); ++c) {
-        const ConstraintSpec& constraint = spec_.constraints[c];
-        evaluation.constraint_samples[c].push_back(constraint.failure_rate() ? (flight.failed ? 1.0 : 0.0)
-                                                                             : value_of(flight, constraint.metric, constraint.failure_value));
-      }
-    }
-    evaluation.objective = optimize::evaluate_statistic(spec_.objective.statistic, evaluation.objective_samples);
-    for (std::size_t c = 0; c < spec_.constraints.size(); ++c) {
-      const double value = optimize::evaluate_statistic(spec_.constraints[c].statistic, evaluation.constraint_samples[c]);
-      evaluation.constraint_values.push_back(value);
-    }
-    score_constraints(evaluation);
-    evaluation.status = evaluation.failures > 0 ? "failures" : "ok";
-    for (const FlightOutcome& flight : flights) {
-      if (flight.failed) {
-        evaluation.message = flight.failure_reason;
-        break;
-      }
-    }
-    return evaluation;
-  }
-
-  // Scaled constraints, feasibility and violation from the constraint values (the in-sample
-  // margin applies on training stages, the plain limit on the validation stage).
-  void score_constraints(PointEvaluation& evaluation) const {
-    const bool in_sample = evaluation.stage < static_cast<std::int64_t>(spec_.stages.size());
-    evaluation.scaled_constraints.clear();
-    evaluation.feasible = true;
-    evaluation.violation = 0.0;
-    for (std::size_t c = 0; c < spec_.constraints.size(); ++c) {
-      const double scaled = spec_.constraints[c].scaled(evaluation.constraint_values[c], in_sample);
-      evaluation.scaled_constraints.push_back(scaled);
-      if (scaled > 0) {
-        evaluation.feasible = false;
-        evaluation.violation += scaled;
-      }
-    }
-  }
-
   // Checks a simulated flight for the metrics the campaign needs.
   void check_metrics(FlightOutcome& flight) const {
     std::vector<std::string> needed = {spec_.objective.metric};
@@ -232,19 +260,10 @@ class Campaign {
     ++result_.evaluations_asked;
     const std::string key = point_key(spec_, point);
     if (const auto stored = store_.find_evaluation(result_.campaign_id, stage, key)) {
-      std::vector<FlightOutcome> flights;
-      for (const storage::CampaignRunRecord& run : stored->runs) flights.push_back(flight_from_record(run));
-      PointEvaluation evaluation = summarise(point, stage, seed_set, seeds, flights);
-      // What the optimiser saw, exactly as stored.
-      evaluation.objective = stored->objective;
-      for (std::size_t c = 0; c < spec_.constraints.size() && c < stored->constraints.size(); ++c) {
-        evaluation.constraint_values[c] = stored->constraints[c].value;
-      }
-      score_constraints(evaluation);
-      evaluation.status = stored->status;
-      evaluation.message = stored->message;
-      evaluation.evaluation_index = stored->evaluation_index;
-      evaluation.from_store = true;
+      PointEvaluation evaluation = evaluation_from_record(spec_, *stored);
+      evaluation.point = point;
+      evaluation.seed_set = seed_set;
+      evaluation.seeds = seeds;
       ++result_.evaluations_reused;
       report(evaluation);
       return evaluation;
@@ -274,10 +293,10 @@ class Campaign {
         todo.push_back(i);
       }
     }
-    simulate(scenarios, todo, flights);
+    simulate(point, seeds, scenarios, todo, flights);
     result_.flights_computed += static_cast<std::int64_t>(todo.size());
 
-    PointEvaluation evaluation = summarise(point, stage, seed_set, seeds, flights);
+    PointEvaluation evaluation = summarise(spec_, point, stage, seed_set, seeds, flights);
     if (!invalid.empty()) {
       evaluation.status = "invalid";
       evaluation.message = invalid;
@@ -314,40 +333,15 @@ class Campaign {
     return evaluation;
   }
 
-  // The flights of `todo`, in parallel; every exception is caught inside the region. A cancel
-  // skips the flights not started yet and interrupts the campaign (nothing of the point stored).
-  void simulate(const std::vector<core::ClosedLoopScenario>& scenarios, const std::vector<std::size_t>& todo,
+  // The flights of `todo` with the runner (every exception is caught there). A cancel skips the
+  // flights not started yet and interrupts the campaign (nothing of the point stored).
+  void simulate(const std::vector<double>& point, const std::vector<std::uint64_t>& seeds,
+                const std::vector<core::ClosedLoopScenario>& scenarios, const std::vector<std::size_t>& todo,
                 std::vector<FlightOutcome>& flights) {
     if (todo.empty()) return;
-    const int count = static_cast<int>(todo.size());
-    const int threads = std::min(threads_, count);
-    std::vector<char> skipped(todo.size(), 0);
-    const std::atomic<bool>* cancel = options_.cancel;
-#pragma omp parallel for schedule(dynamic, 1) num_threads(threads)
-    for (int k = 0; k < count; ++k) {
-      const std::size_t i = todo[static_cast<std::size_t>(k)];
-      if (cancel != nullptr && cancel->load()) {
-        skipped[static_cast<std::size_t>(k)] = 1;
-        continue;
-      }
-      const auto began = Clock::now();
-      FlightOutcome flight;
-      try {
-        flight = simulator_(scenarios[i]);
-      } catch (const std::exception& error) {
-        flight = FlightOutcome{};
-        flight.failed = true;
-        flight.failure_reason = std::string("the simulation threw: ") + error.what();
-      } catch (...) {
-        flight = FlightOutcome{};
-        flight.failed = true;
-        flight.failure_reason = "the simulation threw an unknown exception";
-      }
-      if (flight.wall_time_s <= 0) flight.wall_time_s = std::chrono::duration<double>(Clock::now() - began).count();
-      flights[i] = std::move(flight);
-    }
-    for (char skip : skipped) {
-      if (skip) throw Interrupted("interrupted (cancelled during an evaluation; it was not stored)");
+    const FlightBatch batch{&spec_, &point, &seeds, &scenarios, todo};
+    if (!runner_->fly(batch, flights, options_.cancel)) {
+      throw Interrupted("interrupted (cancelled during an evaluation; it was not stored)");
     }
     for (std::size_t i : todo) check_metrics(flights[i]);
   }
@@ -507,8 +501,8 @@ class Campaign {
   const CampaignSpec& spec_;
   storage::ResultsStore& store_;
   const CampaignOptions& options_;
-  FlightSimulator simulator_;
-  int threads_ = 1;
+  std::unique_ptr<FlightBatchRunner> own_runner_;
+  FlightBatchRunner* runner_ = nullptr;
   Clock::time_point start_;
   std::optional<Clock::time_point> deadline_;
   std::unique_ptr<ProgressReporter> progress_;
@@ -536,6 +530,29 @@ FlightOutcome simulate_flight(const core::ClosedLoopScenario& scenario) {
   if (!flight.completed && flight.failure_reason.empty()) flight.failure_reason = run.simulation.reason;
   flight.wall_time_s = run.simulation.wall_time_s;
   return flight;
+}
+
+bool better_evaluation(const PointEvaluation& candidate, const PointEvaluation& incumbent) { return better(candidate, incumbent); }
+
+PointEvaluation evaluation_from_record(const CampaignSpec& spec, const storage::CampaignEvaluationRecord& record) {
+  std::vector<FlightOutcome> flights;
+  std::vector<std::uint64_t> seeds;
+  for (const storage::CampaignRunRecord& run : record.runs) {
+    flights.push_back(flight_from_record(run));
+    seeds.push_back(run.seed);
+  }
+  PointEvaluation evaluation = summarise(spec, point_from_key(spec, record.point_key), record.stage, record.seed_set, seeds, flights);
+  // What the optimiser saw, exactly as stored.
+  evaluation.objective = record.objective;
+  for (std::size_t c = 0; c < spec.constraints.size() && c < record.constraints.size(); ++c) {
+    evaluation.constraint_values[c] = record.constraints[c].value;
+  }
+  score_constraints(spec, evaluation);
+  evaluation.status = record.status;
+  evaluation.message = record.message;
+  evaluation.evaluation_index = record.evaluation_index;
+  evaluation.from_store = true;
+  return evaluation;
 }
 
 CampaignResult run_campaign(const CampaignSpec& spec, storage::ResultsStore& store, const CampaignOptions& options) {

@@ -4,7 +4,8 @@
 // Evaluation of a point x at stage s (common random numbers, engineering-notes A2):
 //   - the seed set of stage s is fixed (training_seeds: the first stages[s] seeds of the
 //     campaign), so the objective is a deterministic function of the gains;
-//   - the flights of one evaluation run in parallel over the seeds (OpenMP, schedule(dynamic));
+//   - the flights of one evaluation run in parallel over the seeds (a FlightBatchRunner: OpenMP
+//     threads, schedule(dynamic), or MPI ranks with `autogyro tune --mpi`, jobs/flight_runner.h);
 //     each flight's result goes to its seed's slot and the statistics are reduced serially in
 //     seed order, so the objective is bit-identical whatever the thread count;
 //   - a flight that throws, does not complete (ground strike, solver failure, non-finite state) or
@@ -36,8 +37,9 @@
 // The optimisation then ends with the best point so far; validation still runs. A cancel
 // (Ctrl-C) ends the campaign at once as interrupted; stored evaluations are kept.
 //
-// Thread safety: run_campaign() uses the store from the calling thread only; the simulator is
-// called concurrently from the OpenMP threads and must be thread-safe (run_closed_loop is).
+// Thread safety: run_campaign() uses the store and the runner from the calling thread only; the
+// simulator is called concurrently from the runner's threads and must be thread-safe
+// (run_closed_loop is).
 #pragma once
 
 #include <atomic>
@@ -69,9 +71,15 @@ using FlightSimulator = std::function<FlightOutcome(const core::ClosedLoopScenar
 // The default simulator: core::run_closed_loop.
 FlightOutcome simulate_flight(const core::ClosedLoopScenario& scenario);
 
+class FlightBatchRunner;  // jobs/flight_runner.h
+
 struct CampaignOptions {
   int threads = 0;                          // OpenMP threads per evaluation; 0: omp_get_max_threads()
   FlightSimulator simulator;                // empty: simulate_flight
+  // How the flights of an evaluation are flown (jobs/flight_runner.h); nullptr: this process's
+  // OpenMP threads (an OpenMpFlightRunner of `threads` and `simulator`, which it then ignores
+  // otherwise). Not owned; must outlive run_campaign().
+  FlightBatchRunner* runner = nullptr;
   const std::atomic<bool>* cancel = nullptr;  // set (e.g. by SIGINT) to interrupt
   // Test hook: interrupt (as a cancel would) before the (K+1)-th evaluation this call would
   // compute; -1: never. Simulates a kill after K stored evaluations.
@@ -143,6 +151,18 @@ struct CampaignResult {
 // @throws std::invalid_argument for options out of range; StorageError for database failures.
 // Failed flights, invalid points and infeasible constraint sets are results, not exceptions.
 CampaignResult run_campaign(const CampaignSpec& spec, storage::ResultsStore& store, const CampaignOptions& options = {});
+
+// The campaign's order of evaluations: feasible before infeasible; among feasible ones the lower
+// objective, among infeasible ones the lower violation (then the lower objective). True if
+// `candidate` is strictly better than `incumbent`.
+bool better_evaluation(const PointEvaluation& candidate, const PointEvaluation& incumbent);
+
+// A stored evaluation (with its runs: storage's evaluations(id, true)) as the campaign sees it:
+// the per-seed samples rebuilt from the stored runs exactly as run_campaign() builds them (failure
+// values in, failure_rate 0/1), the objective and constraint values as stored (what the optimiser
+// saw), the constraints scored for the record's stage; from_store is true. Reports use it.
+// @throws std::invalid_argument if the record's point_key lacks one of the spec's variables.
+PointEvaluation evaluation_from_record(const CampaignSpec& spec, const storage::CampaignEvaluationRecord& record);
 
 // The printed report: best gains, objective and constraints in and out of sample with 95 %
 // confidence intervals, the same for the reference gains, and whether each constraint is met

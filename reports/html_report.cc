@@ -18,6 +18,7 @@
 #include <utility>
 
 #include "reports/gnuplot.h"
+#include "reports/report_page.h"
 #include "reports/statistics.h"
 #include "storage/results_store.h"
 
@@ -1417,61 +1418,13 @@ void ReportBuilder::runs_section() {
 
 void ReportBuilder::campaign_section() {
   begin_section("campaign", "Campaign");
-  body_ += "<p class=\"warning\">Campaign reports are not built yet: this page shows the campaign's provenance only. "
-           "Its evaluations are in the database (" +
-           std::to_string(data_.runs.size()) + " runs) and can be exported with the runs CSV of a later version.</p>\n";
+  body_ += "<p class=\"warning\">This is a tuning campaign: its page (evaluations, best gains against the reference, "
+           "validation) is written by <code>autogyro report</code> (jobs/campaign_report.h); this page shows its provenance only.</p>\n";
   end_section();
 }
 
 // ---- Assembly ----------------------------------------------------------------------------------
 
-const char* const kStyle = R"css(
-:root { color-scheme: light; }
-* { box-sizing: border-box; }
-body { margin: 0; background: #f4f5f7; color: #1d232b; line-height: 1.45;
-  font-family: "DejaVu Sans", "Liberation Sans", Arial, Helvetica, sans-serif; font-size: 15px; }
-header { background: #1f3b57; color: #fff; padding: 1.2rem 2rem; }
-header h1 { margin: 0 0 0.25rem; font-size: 1.5rem; font-weight: 600; }
-header p { margin: 0; opacity: 0.9; }
-nav { background: #fff; border-bottom: 1px solid #d5d9df; padding: 0.5rem 2rem; font-size: 0.9rem;
-  display: flex; flex-wrap: wrap; gap: 0.25rem 1.1rem; }
-nav a { color: #1f5f99; text-decoration: none; white-space: nowrap; }
-main { max-width: 1400px; margin: 0 auto; padding: 0.5rem 2rem 3rem; }
-section { background: #fff; border: 1px solid #d5d9df; border-radius: 8px; padding: 0.8rem 1.4rem 1.1rem; margin: 1.1rem 0; }
-h2 { font-size: 1.25rem; margin: 0.3rem 0 0.8rem; color: #1f3b57; border-bottom: 2px solid #e4e8ee; padding-bottom: 0.3rem; }
-h3 { font-size: 1.05rem; margin: 1.2rem 0 0.5rem; color: #2b3e52; }
-.table-wrap { overflow-x: auto; }
-table { border-collapse: collapse; font-size: 0.86rem; font-variant-numeric: tabular-nums; margin: 0.3rem 0; }
-caption { caption-side: top; text-align: left; font-size: 0.85rem; color: #4a5562; padding: 0.2rem 0 0.4rem; }
-th, td { padding: 0.28rem 0.6rem; border-bottom: 1px solid #e6e9ed; text-align: right; vertical-align: top; }
-th { background: #eef1f5; font-weight: 600; white-space: nowrap; }
-tbody tr:nth-child(even) { background: #fafbfc; }
-td:not(.text) { white-space: nowrap; }
-.text { text-align: left; }
-td.params { font-size: 0.74rem; color: #3d4853; }
-td.params .kv { white-space: nowrap; }
-td .name { display: block; font-weight: 600; }
-.ci { display: block; color: #5d6773; font-size: 0.76rem; white-space: nowrap; }
-.rho { padding: 0.05rem 0.35rem; border-radius: 3px; }
-code { font-family: "DejaVu Sans Mono", "Liberation Mono", monospace; font-size: 0.8rem; }
-code.small { font-size: 0.72rem; color: #3d4853; word-break: break-all; }
-code.command { font-size: 0.74rem; word-break: break-all; }
-td.command { min-width: 22rem; }
-pre.spec { background: #f3f4f6; border: 1px solid #e1e4e8; border-radius: 5px; padding: 0.7rem; max-height: 30rem;
-  overflow: auto; font-size: 0.78rem; }
-.figures { display: grid; grid-template-columns: repeat(auto-fill, minmax(520px, 1fr)); gap: 1rem; margin: 0.6rem 0; }
-.figures.small { grid-template-columns: repeat(auto-fill, minmax(380px, 1fr)); }
-figure { margin: 0; border: 1px solid #e3e6ea; border-radius: 6px; padding: 0.4rem 0.5rem 0.5rem; background: #fff; }
-figure svg { display: block; width: 100%; height: auto; }
-figcaption { font-size: 0.83rem; color: #39434e; margin-top: 0.25rem; }
-.note { color: #5d6773; font-size: 0.86rem; }
-.csv { font-size: 0.8rem; margin: 0.2rem 0 0.8rem; }
-.csv a { color: #1f5f99; }
-.warning { background: #fff5e6; border-left: 4px solid #e89a1c; padding: 0.5rem 0.8rem; }
-.plot-error { background: #fdecec; border-left: 4px solid #c62828; padding: 0.8rem; font-size: 0.85rem; }
-footer { color: #6b7480; font-size: 0.8rem; text-align: center; padding: 1rem; }
-@media print { body { background: #fff; } section { break-inside: avoid; border: none; } nav { display: none; } }
-)css";
 
 ReportFiles ReportBuilder::build() {
   const storage::JobRecord& job = data_.job;
@@ -1499,7 +1452,7 @@ ReportFiles ReportBuilder::build() {
   std::string page = "<!DOCTYPE html>\n<html lang=\"en\">\n<head>\n<meta charset=\"utf-8\">\n"
                      "<meta name=\"viewport\" content=\"width=device-width, initial-scale=1\">\n"
                      "<meta name=\"generator\" content=\"autogyro report\">\n<title>" +
-                     html_escape(fmt::format("Job {}: {} - autogyro report", job.id, job.name)) + "</title>\n<style>" + kStyle +
+                     html_escape(fmt::format("Job {}: {} - autogyro report", job.id, job.name)) + "</title>\n<style>" + page::style_sheet() +
                      "</style>\n</head>\n<body>\n<header>\n<h1>" + html_escape(fmt::format("Job {}: {}", job.id, job.name)) +
                      "</h1>\n<p>" +
                      html_escape(fmt::format("{} job, {} run{}, {} finished; spec {}; generated {}", storage::to_string(job.kind),

@@ -1,0 +1,530 @@
+#include "jobs/campaign_report.h"
+
+#include <fmt/format.h>
+
+#include <algorithm>
+#include <cmath>
+#include <filesystem>
+#include <functional>
+#include <limits>
+#include <optional>
+#include <stdexcept>
+
+#include "jobs/campaign_spec.h"
+#include "jobs/tune_campaign.h"
+#include "reports/report_page.h"
+#include "reports/statistics.h"
+#include "storage/results_store.h"
+
+namespace autogyro::jobs {
+namespace {
+
+namespace fs = std::filesystem;
+using reports::html_escape;
+using reports::page::csv_number;
+using reports::page::display;
+using reports::page::gnuplot_quote;
+
+constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
+constexpr std::size_t kMaximumHtmlEvaluationRows = 500;
+
+struct CampaignData {
+  storage::JobRecord job;
+  CampaignSpec spec;
+  std::vector<storage::CampaignEvaluationRecord> records;  // by index
+  std::vector<PointEvaluation> evaluations;                // the same, as the campaign sees them
+  std::string reference_key;
+  std::int64_t last_stage = -1;                            // the last training stage evaluated
+  std::optional<std::size_t> best_in_sample, reference_in_sample, best_validation, reference_validation;
+
+  std::int64_t validation_stage() const { return static_cast<std::int64_t>(spec.stages.size()); }
+  std::string stage_name(std::int64_t stage) const {
+    return stage >= validation_stage() ? std::string("validation") : fmt::format("stage {}", stage + 1);
+  }
+};
+
+CampaignData load_campaign(const std::string& db_path, std::int64_t job_id) {
+  storage::ResultsReader reader(db_path);
+  CampaignData data;
+  std::optional<storage::JobRecord> job = reader.job(job_id);
+  if (!job) throw reports::ReportError(fmt::format("job {} is not in {}", job_id, db_path));
+  if (job->kind != storage::JobKind::kCampaign) {
+    throw reports::ReportError(fmt::format("job {} is a {} job, not a campaign", job_id, storage::to_string(job->kind)));
+  }
+  data.job = std::move(*job);
+  try {
+    data.spec = parse_campaign_spec(data.job.spec_text, fmt::format("the stored spec of campaign {}", job_id));
+  } catch (const std::exception& error) {
+    throw reports::ReportError(fmt::format("cannot read the stored spec of campaign {}: {}", job_id, error.what()));
+  }
+  data.records = reader.campaign_evaluations(job_id, true);
+  for (const storage::CampaignEvaluationRecord& record : data.records) {
+    try {
+      data.evaluations.push_back(evaluation_from_record(data.spec, record));
+    } catch (const std::exception& error) {
+      throw reports::ReportError(fmt::format("campaign {}, evaluation {}: {}", job_id, record.evaluation_index, error.what()));
+    }
+  }
+  data.reference_key = point_key(data.spec, reference_point(data.spec));
+
+  // Which evaluations are the best and the reference (see the header).
+  std::vector<std::size_t> last, validation;
+  for (std::size_t k = 0; k < data.evaluations.size(); ++k) {
+    if (data.evaluations[k].stage < data.validation_stage()) data.last_stage = std::max(data.last_stage, data.evaluations[k].stage);
+  }
+  for (std::size_t k = 0; k < data.evaluations.size(); ++k) {
+    if (data.evaluations[k].stage == data.last_stage) last.push_back(k);
+    if (data.evaluations[k].stage == data.validation_stage()) validation.push_back(k);
+  }
+  auto key_of = [&](std::size_t k) { return data.records[k].point_key; };
+  for (std::size_t k : last) {
+    if (key_of(k) == data.reference_key) data.reference_in_sample = k;
+  }
+  for (std::size_t k : validation) {
+    if (key_of(k) == data.reference_key) data.reference_validation = k;
+    else data.best_validation = k;
+  }
+  if (data.reference_validation && !data.best_validation) data.best_validation = data.reference_validation;
+  if (data.best_validation) {
+    for (std::size_t k : last) {
+      if (key_of(k) == key_of(*data.best_validation)) data.best_in_sample = k;
+    }
+  } else {
+    for (std::size_t k : last) {
+      const bool added_reference = last.size() > 1 && k == last.back() && key_of(k) == data.reference_key;
+      if (added_reference) continue;
+      if (!data.best_in_sample || better_evaluation(data.evaluations[k], data.evaluations[*data.best_in_sample])) data.best_in_sample = k;
+    }
+  }
+  return data;
+}
+
+std::string code(const std::string& text) { return "<code>" + html_escape(text) + "</code>"; }
+
+// "mean [lower, upper]" for people.
+std::string interval_html(double mean, const reports::Interval& interval) {
+  if (!std::isfinite(interval.lower)) return html_escape(display(mean));
+  return html_escape(display(mean)) + "<span class=\"ci\">[" + html_escape(display(interval.lower)) + ", " +
+         html_escape(display(interval.upper)) + "]</span>";
+}
+
+class CampaignPage {
+ public:
+  CampaignPage(const CampaignData& data, const std::string& db_path, const std::string& out_html, const CampaignReportOptions& options)
+      : data_(data), db_path_(db_path), options_(options), page_(out_html, options.plot_threads) {}
+
+  reports::ReportFiles build() {
+    provenance();
+    progress();
+    best();
+    evaluation_table();
+    const storage::JobRecord& job = data_.job;
+    return page_.write(fmt::format("Campaign {}: {}", job.id, job.name),
+                       fmt::format("tuning campaign, {} evaluations, {}; spec {}; generated {}", data_.evaluations.size(),
+                                   storage::to_string(job.status), job.spec_hash.substr(0, std::min<std::size_t>(job.spec_hash.size(), 16)),
+                                   reports::page::utc_time(storage::wall_clock_seconds())),
+                       fmt::format("Written by autogyro report from {}. Self-contained: no script, no external resource.", db_path_));
+  }
+
+ private:
+  const CampaignSpec& spec() const { return data_.spec; }
+
+  void provenance() {
+    const storage::JobRecord& job = data_.job;
+    page_.begin_section("provenance", "Provenance");
+    reports::page::Table table{"provenance", {"field", "value"}, {}};
+    std::vector<std::vector<std::string>> html;
+    auto row = [&](const std::string& field, const std::string& csv_value, const std::string& shown) {
+      table.rows.push_back({field, csv_value});
+      html.push_back({code(field), html_escape(shown)});
+    };
+    auto text_row = [&](const std::string& field, const std::string& value) { row(field, value, value); };
+    auto seconds_row = [&](const std::string& field, double value) {
+      row(field, csv_number(value), std::isfinite(value) ? display(value) + " s" : display(value));
+    };
+    double evaluation_wall = 0.0, flight_wall = 0.0, last_created = job.created_at;
+    std::size_t flights = 0;
+    for (const storage::CampaignEvaluationRecord& record : data_.records) {
+      evaluation_wall += record.wall_time_s;
+      last_created = std::max(last_created, record.created_at);
+      for (const storage::CampaignRunRecord& run : record.runs) {
+        flight_wall += run.wall_time_s;
+        ++flights;
+      }
+    }
+    text_row("job.id", std::to_string(job.id));
+    text_row("job.name", job.name);
+    text_row("job.kind", std::string(storage::to_string(job.kind)));
+    text_row("job.status", std::string(storage::to_string(job.status)));
+    text_row("job.spec_hash", job.spec_hash);
+    text_row("job.seed", std::to_string(job.job_seed));
+    row("job.created_at", csv_number(job.created_at), reports::page::utc_time(job.created_at));
+    text_row("campaign.algorithm", spec().algorithm + (spec().local_algorithm.empty() ? "" : "/" + spec().local_algorithm));
+    text_row("campaign.objective", spec().objective.describe());
+    text_row("campaign.evaluations", std::to_string(data_.evaluations.size()));
+    text_row("campaign.flights_stored", std::to_string(flights));
+    seconds_row("wall_time.evaluations_s", evaluation_wall);
+    seconds_row("wall_time.flights_total_s", flight_wall);
+    seconds_row("wall_time.elapsed_s", data_.records.empty() ? kNaN : last_created - job.created_at);
+    const auto fields = reports::page::flatten_json_fields(job.provenance_json);
+    for (const auto& [key, value] : fields) text_row("provenance." + key, value);
+    if (fields.empty()) text_row("provenance", "(none stored)");
+    text_row("report.database", db_path_);
+    text_row("report.generated_at", reports::page::utc_time(storage::wall_clock_seconds()));
+    text_row("report.gnuplot", reports::gnuplot_version());
+    if (job.status != storage::JobStatus::kDone) {
+      page_.warning("This campaign has not finished (interrupted, or still running): the page shows the evaluations stored so far; "
+                    "running the same `autogyro tune` command again resumes it.");
+    }
+    page_.table(table, html, {"field", "value"}, {"text", "text"},
+                "The campaign as stored: identity, counts, wall time (evaluations: wall time of each stored evaluation summed; "
+                "flights: compute time of every stored flight summed; elapsed: creation to the last stored evaluation) and "
+                "the provenance recorded at creation.");
+    page_.raw_html("<h3>Spec</h3>\n<pre class=\"spec\">" + html_escape(job.spec_text) + "</pre>\n");
+    page_.end_section();
+  }
+
+  // Points per stage (feasible filled, infeasible open) of y(evaluation) against evaluation index.
+  void stage_points(reports::page::Plot& plot, std::string& commands, const std::string& prefix,
+                    const std::function<double(const PointEvaluation&)>& y) const {
+    const std::int64_t stages = data_.validation_stage() + 1;
+    for (std::int64_t s = 0; s < stages; ++s) {
+      for (const bool feasible : {true, false}) {
+        reports::Datablock block{fmt::format("{}s{}{}", prefix, s, feasible ? "f" : "i"), {}};
+        for (const PointEvaluation& e : data_.evaluations) {
+          if (e.stage == s && e.feasible == feasible && std::isfinite(y(e))) block.rows.push_back({static_cast<double>(e.evaluation_index), y(e)});
+        }
+        if (block.rows.empty()) continue;
+        commands += fmt::format("{}${} using 1:2 with points pt {} ps 0.8 lc rgb '{}' title {}", commands.empty() ? "" : ", \\\n     ",
+                                block.name, feasible ? 7 : 6, reports::page::colour(static_cast<std::size_t>(s)),
+                                gnuplot_quote(fmt::format("{} {}", data_.stage_name(s), feasible ? "feasible" : "infeasible")));
+        plot.data.push_back(std::move(block));
+      }
+    }
+  }
+
+  void progress() {
+    page_.begin_section("progress", "Where the optimiser went");
+    if (data_.evaluations.empty()) {
+      page_.note("No evaluation is stored yet.");
+      page_.end_section();
+      return;
+    }
+    page_.begin_figures();
+    const std::string x_axis = "set xlabel 'evaluation index'\n";
+    {
+      reports::page::Plot plot;
+      std::string commands;
+      stage_points(plot, commands, "objective", [](const PointEvaluation& e) { return e.objective; });
+      // The best feasible objective so far within each training stage (stages fly different seeds).
+      reports::Datablock best{"bestsofar", {}};
+      for (std::int64_t s = 0; s < data_.validation_stage(); ++s) {
+        double incumbent = kNaN;
+        bool any = false;
+        for (const PointEvaluation& e : data_.evaluations) {
+          if (e.stage != s) continue;
+          if (e.feasible && (std::isnan(incumbent) || e.objective < incumbent)) incumbent = e.objective;
+          if (std::isfinite(incumbent)) {
+            best.rows.push_back({static_cast<double>(e.evaluation_index), incumbent});
+            any = true;
+          }
+        }
+        if (any) best.rows.push_back({});
+      }
+      if (!best.rows.empty()) {
+        commands += ", \\\n     $bestsofar using 1:2 with steps lw 2 lc rgb '#222222' title 'best feasible so far (per stage)'";
+        plot.data.push_back(std::move(best));
+      }
+      bool positive = true;
+      double low = std::numeric_limits<double>::infinity(), high = 0;
+      for (const PointEvaluation& e : data_.evaluations) {
+        positive = positive && e.objective > 0;
+        low = std::min(low, e.objective);
+        high = std::max(high, e.objective);
+      }
+      const bool log_y = positive && high > 100 * low;
+      plot.commands = reports::page::plot_preamble() + x_axis + "set ylabel " + gnuplot_quote(spec().objective.describe()) + "\n" +
+                      (log_y ? "set logscale y\n" : "") + "plot " + commands + "\n";
+      page_.figure(std::move(plot), fmt::format("The objective ({}) of every evaluation against its index{}: filled points are "
+                                                "feasible, open ones infeasible; the line is the best feasible objective so far "
+                                                "within each stage (each stage flies its own seed set).",
+                                                spec().objective.describe(), log_y ? " (log scale)" : ""));
+    }
+    for (std::size_t c = 0; c < spec().constraints.size(); ++c) {
+      const ConstraintSpec& constraint = spec().constraints[c];
+      reports::page::Plot plot;
+      std::string commands;
+      stage_points(plot, commands, fmt::format("c{}", c), [c](const PointEvaluation& e) { return e.constraint_values[c]; });
+      const double first = static_cast<double>(data_.evaluations.front().evaluation_index);
+      const double last = static_cast<double>(data_.evaluations.back().evaluation_index);
+      plot.data.push_back({"limit", {{first, constraint.limit}, {last, constraint.limit}}});
+      commands += ", \\\n     $limit using 1:2 with lines lw 2 dt 2 lc rgb '#c62828' title 'limit'";
+      if (constraint.effective_limit(true) != constraint.limit) {
+        plot.data.push_back({"insample", {{first, constraint.effective_limit(true)}, {last, constraint.effective_limit(true)}}});
+        commands += ", \\\n     $insample using 1:2 with lines lw 1.5 dt 3 lc rgb '#e89a1c' title 'in-sample limit (margin)'";
+      }
+      plot.commands = reports::page::plot_preamble() + x_axis + "set ylabel " + gnuplot_quote(constraint.name()) + "\n" +
+                      (last == first ? fmt::format("set xrange [{}:{}]\n", first - 1, last + 1) : "") + "plot " + commands + "\n";
+      page_.figure(std::move(plot), fmt::format("Constraint {} <= {:g} at every evaluation, with its limit{}.", constraint.name(),
+                                                constraint.limit,
+                                                constraint.effective_limit(true) != constraint.limit ? " and the tightened in-sample limit" : ""));
+    }
+    {
+      reports::page::Plot plot;
+      std::string commands;
+      for (std::size_t k = 0; k < spec().variables.size(); ++k) {
+        const DecisionVariable& variable = spec().variables[k];
+        reports::Datablock block{fmt::format("v{}", k), {}};
+        for (const PointEvaluation& e : data_.evaluations) {
+          block.rows.push_back({static_cast<double>(e.evaluation_index), variable.to_unit(e.point[k])});
+        }
+        commands += fmt::format("{}$v{} using 1:2 with linespoints lw 1.2 pt 7 ps 0.5 lc rgb '{}' title {}", k ? ", \\\n     " : "", k,
+                                reports::page::colour(k),
+                                gnuplot_quote(fmt::format("{} [{:g}, {:g}]{}", variable.name, variable.lower, variable.upper,
+                                                          variable.scale == VariableScale::kLog ? " log" : "")));
+        plot.data.push_back(std::move(block));
+      }
+      plot.commands = reports::page::plot_preamble() + x_axis + "set ylabel 'position within the bounds (0 = lower, 1 = upper)'\n" +
+                      "set yrange [-0.05:1.05]\nplot " + commands + "\n";
+      page_.figure(std::move(plot), "The decision variables of every evaluation, normalised to their bounds (log-scaled variables "
+                                    "linearly in log|x|): where the optimiser went.");
+    }
+    page_.end_figures();
+    page_.end_section();
+  }
+
+  void best() {
+    page_.begin_section("best", "Best gains against the reference");
+    const char* reference_name = spec().reference == ReferenceGains::kSeedPaper ? "seed paper" : "scenario";
+    if (!data_.best_in_sample) {
+      page_.note("No best point yet: the campaign stored no evaluation of a training stage.");
+      page_.end_section();
+      return;
+    }
+    const PointEvaluation& best = data_.evaluations[*data_.best_in_sample];
+    const std::vector<double> reference = reference_point(spec());
+    const std::vector<double> initial = initial_point(spec());
+    {
+      reports::page::Table table{"best-gains", {"variable", "scenario_key", "scale", "lower", "upper", "initial", "reference", "best", "best_unit"}, {}};
+      std::vector<std::vector<std::string>> html;
+      for (std::size_t k = 0; k < spec().variables.size(); ++k) {
+        const DecisionVariable& v = spec().variables[k];
+        const char* scale = v.scale == VariableScale::kLog ? "log" : "linear";
+        table.rows.push_back({v.name, v.scenario_key, scale, csv_number(v.lower), csv_number(v.upper), csv_number(initial[k]),
+                              csv_number(reference[k]), csv_number(best.point[k]), csv_number(v.to_unit(best.point[k]))});
+        html.push_back({code(v.name), code(v.scenario_key), scale, html_escape(display(v.lower)), html_escape(display(v.upper)),
+                        html_escape(display(initial[k])), html_escape(display(reference[k])), "<b>" + html_escape(display(best.point[k])) + "</b>",
+                        html_escape(display(v.to_unit(best.point[k])))});
+      }
+      page_.table(table, html, {"variable", "scenario key", "scale", "lower", "upper", "initial", std::string(reference_name), "best", "best (0-1)"},
+                  {"text", "text", "text"},
+                  fmt::format("The best gains ({} {}, evaluation {}), the optimisation's initial point and the {} gains; best (0-1) is "
+                              "the position within the bounds.",
+                              data_.stage_name(best.stage), best.feasible ? "feasible" : "INFEASIBLE: the least infeasible point",
+                              best.evaluation_index, reference_name));
+    }
+    if (!best.feasible) {
+      page_.warning("No feasible point was found: the best point shown is the least infeasible one (lowest sum of scaled violations).");
+    }
+    reports::page::Table table{"comparison",
+                               {"set", "seeds", "quantity", "best", "best_ci_lower", "best_ci_upper", "reference", "reference_ci_lower",
+                                "reference_ci_upper", "difference", "difference_ci_lower", "difference_ci_upper", "limit", "best_met",
+                                "reference_met", "confidence"},
+                               {}};
+    std::vector<std::vector<std::string>> html;
+    const std::string confidence = csv_number(options_.confidence);
+    auto compare = [&](const std::string& set, const PointEvaluation& b, const PointEvaluation* r) {
+      const std::string seeds = std::to_string(b.seeds.size());
+      const std::string set_label = fmt::format("{} ({}, {} seeds)", set, b.seed_set, b.seeds.size());
+      auto add = [&](const std::string& quantity, double best_value, const reports::Interval* best_ci, double reference_value,
+                     const reports::Interval* reference_ci, double difference, const reports::Interval* difference_ci, double limit,
+                     const std::string& best_met, const std::string& reference_met) {
+        auto lower = [](const reports::Interval* i) { return i ? csv_number(i->lower) : std::string(); };
+        auto upper = [](const reports::Interval* i) { return i ? csv_number(i->upper) : std::string(); };
+        table.rows.push_back({set, seeds, quantity, csv_number(best_value), lower(best_ci), upper(best_ci), csv_number(reference_value),
+                              lower(reference_ci), upper(reference_ci), csv_number(difference), lower(difference_ci), upper(difference_ci),
+                              csv_number(limit), best_met, reference_met, confidence});
+        auto shown = [](double value, const reports::Interval* ci, const std::string& met) {
+          std::string cell = ci ? interval_html(value, *ci) : html_escape(display(value));
+          if (!met.empty()) cell += met == "yes" ? " <span class=\"ci\">met</span>" : " <b>NOT MET</b>";
+          return cell;
+        };
+        html.push_back({html_escape(set_label), code(quantity), shown(best_value, best_ci, best_met),
+                        shown(reference_value, reference_ci, reference_met), shown(difference, difference_ci, ""),
+                        html_escape(std::isnan(limit) ? std::string() : fmt::format("{:g}", limit))});
+      };
+      const bool paired = r != nullptr && r->seeds == b.seeds;
+      const double reference_objective = r ? r->objective : kNaN;
+      add(spec().objective.describe(), b.objective, nullptr, reference_objective, nullptr, r ? b.objective - reference_objective : kNaN, nullptr,
+          kNaN, "", "");
+      const reports::Interval best_mean = reports::mean_interval(b.objective_samples, options_.confidence);
+      reports::Interval reference_mean{kNaN, kNaN, options_.confidence}, difference_mean{kNaN, kNaN, options_.confidence};
+      double difference = kNaN;
+      if (r) reference_mean = reports::mean_interval(r->objective_samples, options_.confidence);
+      if (paired) {
+        std::vector<double> d;
+        for (std::size_t i = 0; i < b.objective_samples.size(); ++i) d.push_back(b.objective_samples[i] - r->objective_samples[i]);
+        difference = reports::mean(d);
+        difference_mean = reports::mean_interval(d, options_.confidence);
+      }
+      add("mean " + spec().objective.metric, reports::mean(b.objective_samples), &best_mean,
+          r ? reports::mean(r->objective_samples) : kNaN, r ? &reference_mean : nullptr, difference, paired ? &difference_mean : nullptr,
+          kNaN, "", "");
+      const bool in_sample = b.stage < data_.validation_stage();
+      for (std::size_t c = 0; c < spec().constraints.size(); ++c) {
+        const ConstraintSpec& constraint = spec().constraints[c];
+        auto met = [&](const PointEvaluation* e) { return e == nullptr ? std::string() : e->scaled_constraints[c] <= 0 ? "yes" : "no"; };
+        add(constraint.name(), b.constraint_values[c], nullptr, r ? r->constraint_values[c] : kNaN, nullptr,
+            r ? b.constraint_values[c] - r->constraint_values[c] : kNaN, nullptr, constraint.effective_limit(in_sample), met(&b), met(r));
+        if (constraint.failure_rate()) continue;
+        const reports::Interval best_c = reports::mean_interval(b.constraint_samples[c], options_.confidence);
+        reports::Interval reference_c{kNaN, kNaN, options_.confidence};
+        if (r) reference_c = reports::mean_interval(r->constraint_samples[c], options_.confidence);
+        add("mean " + constraint.metric, reports::mean(b.constraint_samples[c]), &best_c, r ? reports::mean(r->constraint_samples[c]) : kNaN,
+            r ? &reference_c : nullptr, kNaN, nullptr, kNaN, "", "");
+      }
+      add("failed flights", static_cast<double>(b.failures), nullptr, r ? static_cast<double>(r->failures) : kNaN, nullptr,
+          r ? static_cast<double>(b.failures - r->failures) : kNaN, nullptr, kNaN, "", "");
+    };
+    const PointEvaluation* reference_in = data_.reference_in_sample ? &data_.evaluations[*data_.reference_in_sample] : nullptr;
+    compare("in sample", best, reference_in);
+    const PointEvaluation* best_out = data_.best_validation ? &data_.evaluations[*data_.best_validation] : nullptr;
+    const PointEvaluation* reference_out = data_.reference_validation ? &data_.evaluations[*data_.reference_validation] : nullptr;
+    if (best_out) compare("out of sample", *best_out, reference_out);
+    page_.table(table, html, {"set", "quantity", "best", reference_name, "best - " + std::string(reference_name), "limit"}, {"text", "text"},
+                fmt::format("The best and the {} gains on the same seeds: in sample (the last stage's seeds, constraints against the "
+                            "in-sample limit) and out of sample (fresh validation seeds, the plain limit). Means with {:g} % Student-t "
+                            "intervals; the difference of means is paired by seed. Failed flights carry the failure values.",
+                            reference_name, 100 * options_.confidence));
+    if (!best_out) {
+      page_.note(spec().validation_seeds > 0 ? "Out of sample: not evaluated yet (the campaign has not reached its validation)."
+                                             : "Out of sample: not validated (validation_seeds = 0).");
+    }
+    const std::optional<std::size_t> scatter_best = best_out ? data_.best_validation : data_.best_in_sample;
+    const std::optional<std::size_t> scatter_reference = best_out ? data_.reference_validation : data_.reference_in_sample;
+    if (scatter_best && scatter_reference && data_.evaluations[*scatter_reference].seeds == data_.evaluations[*scatter_best].seeds) {
+      sample_scatter(*scatter_best, *scatter_reference, best_out != nullptr);
+    }
+    page_.end_section();
+  }
+
+  // The per-seed objective metric of the best against the reference gains (the same seeds).
+  void sample_scatter(std::size_t best_k, std::size_t reference_k, bool validation) {
+    const PointEvaluation& best = data_.evaluations[best_k];
+    const PointEvaluation& reference = data_.evaluations[reference_k];
+    const std::string metric = spec().objective.metric;
+    const char* reference_name = spec().reference == ReferenceGains::kSeedPaper ? "seed paper" : "scenario";
+    reports::page::Table table{validation ? "validation-samples" : "in-sample-samples",
+                               {"seed_index", "seed", "best", "reference", "difference", "best_failed", "reference_failed"}, {}};
+    std::vector<std::vector<std::string>> html;
+    reports::Datablock points{"samples", {}};
+    double low = std::numeric_limits<double>::infinity(), high = -low;
+    int better = 0;
+    for (std::size_t i = 0; i < best.seeds.size(); ++i) {
+      const double b = best.objective_samples[i], r = reference.objective_samples[i];
+      const bool best_failed = data_.records[best_k].runs.at(i).failed;
+      const bool reference_failed = data_.records[reference_k].runs.at(i).failed;
+      table.rows.push_back({std::to_string(i), std::to_string(best.seeds[i]), csv_number(b), csv_number(r), csv_number(b - r),
+                            best_failed ? "1" : "0", reference_failed ? "1" : "0"});
+      html.push_back({std::to_string(i), code(std::to_string(best.seeds[i])), html_escape(display(b)) + (best_failed ? " (failed)" : ""),
+                      html_escape(display(r)) + (reference_failed ? " (failed)" : ""), html_escape(display(b - r))});
+      points.rows.push_back({r, b});
+      low = std::min({low, b, r});
+      high = std::max({high, b, r});
+      if (b < r) ++better;
+    }
+    const double pad = high > low ? 0.05 * (high - low) : 0.5;
+    reports::page::Plot plot;
+    plot.data.push_back(std::move(points));
+    plot.data.push_back({"diagonal", {{low - pad, low - pad}, {high + pad, high + pad}}});
+    plot.commands = reports::page::plot_preamble() + "set xlabel " + gnuplot_quote(fmt::format("{}, {} gains", metric, reference_name)) +
+                    "\nset ylabel " + gnuplot_quote(fmt::format("{}, best gains", metric)) + "\n" +
+                    fmt::format("set xrange [{0}:{1}]\nset yrange [{0}:{1}]\nset size square\n", low - pad, high + pad) +
+                    "plot $diagonal using 1:2 with lines lw 1.5 dt 2 lc rgb '#444444' title 'y = x (no change)', \\\n"
+                    "     $samples using 1:2 with points pt 7 ps 0.9 lc rgb '#1f77b4' title 'one seed'\n";
+    plot.width_px = 560;
+    plot.height_px = 520;
+    page_.begin_figures();
+    page_.figure(std::move(plot), fmt::format("Per-seed {} of the best against the {} gains on the {} seeds ({} of {} below the "
+                                              "diagonal, i.e. better with the best gains).",
+                                              metric, reference_name, validation ? "validation" : "last stage's", better, best.seeds.size()));
+    page_.end_figures();
+    page_.table(table, html, {"seed index", "seed", "best", reference_name, "difference"}, {},
+                fmt::format("The per-seed {} of the figure (failure values in for failed flights).", metric));
+  }
+
+  void evaluation_table() {
+    page_.begin_section("evaluations", "Every evaluation");
+    reports::page::Table table{"evaluations", {"evaluation_index", "stage", "seed_set", "seed_count"}, {}};
+    for (const DecisionVariable& v : spec().variables) table.columns.push_back(v.name);
+    table.columns.push_back("objective");
+    for (const ConstraintSpec& c : spec().constraints) table.columns.push_back(c.name());
+    for (const std::string column : {"feasible", "violation", "failures", "status", "message", "wall_time_s"}) table.columns.push_back(column);
+    std::vector<std::vector<std::string>> html;
+    for (std::size_t k = 0; k < data_.evaluations.size(); ++k) {
+      const PointEvaluation& e = data_.evaluations[k];
+      const storage::CampaignEvaluationRecord& record = data_.records[k];
+      std::vector<std::string> row = {std::to_string(e.evaluation_index), data_.stage_name(e.stage), e.seed_set, std::to_string(record.seed_count)};
+      std::string gains;
+      for (std::size_t v = 0; v < spec().variables.size(); ++v) {
+        row.push_back(csv_number(e.point[v]));
+        gains += fmt::format("{}<span class=\"kv\"><code>{}</code> = {}</span>", v ? "<br>" : "", html_escape(spec().variables[v].name),
+                             html_escape(display(e.point[v])));
+      }
+      row.push_back(csv_number(e.objective));
+      std::string constraints;
+      for (std::size_t c = 0; c < spec().constraints.size(); ++c) {
+        row.push_back(csv_number(e.constraint_values[c]));
+        constraints += fmt::format("{}<span class=\"kv\"><code>{}</code> = {}{}</span>", c ? "<br>" : "",
+                                   html_escape(spec().constraints[c].name()), html_escape(display(e.constraint_values[c])),
+                                   e.scaled_constraints[c] > 0 ? " <b>&gt; limit</b>" : "");
+      }
+      row.insert(row.end(), {e.feasible ? "1" : "0", csv_number(e.violation), std::to_string(e.failures), e.status, e.message,
+                             csv_number(record.wall_time_s)});
+      table.rows.push_back(std::move(row));
+      if (html.size() < kMaximumHtmlEvaluationRows) {
+        const bool marked = (data_.best_in_sample && k == *data_.best_in_sample) || (data_.best_validation && k == *data_.best_validation);
+        html.push_back({std::to_string(e.evaluation_index) + (marked ? " <b>best</b>" : ""), html_escape(data_.stage_name(e.stage)), gains,
+                        html_escape(display(e.objective)), constraints, e.feasible ? "yes" : "<b>no</b>", std::to_string(e.failures),
+                        html_escape(e.status), html_escape(e.message)});
+      }
+    }
+    if (data_.evaluations.size() > kMaximumHtmlEvaluationRows) {
+      page_.note(fmt::format("The first {} of {} evaluations are listed; the CSV has them all.", kMaximumHtmlEvaluationRows,
+                             data_.evaluations.size()));
+    }
+    page_.table(table, html, {"index", "stage", "gains", "objective", "constraints", "feasible", "failures", "status", "message"},
+                {"", "text", "text params", "", "text params", "", "", "text", "text"},
+                "Every stored evaluation in order: the point, its objective and constraint statistics (failure values in), whether it "
+                "met every constraint (the in-sample limit on training stages), failed flights, status (ok, failures, invalid) and "
+                "the first failure's reason.");
+    page_.end_section();
+  }
+
+  const CampaignData& data_;
+  const std::string& db_path_;
+  const CampaignReportOptions& options_;
+  reports::page::ReportPage page_;
+};
+
+}  // namespace
+
+reports::ReportFiles write_campaign_report(const std::string& db_path, std::int64_t job_id, const std::string& out_html,
+                                           const CampaignReportOptions& options) {
+  if (!(options.confidence > 0.0 && options.confidence < 1.0)) {
+    throw std::invalid_argument(fmt::format("report confidence {} is outside (0, 1)", options.confidence));
+  }
+  if (out_html.empty()) throw reports::ReportError("no output file given for the report");
+  if (!fs::exists(db_path)) throw reports::ReportError("no database at '" + db_path + "'");
+  const CampaignData data = load_campaign(db_path, job_id);
+  const fs::path parent = fs::path(out_html).parent_path();
+  if (!parent.empty()) {
+    std::error_code error;
+    fs::create_directories(parent, error);
+    if (error) throw reports::ReportError("cannot create the directory " + parent.string() + ": " + error.message());
+  }
+  CampaignPage page(data, db_path, out_html, options);
+  return page.build();
+}
+
+}  // namespace autogyro::jobs

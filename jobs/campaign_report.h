@@ -1,0 +1,55 @@
+// The report page of a tuning campaign (a job of kind 'campaign', jobs/tune_campaign.h), read
+// from the results database: `autogyro report JOB` writes it instead of the batch page when JOB is
+// a campaign. Self-contained HTML (inline CSS, gnuplot SVG figures, no script) with every table
+// also as CSV beside it (<stem>-<table>.csv, reports/report_page.h).
+//
+// The page, by <section id="...">, with its CSV tables:
+//   provenance   the campaign job, evaluation and flight counts, wall times, the provenance stored
+//                at creation (git commit, library versions), the spec text.      provenance.csv
+//   progress     the objective against evaluation index (marked by stage and feasibility, with the
+//                best feasible objective so far in each stage), each constraint's statistic
+//                against evaluation index with its limit (and the in-sample limit when a margin
+//                applies), and the decision variables normalised to their bounds (0 = lower,
+//                1 = upper; linear in log|x| for log-scaled variables).
+//   best         the best gains (per variable: bounds, scale, initial, reference, best);
+//                best-gains.csv. The best and the reference gains in sample (the last stage's
+//                seeds) and out of sample (the validation seeds): the objective's statistic, the
+//                mean of the objective metric with its confidence interval, the paired difference
+//                best - reference with its interval, each constraint's statistic against its limit
+//                and its metric's mean with an interval, failed flights; comparison.csv. A figure
+//                of the per-seed objective metric, best against reference, with y = x;
+//                validation-samples.csv (or in-sample-samples.csv without validation).
+//   evaluations  every evaluation: index, stage, seed set, gains, objective, constraints,
+//                feasible, failures, status, message, wall time; evaluations.csv.
+//
+// Numbers: the per-seed samples are rebuilt from the stored flights (evaluation_from_record(), so
+// failed flights carry the spec's failure values exactly as in the optimisation); intervals are
+// Student-t intervals (reports/statistics.h) at the requested confidence; nothing is simulated.
+// Which evaluation is the best: the validation stage's evaluation that is not the reference point
+// (its in-sample twin on the last stage); without validation the best of the last stage by the
+// campaign's order (better_evaluation()), leaving out the reference evaluation that the campaign
+// adds after its optimisation (the stage's last evaluation when it is the reference point).
+//
+// Errors: reports::ReportError for a missing database, a job that is not in it or is not a
+// campaign, a stored spec this program cannot parse, or an output that cannot be written;
+// storage::StorageError for an unreadable database. Nothing is written when the job is refused.
+//
+// Thread safety: a plain function; it opens its own read-only connection.
+#pragma once
+
+#include <cstdint>
+#include <string>
+
+#include "reports/html_report.h"
+
+namespace autogyro::jobs {
+
+struct CampaignReportOptions {
+  double confidence = 0.95;  // two-sided level of every interval, in (0, 1)
+  int plot_threads = 0;      // parallel gnuplot processes (0: hardware threads, at most 8)
+};
+
+reports::ReportFiles write_campaign_report(const std::string& db_path, std::int64_t job_id, const std::string& out_html,
+                                           const CampaignReportOptions& options = {});
+
+}  // namespace autogyro::jobs
