@@ -21,6 +21,7 @@ add_library(autogyro_jobs
   tune_command.cc
   campaign_report.cc
   flight_runner.cc
+  mpi_flight_runner.cc
   ${AUTOGYRO_GENERATED_DIR}/build_info.cc
 )
 add_dependencies(autogyro_jobs autogyro_build_info)

@@ -4,12 +4,14 @@
 #include <atomic>
 #include <csignal>
 #include <filesystem>
+#include <optional>
 #include <stdexcept>
 #include <ostream>
 
 #include <unistd.h>
 
 #include "jobs/campaign_spec.h"
+#include "jobs/mpi_flight_runner.h"
 #include "jobs/tune_campaign.h"
 #include "storage/results_store.h"
 
@@ -63,27 +65,41 @@ void add_tune_options(CLI::App& command, TuneArguments& arguments) {
       ->capture_default_str();
   command.add_option("--threads", arguments.threads, "Flights of one evaluation in parallel (0: one per core)")
       ->check(CLI::NonNegativeNumber);
+  command.add_flag("--mpi", arguments.mpi,
+                   "Under mpirun: rank 0 runs the campaign and the database, every rank flies flights (--threads per rank)");
 }
 
 int run_tune(const TuneArguments& arguments, std::ostream& out, std::ostream& err) {
   const CampaignSpec spec = load_campaign_spec_file(arguments.campaign_path);
-  // A new user's `--db results/tuning.db`: create the directory.
-  const std::filesystem::path directory = std::filesystem::path(arguments.database_path).parent_path();
-  if (!directory.empty()) {
-    std::error_code error;
-    std::filesystem::create_directories(directory, error);
-    if (error) throw std::invalid_argument("--db: cannot create the directory '" + directory.string() + "': " + error.message());
+  std::optional<storage::ResultsStore> store;
+  std::optional<TuneSignals> signals;
+  const auto open_store = [&] {  // with --mpi on rank 0 only
+    // A new user's `--db results/tuning.db`: create the directory.
+    const std::filesystem::path directory = std::filesystem::path(arguments.database_path).parent_path();
+    if (!directory.empty()) {
+      std::error_code error;
+      std::filesystem::create_directories(directory, error);
+      if (error) throw std::invalid_argument("--db: cannot create the directory '" + directory.string() + "': " + error.message());
+    }
+    store.emplace(arguments.database_path);
+    signals.emplace();
+  };
+  const auto campaign = [&](FlightBatchRunner* runner) {
+    CampaignOptions options;
+    options.threads = arguments.threads;
+    options.runner = runner;
+    options.cancel = &g_stop;
+    options.progress = &err;
+    const CampaignResult result = run_campaign(spec, *store, options);
+    print_campaign_report(out, spec, result);
+    if (result.status == CampaignStatus::kInterrupted) return 1;
+    return result.feasible_found ? 0 : 1;
+  };
+  if (arguments.mpi) {
+    return run_mpi_campaign(spec, arguments.threads, open_store, [&](FlightBatchRunner& runner) { return campaign(&runner); }, err);
   }
-  storage::ResultsStore store(arguments.database_path);
-  const TuneSignals signals;
-  CampaignOptions options;
-  options.threads = arguments.threads;
-  options.cancel = &g_stop;
-  options.progress = &err;
-  const CampaignResult result = run_campaign(spec, store, options);
-  print_campaign_report(out, spec, result);
-  if (result.status == CampaignStatus::kInterrupted) return 1;
-  return result.feasible_found ? 0 : 1;
+  open_store();
+  return campaign(nullptr);
 }
 
 }  // namespace autogyro::jobs

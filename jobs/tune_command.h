@@ -1,8 +1,10 @@
-// `autogyro tune CAMPAIGN.toml [--db FILE] [--threads N]`: runs (or resumes) a gain-tuning
+// `autogyro tune CAMPAIGN.toml [--db FILE] [--threads N] [--mpi]`: runs (or resumes) a gain-tuning
 // campaign (jobs/tune_campaign.h) and prints the best gains, the objective and constraint values
 // in sample and out of sample with 95 % confidence intervals, and the same for the seed paper's
 // gains on the same seeds. The same spec text on the same database resumes the campaign without
 // recomputing stored evaluations; Ctrl-C (SIGINT) or SIGTERM stops it after the flights in flight.
+// With --mpi (under `mpirun -np N`) rank 0 runs the campaign and owns the database, and every
+// evaluation's flights are flown on all ranks; the result is bit-identical to a run without MPI.
 //
 // Exit codes: 0 the campaign finished with a feasible best point; 1 it finished without one (an
 // infeasible constraint set, reported) or was interrupted; 2 bad input (spec, options, database).
@@ -20,7 +22,8 @@ namespace autogyro::jobs {
 struct TuneArguments {
   std::string campaign_path;
   std::string database_path = "autogyro.db";
-  int threads = 0;  // flights of one evaluation in parallel; 0: one per core
+  int threads = 0;  // flights of one evaluation in parallel; 0: one per core (with --mpi: per rank, rank 0 one)
+  bool mpi = false; // --mpi: under mpirun, spread each evaluation's flights over the ranks (jobs/mpi_flight_runner.h)
 };
 
 void add_tune_options(CLI::App& command, TuneArguments& arguments);

@@ -10,6 +10,8 @@ namespace {
 constexpr unsigned char kVersion = 1;
 constexpr unsigned char kWorkTag = 'W';
 constexpr unsigned char kResultTag = 'R';
+constexpr unsigned char kFlightWorkTag = 'F';
+constexpr unsigned char kFlightReportTag = 'P';
 
 class Writer {
  public:
@@ -175,6 +177,76 @@ storage::RunResultRecord decode_result(std::string_view bytes) {
   record.wall_time_s = in.f64();
   in.finish();
   return record;
+}
+
+std::string encode_flight_work(const FlightWork& work) {
+  Writer out(kFlightWorkTag);
+  out.u64(work.batch);
+  out.u64(work.point.size());
+  for (double value : work.point) out.f64(value);
+  out.u64(work.flights.size());
+  for (const auto& [slot, seed] : work.flights) {
+    out.u64(slot);
+    out.u64(seed);
+  }
+  return out.take();
+}
+
+FlightWork decode_flight_work(std::string_view bytes) {
+  Reader in(bytes, kFlightWorkTag, "flight work");
+  FlightWork work;
+  work.batch = in.u64();
+  work.point.resize(in.count(8));
+  for (double& value : work.point) value = in.f64();
+  work.flights.resize(in.count(16));
+  for (auto& [slot, seed] : work.flights) {
+    slot = in.u64();
+    seed = in.u64();
+  }
+  in.finish();
+  return work;
+}
+
+std::string encode_flight_report(const FlightReport& report) {
+  Writer out(kFlightReportTag);
+  out.u64(report.batch);
+  out.i64(report.capacity);
+  out.u64(report.results.size());
+  for (const auto& [slot, flight] : report.results) {
+    out.u64(slot);
+    out.boolean(flight.completed);
+    out.boolean(flight.failed);
+    out.text(flight.failure_reason);
+    out.f64(flight.wall_time_s);
+    out.u64(flight.metrics.size());
+    for (const auto& [name, value] : flight.metrics) {
+      out.text(name);
+      out.f64(value);
+    }
+  }
+  return out.take();
+}
+
+FlightReport decode_flight_report(std::string_view bytes) {
+  Reader in(bytes, kFlightReportTag, "flight report");
+  FlightReport report;
+  report.batch = in.u64();
+  report.capacity = in.i64();
+  report.results.resize(in.count(8 + 2 + 8 + 8 + 8));
+  for (auto& [slot, flight] : report.results) {
+    slot = in.u64();
+    flight.completed = in.boolean();
+    flight.failed = in.boolean();
+    flight.failure_reason = in.text();
+    flight.wall_time_s = in.f64();
+    const std::uint64_t metrics = in.count(16);
+    for (std::uint64_t k = 0; k < metrics; ++k) {
+      std::string name = in.text();
+      flight.metrics[name] = in.f64();
+    }
+  }
+  in.finish();
+  return report;
 }
 
 }  // namespace autogyro::jobs::wire

@@ -108,5 +108,50 @@ TEST(WireFormat, MalformedMessagesAreRefused) {
   }
 }
 
+TEST(WireFormat, CampaignFlightsRoundTripBitForBit) {
+  FlightWork work;
+  work.batch = 41;
+  work.point = {-0.0003, -0.0, std::bit_cast<double>(0x3F847AE147AE147BULL), std::numeric_limits<double>::denorm_min()};
+  work.flights = {{0, 0xFFFFFFFFFFFFFFFFULL}, {7, 12345}};
+  const FlightWork work_back = decode_flight_work(encode_flight_work(work));
+  EXPECT_EQ(work_back.batch, 41u);
+  ASSERT_EQ(work_back.point.size(), work.point.size());
+  for (std::size_t k = 0; k < work.point.size(); ++k) EXPECT_EQ(bits(work_back.point[k]), bits(work.point[k])) << k;
+  EXPECT_EQ(work_back.flights, work.flights);
+
+  FlightReport report;
+  report.batch = 41;
+  report.capacity = 3;
+  FlightOutcome crashed;
+  crashed.completed = false;
+  crashed.failed = true;
+  crashed.failure_reason = "ground strike at 12 s";
+  crashed.metrics = {{"altitude_deficit_mean_m", std::bit_cast<double>(0x7FF8DEADBEEF0001ULL)}, {"tension_max_n", 1234.5678901234567}};
+  crashed.wall_time_s = 0.25;
+  FlightOutcome flown;
+  flown.completed = true;
+  flown.metrics = {{"mu_min", -0.0}};
+  report.results = {{2, crashed}, {0, flown}};
+  const FlightReport back = decode_flight_report(encode_flight_report(report));
+  EXPECT_EQ(back.batch, 41u);
+  EXPECT_EQ(back.capacity, 3);
+  ASSERT_EQ(back.results.size(), 2u);
+  EXPECT_EQ(back.results[0].first, 2u);
+  EXPECT_FALSE(back.results[0].second.completed);
+  EXPECT_TRUE(back.results[0].second.failed);
+  EXPECT_EQ(back.results[0].second.failure_reason, "ground strike at 12 s");
+  EXPECT_EQ(back.results[0].second.wall_time_s, 0.25);
+  EXPECT_EQ(bits(back.results[0].second.metrics.at("altitude_deficit_mean_m")), 0x7FF8DEADBEEF0001ULL);
+  EXPECT_EQ(back.results[0].second.metrics.at("tension_max_n"), 1234.5678901234567);
+  EXPECT_TRUE(back.results[1].second.completed);
+  EXPECT_EQ(bits(back.results[1].second.metrics.at("mu_min")), bits(-0.0));
+
+  const std::string good = encode_flight_report(report);
+  EXPECT_THROW(decode_flight_report(good.substr(0, good.size() - 1)), std::runtime_error);
+  EXPECT_THROW(decode_flight_work(good), std::runtime_error);  // a report is not work
+  EXPECT_THROW(decode_flight_report(encode_flight_work(work)), std::runtime_error);
+  EXPECT_TRUE(decode_flight_report(encode_flight_report({})).results.empty());
+}
+
 }  // namespace
 }  // namespace autogyro::jobs::wire

@@ -1,0 +1,158 @@
+// The campaign report page in headless Debian chromium: it loads offline with no console error
+// and every figure is in the rendered DOM (the page of a small campaign flown on an analytic
+// simulator). A screenshot is kept beside the page when the test fails or AUTOGYRO_KEEP_REPORTS
+// is set.
+#include <gtest/gtest.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <cmath>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+
+#include "core/turbulent_wind.h"
+#include "jobs/campaign_report.h"
+#include "jobs/campaign_spec.h"
+#include "jobs/tune_campaign.h"
+#include "storage/results_store.h"
+
+namespace autogyro::jobs {
+namespace {
+
+namespace fs = std::filesystem;
+
+constexpr const char* kChromium = "/usr/bin/chromium";
+
+std::string quote(const std::string& word) {
+  std::string quoted = "'";
+  for (char c : word) quoted += c == '\'' ? std::string("'\\''") : std::string(1, c);
+  return quoted + "'";
+}
+
+std::string read_text(const fs::path& path) {
+  std::ifstream in(path);
+  std::stringstream text;
+  text << in.rdbuf();
+  return text.str();
+}
+
+std::size_t count_of(const std::string& text, const std::string& what) {
+  std::size_t count = 0;
+  for (std::size_t at = text.find(what); at != std::string::npos; at = text.find(what, at + what.size())) ++count;
+  return count;
+}
+
+// chromium --headless with a fresh profile and no network services; returns (exit status, output
+// file, log).
+struct BrowserRun {
+  int exit_status = -1;
+  std::string output;
+  std::string log;
+};
+BrowserRun open_in_chromium(const fs::path& page, const fs::path& work, bool screenshot) {
+  const std::string mode = screenshot ? "screenshot" : "dom";
+  const fs::path profile = work / ("profile-" + mode);
+  fs::remove_all(profile);
+  fs::create_directories(profile);
+  const fs::path output = work / (page.stem().string() + "-" + mode + ".out");
+  const fs::path log = work / (page.stem().string() + "-" + mode + ".log");
+  std::string command = std::string("timeout 180 ") + kChromium +
+                        " --headless --no-sandbox --disable-gpu --disable-quic --no-first-run --disable-background-networking"
+                        " --disable-component-update --disable-sync --disable-dev-shm-usage --user-data-dir=" +
+                        quote(profile.string()) + " --enable-logging=stderr --v=0 ";
+  command += screenshot ? "--hide-scrollbars --window-size=1400,2400 --screenshot=" + quote((work / (page.stem().string() + ".png")).string()) + " "
+                        : std::string("--dump-dom ");
+  command += quote("file://" + fs::absolute(page).string()) + " >" + quote(output.string()) + " 2>" + quote(log.string());
+  BrowserRun run;
+  const int status = std::system(command.c_str());
+  run.exit_status = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+  run.output = read_text(output);
+  run.log = read_text(log);
+  return run;
+}
+
+FlightOutcome bowl_flight(const core::ClosedLoopScenario& scenario) {
+  const core::AdaptiveGains& k = scenario.supervisor.adaptive;
+  core::PortableRandom random(scenario.wind.turbulence.seed);
+  const double u = random.uniform();
+  FlightOutcome flight;
+  flight.completed = true;
+  flight.metrics["altitude_deficit_mean_m"] = 3 + std::pow((k.k1 + 0.001) / 0.001, 2) + std::pow((k.k3 - 0.03) / 0.01, 2) + 0.8 * u;
+  flight.metrics["tension_max_n"] = 1000 + 8000 * k.k3 + 40 * u;
+  return flight;
+}
+
+TEST(CampaignReportBrowser, ThePageRendersOfflineWithEveryFigure) {
+  if (!fs::exists(kChromium)) GTEST_SKIP() << kChromium << " is not installed";
+  const fs::path work = fs::temp_directory_path() / ("autogyro-campaign-browser-" + std::to_string(::getpid()));
+  fs::remove_all(work);
+  fs::create_directories(work);
+  const std::string database = (work / "tuning.db").string();
+  const CampaignSpec spec = parse_campaign_spec(R"toml([campaign]
+name = "browser"
+seed = 3
+max_evaluations = [20, 8]
+stages = [3, 6]
+validation_seeds = 8
+initial_step = 0.2
+[scenario]
+name = "never flown"
+[[variable]]
+key = "k1"
+lower = -0.003
+upper = 0.001
+[[variable]]
+key = "k3"
+lower = 0.005
+upper = 0.05
+scale = "log"
+[[constraint]]
+metric = "tension_max_n"
+statistic = "p95"
+limit = 1200.0
+in_sample_margin = 0.02
+)toml",
+                                                "browser.toml");
+  std::int64_t id = 0;
+  {
+    storage::ResultsStore store(database);
+    CampaignOptions options;
+    options.threads = 2;
+    options.simulator = bowl_flight;
+    const CampaignResult result = run_campaign(spec, store, options);
+    ASSERT_EQ(result.status, CampaignStatus::kCompleted) << result.message;
+    id = result.campaign_id;
+  }
+  const reports::ReportFiles files = write_campaign_report(database, id, (work / "campaign.html").string());
+  ASSERT_TRUE(files.warnings.empty()) << files.warnings.front();
+  EXPECT_EQ(files.figure_count, 4);  // objective, one constraint, variables, validation scatter
+  EXPECT_EQ(files.csv_paths.size(), 5u);
+
+  const BrowserRun dom = open_in_chromium(files.html_path, work, false);
+  EXPECT_EQ(dom.exit_status, 0) << dom.log;
+  EXPECT_NE(dom.output.find("</html>"), std::string::npos) << "no DOM dumped:\n" << dom.log;
+  EXPECT_EQ(count_of(dom.output, "<svg"), static_cast<std::size_t>(files.figure_count)) << "figures missing from the DOM";
+  EXPECT_EQ(count_of(dom.output, "<figure>"), static_cast<std::size_t>(files.figure_count));
+  EXPECT_EQ(dom.log.find("CONSOLE"), std::string::npos) << dom.log;
+  EXPECT_EQ(dom.log.find("Uncaught"), std::string::npos) << dom.log;
+  EXPECT_EQ(dom.log.find("ERR_"), std::string::npos) << "a resource failed to load:\n" << dom.log;
+
+  const BrowserRun shot = open_in_chromium(files.html_path, work, true);
+  EXPECT_EQ(shot.exit_status, 0) << shot.log;
+  EXPECT_EQ(shot.log.find("CONSOLE"), std::string::npos) << shot.log;
+  const fs::path png = work / "campaign.png";
+  ASSERT_TRUE(fs::exists(png)) << shot.log;
+  EXPECT_GT(fs::file_size(png), 50000u) << "the screenshot looks empty";
+
+  if (HasFailure() || std::getenv("AUTOGYRO_KEEP_REPORTS") != nullptr) {
+    std::printf("campaign page and screenshot kept in %s\n", work.string().c_str());
+  } else {
+    std::error_code ignored;
+    fs::remove_all(work, ignored);
+  }
+}
+
+}  // namespace
+}  // namespace autogyro::jobs
