@@ -8,6 +8,9 @@ add_library(autogyro_jobs
   scenario_file.cc
   simulate_command.cc
   replay_command.cc
+  regress_suite.cc
+  regress_compare.cc
+  regress_command.cc
   report_command.cc
   equilibrium_command.cc
   provenance.cc

@@ -9,6 +9,7 @@
 #include "core/parameters.h"
 #include "jobs/equilibrium_command.h"
 #include "jobs/provenance.h"
+#include "jobs/regress_command.h"
 #include "jobs/replay_command.h"
 #include "jobs/report_command.h"
 #include "jobs/service_commands.h"
@@ -16,18 +17,6 @@
 #include "jobs/tune_command.h"
 
 namespace autogyro::jobs {
-namespace {
-
-// Subcommands that later work fills in; until then they say so and exit 2.
-struct PlannedCommand {
-  const char* name;
-  const char* description;
-};
-constexpr PlannedCommand kPlanned[] = {
-    {"regress", "run the nightly regression suite against a baseline"},
-};
-
-}  // namespace
 
 int run_cli(const std::vector<std::string>& arguments, std::ostream& out, std::ostream& err) {
   CLI::App app{"autogyro: batch Monte Carlo and optimisation for tethered multirotor autogyros", "autogyro"};
@@ -83,15 +72,10 @@ int run_cli(const std::vector<std::string>& arguments, std::ostream& out, std::o
   ReportArguments report;
   add_report_options(*app.add_subcommand("report", "Write a self-contained HTML report of a job, with its tables as CSV"), report);
   actions["report"] = [&] { return run_report(report, out, err); };
-  for (const PlannedCommand& planned : kPlanned) {
-    CLI::App* command = app.add_subcommand(planned.name, planned.description);
-    command->allow_extras();
-    const std::string name = planned.name;
-    actions[name] = [name, &err] {
-      err << "autogyro " << name << ": not built yet in this version\n";
-      return 2;
-    };
-  }
+
+  RegressArguments regress;
+  add_regress_options(*app.add_subcommand("regress", "Run a regression suite against a baseline: PASS, DIFF or FAIL per case, a report page"), regress);
+  actions["regress"] = [&] { return run_regress(regress, out, err); };
 
   std::vector<std::string> reversed(arguments.rbegin(), arguments.rend());
   try {

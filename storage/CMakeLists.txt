@@ -1,3 +1,3 @@
 # storage: the SQLite results store. Depends on SQLite only.
-add_library(autogyro_storage database.cc results_store.cc)
+add_library(autogyro_storage database.cc results_store.cc regression_store.cc)
 target_link_libraries(autogyro_storage PUBLIC SQLite::SQLite3)

@@ -1,5 +1,7 @@
 #include "storage/results_store.h"
 
+#include "storage/regression_store.h"
+
 #include <sys/stat.h>
 #include <unistd.h>
 
@@ -158,7 +160,7 @@ CREATE INDEX campaign_run_by_seed ON campaign_run(job_id, seed);
 )sql";
 
 const std::vector<std::string>& migrations() {
-  static const std::vector<std::string> list = {kSchemaV1, kSchemaV2};
+  static const std::vector<std::string> list = {kSchemaV1, kSchemaV2, regression_schema_v3()};
   return list;
 }
 static_assert(kApplicationId == 1095194962, "kSchemaV1 spells the application id in decimal");
@@ -798,6 +800,7 @@ ResultsStore::ResultsStore(ResultsStore&&) noexcept = default;
 ResultsStore& ResultsStore::operator=(ResultsStore&&) noexcept = default;
 
 const std::string& ResultsStore::path() const { return impl_->database.path(); }
+Database& ResultsStore::database() { return impl_->database; }
 
 std::int64_t ResultsStore::create_job(const JobRecord& job, std::int64_t run_count,
                                       const std::vector<RunSeed>& seeds_and_parameters) {

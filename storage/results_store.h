@@ -34,7 +34,8 @@
 //   campaign_constraint(job_id, evaluation_index, position, name, value, limit_value)
 //   campaign_run(job_id, evaluation_index, seed_index, seed, status, failure_reason, metrics_json,
 //       wall_time_s): the per-seed results of an evaluation
-// A v1 file is migrated in place when a ResultsStore opens it.
+// Schema v3 adds regression baselines and the history of regression runs (storage/regression_store.h).
+// A v1 or v2 file is migrated in place when a ResultsStore opens it.
 // Provenance is the JSON object job.provenance_json (written once at submission, read whole by
 // reports; SQL reaches single keys with ->>), not a key/value table.
 // The full DDL, with its constraints and indexes, is kSchemaV1 in results_store.cc.
@@ -74,7 +75,7 @@
 namespace autogyro::storage {
 
 // The schema version this program writes and reads, and the tag in PRAGMA application_id ("AGYR").
-inline constexpr std::int64_t kSchemaVersion = 2;
+inline constexpr std::int64_t kSchemaVersion = 3;
 inline constexpr std::int32_t kApplicationId = 0x41475952;
 
 enum class JobKind { kSimulation, kBatch, kCampaign, kRegression };
@@ -340,6 +341,10 @@ class ResultsStore {
   void set_campaign_done(std::int64_t job_id, bool done = true);
 
   const std::string& path() const;
+
+  // The connection, for the regression tables (storage/regression_store.h): fixed SQL, prepared
+  // statements, one transaction per operation.
+  Database& database();
 
  private:
   struct Impl;
