@@ -11,12 +11,29 @@ namespace autogyro::core {
 
 AltitudeMaximum find_altitude_maximum(const AutogyroModel& model, double wind_speed_m_s, double min_pitch_rad,
                                       double max_pitch_rad) {
+  return find_altitude_maximum(
+      [&](double pitch, double guess) {
+        TrimOptions options;
+        options.advance_ratio_guess = guess;
+        return solve_trim(model, wind_speed_m_s, pitch, options);
+      },
+      wind_speed_m_s, min_pitch_rad, max_pitch_rad);
+}
+
+AltitudeMaximum find_altitude_maximum(const EquilibriumAtPitch& equilibrium, double wind_speed_m_s,
+                                      double min_pitch_rad, double max_pitch_rad) {
   AltitudeMaximum best;
   best.wind_speed_m_s = wind_speed_m_s;
   const double step = 0.5 * 3.141592653589793 / 180.0;
   std::vector<double> grid;
   for (double pitch = min_pitch_rad; pitch <= max_pitch_rad + 1e-12; pitch += step) grid.push_back(pitch);
-  const std::vector<TrimPoint> sweep = solve_trim_sweep(model, wind_speed_m_s, grid);
+  // A sweep continuing each solution from the last (as solve_trim_sweep).
+  std::vector<TrimPoint> sweep;
+  double continued_guess = 0.0;
+  for (double pitch : grid) {
+    sweep.push_back(equilibrium(pitch, continued_guess));
+    if (sweep.back().advance_ratio > 0) continued_guess = sweep.back().advance_ratio;
+  }
   int best_index = -1;
   for (int k = 0; k < static_cast<int>(sweep.size()); ++k) {
     if (sweep[k].feasible && (best_index < 0 || sweep[k].z_m > sweep[best_index].z_m)) best_index = k;
@@ -25,10 +42,9 @@ AltitudeMaximum find_altitude_maximum(const AutogyroModel& model, double wind_sp
   // Golden section on [beta_{k-1}, beta_{k+1}] (the sweep is unimodal near its maximum).
   double low = grid[std::max(best_index - 1, 0)];
   double high = grid[std::min(best_index + 1, static_cast<int>(grid.size()) - 1)];
-  TrimOptions options;
-  options.advance_ratio_guess = sweep[best_index].advance_ratio;
+  const double guess = sweep[best_index].advance_ratio;
   auto altitude = [&](double pitch) {
-    const TrimPoint point = solve_trim(model, wind_speed_m_s, pitch, options);
+    const TrimPoint point = equilibrium(pitch, guess);
     return point.feasible ? point.z_m : -1e9;
   };
   const double ratio = (std::sqrt(5.0) - 1.0) / 2.0;
@@ -38,7 +54,7 @@ AltitudeMaximum find_altitude_maximum(const AutogyroModel& model, double wind_sp
     if (f1 < f2) { low = x1; x1 = x2; f1 = f2; x2 = low + ratio * (high - low); f2 = altitude(x2); }
     else { high = x2; x2 = x1; f2 = f1; x1 = high - ratio * (high - low); f1 = altitude(x1); }
   }
-  const TrimPoint top = solve_trim(model, wind_speed_m_s, 0.5 * (low + high), options);
+  const TrimPoint top = equilibrium(0.5 * (low + high), guess);
   if (!top.feasible) return best;
   best.found = true;
   best.pitch_rad = top.pitch_rad;

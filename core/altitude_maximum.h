@@ -6,10 +6,12 @@
 // guarded by a mutex, so it may be called from many threads.
 #pragma once
 
+#include <functional>
 #include <string>
 #include <vector>
 
 #include "core/autogyro_model.h"
+#include "core/trim.h"
 
 namespace autogyro::core {
 
@@ -25,6 +27,13 @@ struct AltitudeMaximum {
 
 // A coarse sweep (0.5 deg) between the bounds, then golden-section refinement to 1e-4 rad.
 AltitudeMaximum find_altitude_maximum(const AutogyroModel& model, double wind_speed_m_s,
+                                      double min_pitch_rad = 0.0349065850398866, double max_pitch_rad = 0.4363323129985824);
+
+// The same search over any equilibrium solver: equilibrium(pitch_rad, advance_ratio_guess) returns
+// the equilibrium at that pitch (as solve_trim with TrimOptions::advance_ratio_guess). Used for the
+// reduced-order model's own maxima (core/reduced_order_model.h).
+using EquilibriumAtPitch = std::function<TrimPoint(double pitch_rad, double advance_ratio_guess)>;
+AltitudeMaximum find_altitude_maximum(const EquilibriumAtPitch& equilibrium, double wind_speed_m_s,
                                       double min_pitch_rad = 0.0349065850398866, double max_pitch_rad = 0.4363323129985824);
 
 // As find_altitude_maximum(), remembered per (parameters_fingerprint, wind speed).

@@ -1,8 +1,12 @@
 #include "core/closed_loop.h"
 
 #include <algorithm>
+#include <functional>
+#include <optional>
 #include <cmath>
 #include <stdexcept>
+
+#include "core/reduced_order_model.h"
 
 namespace autogyro::core {
 
@@ -41,11 +45,14 @@ std::vector<LevelWindow> level_windows(const MeanWindSchedule& schedule, double 
   return windows;
 }
 
-QuadraticEstimate fit_equilibrium_quadratic(const AutogyroModel& model, double wind_speed_m_s, double hold_pitch_rad) {
-  const AltitudeMaximum top = cached_altitude_maximum(model, wind_speed_m_s);
+namespace {
+
+// The fit of fit_equilibrium_quadratic() for any model's maximum and equilibrium solver.
+QuadraticEstimate fit_quadratic(const AltitudeMaximum& top, const std::function<TrimPoint(double)>& trim_at,
+                                double wind_speed_m_s, double hold_pitch_rad) {
   if (!top.found) throw std::runtime_error("no feasible equilibrium at " + std::to_string(wind_speed_m_s) + " m/s to fit");
   auto altitude_at = [&](double pitch) {
-    const TrimPoint point = solve_trim(model, wind_speed_m_s, pitch);
+    const TrimPoint point = trim_at(pitch);
     if (!point.feasible) {
       throw std::runtime_error("equilibrium at " + std::to_string(wind_speed_m_s) + " m/s, beta " +
                                std::to_string(pitch * 180 / 3.141592653589793) + " deg is infeasible: " + point.reason);
@@ -67,18 +74,44 @@ QuadraticEstimate fit_equilibrium_quadratic(const AutogyroModel& model, double w
   return estimate;
 }
 
+}  // namespace
+
+const char* to_string(ModelFidelity fidelity) { return fidelity == ModelFidelity::kReduced ? "reduced" : "full"; }
+
+ModelFidelity parse_model_fidelity(const std::string& text) {
+  if (text == "full") return ModelFidelity::kFull;
+  if (text == "reduced") return ModelFidelity::kReduced;
+  throw std::invalid_argument("fidelity = \"" + text + "\" is not allowed: expected one of: full, reduced");
+}
+
+QuadraticEstimate fit_equilibrium_quadratic(const AutogyroModel& model, double wind_speed_m_s, double hold_pitch_rad) {
+  return fit_quadratic(
+      cached_altitude_maximum(model, wind_speed_m_s),
+      [&](double pitch) { return solve_trim(model, wind_speed_m_s, pitch); }, wind_speed_m_s, hold_pitch_rad);
+}
+
 ClosedLoopRun run_closed_loop(const ClosedLoopScenario& scenario, const std::function<void(double)>& progress) {
   validate(scenario);
   const AutogyroModel model(scenario.parameters);
+  const bool reduced = scenario.fidelity == ModelFidelity::kReduced;
+  std::optional<ReducedOrderModel> reduced_model;
+  if (reduced) reduced_model.emplace(scenario.parameters);
+  // The flown model's equilibria and true maxima.
+  auto trim_at = [&](double wind_m_s, double pitch) {
+    return reduced ? solve_reduced_trim(*reduced_model, wind_m_s, pitch) : solve_trim(model, wind_m_s, pitch);
+  };
+  auto maximum_at = [&](double wind_m_s) {
+    return reduced ? cached_reduced_altitude_maximum(*reduced_model, wind_m_s) : cached_altitude_maximum(model, wind_m_s);
+  };
   ClosedLoopRun run;
   const double first_wind = scenario.wind.schedule.mean_speed(0.0);
 
   // Start on the trimmed equilibrium at the first mean wind and the hold pitch.
   const double start_pitch = scenario.supervisor.hold_pitch_rad;
   // With shear the mean wind at the flight altitude differs from the schedule's: trim twice.
-  run.start = solve_trim(model, first_wind, start_pitch);
+  run.start = trim_at(first_wind, start_pitch);
   if (run.start.feasible && scenario.wind.shear.profile != ShearProfile::kNone) {
-    run.start = solve_trim(model, first_wind * scenario.wind.shear.factor(run.start.z_m), start_pitch);
+    run.start = trim_at(first_wind * scenario.wind.shear.factor(run.start.z_m), start_pitch);
   }
   if (!run.start.feasible) {
     throw std::runtime_error("cannot start: no equilibrium at " + std::to_string(first_wind) + " m/s and the hold pitch: " +
@@ -86,7 +119,10 @@ ClosedLoopRun run_closed_loop(const ClosedLoopScenario& scenario, const std::fun
   }
   SupervisorOptions supervisor_options = scenario.supervisor;
   if (scenario.fit_initial_estimate && supervisor_options.mode == SupervisorMode::kAdaptive) {
-    supervisor_options.initial_estimate = fit_equilibrium_quadratic(model, first_wind, start_pitch);
+    supervisor_options.initial_estimate =
+        reduced ? fit_quadratic(maximum_at(first_wind), [&](double pitch) { return trim_at(first_wind, pitch); },
+                                first_wind, start_pitch)
+                : fit_equilibrium_quadratic(model, first_wind, start_pitch);
   }
   run.initial_estimate = supervisor_options.initial_estimate;
   PitchSupervisor supervisor(supervisor_options, scenario.pi_period_s);
@@ -100,14 +136,20 @@ ClosedLoopRun run_closed_loop(const ClosedLoopScenario& scenario, const std::fun
   options.braking = scenario.braking;
   options.pitch_reference = &supervisor;
   options.progress = progress;
-  run.simulation = simulate(model, wind, initial_state_from_trim(run.start), options);
+  if (reduced) {
+    ReducedOrderPlant plant(*reduced_model, wind);
+    run.simulation = simulate(plant, wind, reduced_initial_state(run.start), options);
+    run.simulation_table_excursions = plant.table_excursions();
+  } else {
+    run.simulation = simulate(model, wind, initial_state_from_trim(run.start), options);
+  }
   run.estimator_updates = supervisor.estimator_updates();
   run.estimator_non_concave = supervisor.non_concave_samples();
 
   // True maxima at each level's mean wind (cached per parameters and wind), linear in between.
   run.levels = level_windows(scenario.wind.schedule, scenario.duration_s);
   for (const WindLevel& level : scenario.wind.schedule.levels) {
-    AltitudeMaximum top = cached_altitude_maximum(model, level.speed_m_s);
+    AltitudeMaximum top = maximum_at(level.speed_m_s);
     run.level_maxima.push_back(top);
   }
   run.maxima.reserve(run.simulation.samples.size());
@@ -145,6 +187,7 @@ ClosedLoopRun run_closed_loop(const ClosedLoopScenario& scenario, const std::fun
   run.metrics.values["estimator_non_concave_samples"] = static_cast<double>(run.estimator_non_concave);
   run.metrics.values["solver_rhs_evaluations"] = static_cast<double>(run.simulation.statistics.rhs_evaluations);
   run.metrics.values["solver_steps"] = static_cast<double>(run.simulation.statistics.steps);
+  if (reduced) run.metrics.values["reduced_model_table_excursions"] = static_cast<double>(run.simulation_table_excursions);
   return run;
 }
 

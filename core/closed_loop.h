@@ -25,8 +25,18 @@
 
 namespace autogyro::core {
 
+// Which plant a closed loop flies. kReduced: the rotor-averaged reduced-order model
+// (core/reduced_order_model.h), started from its own equilibrium, with the initial estimate fitted
+// to and the metrics' true maxima taken from its own equilibria, so its altitude deficit and
+// e_zmax are measured against what that model can reach (for tuning on it).
+enum class ModelFidelity { kFull, kReduced };
+const char* to_string(ModelFidelity fidelity);
+// "full" or "reduced". @throws std::invalid_argument naming the value and the allowed ones.
+ModelFidelity parse_model_fidelity(const std::string& text);
+
 struct ClosedLoopScenario {
   std::string name = "scenario";
+  ModelFidelity fidelity = ModelFidelity::kFull;
   double duration_s = 9000.0;
   AutogyroParameters parameters;
   WindSpecification wind;
@@ -61,6 +71,7 @@ struct ClosedLoopRun {
   std::vector<AltitudeMaximum> maxima;  // at each recorded sample's mean wind (linear between levels)
   long estimator_updates = 0;
   long estimator_non_concave = 0;
+  long simulation_table_excursions = 0;  // reduced model: RHS calls outside its load table
 };
 
 // The level windows of a schedule over [0, duration): each from its ramp's end to the next ramp's start.

@@ -9,6 +9,7 @@ const char* to_string(PlantFailure failure) {
     case PlantFailure::kNone: return "none";
     case PlantFailure::kTetherNotConverged: return "tether catenary did not converge";
     case PlantFailure::kMassMatrixNotPositiveDefinite: return "mass matrix not positive definite";
+    case PlantFailure::kRotorStopped: return "rotor speed below 1 rad/s (outside the reduced-order model)";
   }
   return "unknown";
 }

@@ -38,10 +38,24 @@ struct PlantOutputs {
 };
 
 // Why the last right-hand side failed (kNone when it did not).
-enum class PlantFailure { kNone, kTetherNotConverged, kMassMatrixNotPositiveDefinite };
+enum class PlantFailure { kNone, kTetherNotConverged, kMassMatrixNotPositiveDefinite, kRotorStopped };
 const char* to_string(PlantFailure failure);
 
-class AutogyroPlant final : public OdeSystem {
+// What a closed-loop simulation needs of a plant (core/simulation.h): the ODE, zero-order-hold
+// brake inputs and the recorded outputs. Implemented by the full model (AutogyroPlant) and the
+// reduced-order model (core/reduced_order_model.h); both use the full model's 28-state layout.
+class ClosedLoopPlant : public OdeSystem {
+ public:
+  // Zero-order-hold brake torques u_i [N m], applied as given (the controller clamps them).
+  virtual void set_brake_torques(double rotor_1_nm, double rotor_2_nm) = 0;
+  // Evaluates the plant at a state and fills every output (not used in the hot path).
+  virtual void evaluate(double time_s, const double* state, double* derivative, PlantOutputs& outputs) noexcept = 0;
+  // Why the last right-hand side failed (kNone when it did not).
+  virtual PlantFailure last_failure() const = 0;
+  virtual double rotor_radius() const = 0;  // R [m], for the recorded advance ratio
+};
+
+class AutogyroPlant final : public ClosedLoopPlant {
  public:
   AutogyroPlant(const AutogyroModel& model, const WindField& wind, PlantConfiguration configuration = {});
 
@@ -51,12 +65,13 @@ class AutogyroPlant final : public OdeSystem {
   int right_hand_side(double time_s, const double* state, double* derivative) noexcept override;
 
   // Zero-order-hold brake torques u_i [N m], applied as given (the controller clamps them).
-  void set_brake_torques(double rotor_1_nm, double rotor_2_nm);
+  void set_brake_torques(double rotor_1_nm, double rotor_2_nm) override;
 
   // Evaluates the plant at a state and fills every output (not used in the hot path).
-  void evaluate(double time_s, const double* state, double* derivative, PlantOutputs& outputs) noexcept;
+  void evaluate(double time_s, const double* state, double* derivative, PlantOutputs& outputs) noexcept override;
 
-  PlantFailure last_failure() const { return last_failure_; }
+  PlantFailure last_failure() const override { return last_failure_; }
+  double rotor_radius() const override { return model_.parameters().rotor_radius; }
   const AutogyroModel& model() const { return model_; }
 
  private:

@@ -58,7 +58,7 @@ void check_options(const SimulationOptions& options) {
 }
 
 TimeSample make_sample(double time_s, const double* state, double pitch_reference, const PlantOutputs& outputs,
-                       const AutogyroModel& model, const WindField& wind) {
+                       double radius, const WindField& wind) {
   TimeSample sample{};
   const double not_estimated = std::numeric_limits<double>::quiet_NaN();
   sample.a_hat = sample.b_hat = sample.c_hat = not_estimated;
@@ -69,7 +69,6 @@ TimeSample make_sample(double time_s, const double* state, double pitch_referenc
   sample.z_m = state[kAltitude];
   sample.pitch_rad = state[kPitch];
   sample.pitch_reference_rad = pitch_reference;
-  const double radius = model.parameters().rotor_radius;
   for (int rotor = 0; rotor < kRotorCount; ++rotor) {
     const double speed = state[kCoordinateCount + azimuth_index(rotor)];
     sample.rotor_speed_rad_s[rotor] = speed;
@@ -89,6 +88,13 @@ TimeSample make_sample(double time_s, const double* state, double pitch_referenc
 SimulationResult simulate(const AutogyroModel& model, const WindField& wind, const PlantState& initial_state,
                           const SimulationOptions& options) {
   check_options(options);
+  AutogyroPlant plant(model, wind, options.plant);
+  return simulate(plant, wind, initial_state, options);
+}
+
+SimulationResult simulate(ClosedLoopPlant& plant, const WindField& wind, const PlantState& initial_state,
+                          const SimulationOptions& options) {
+  check_options(options);
   const auto wall_start = std::chrono::steady_clock::now();
   SimulationResult result;
   IntegratorOptions integrator_options = options.integrator;
@@ -98,7 +104,6 @@ SimulationResult simulate(const AutogyroModel& model, const WindField& wind, con
     integrator_options.no_relative_tolerance = defaults.no_relative_tolerance;
   }
 
-  AutogyroPlant plant(model, wind, options.plant);
   BrakingController controller(options.braking);
   controller.reset(options.initial_brake_integral_rad_s);
   Integrator integrator(plant, integrator_options, 0.0, initial_state.data());
@@ -115,7 +120,7 @@ SimulationResult simulate(const AutogyroModel& model, const WindField& wind, con
   std::array<double, kStateCount> derivative{};
   auto record = [&](double time_s, const double* state, double reference) {
     plant.evaluate(time_s, state, derivative.data(), outputs);
-    result.samples.push_back(make_sample(time_s, state, reference, outputs, model, wind));
+    result.samples.push_back(make_sample(time_s, state, reference, outputs, plant.rotor_radius(), wind));
     if (options.pitch_reference != nullptr) options.pitch_reference->annotate(result.samples.back());
     return options.stop_when && options.stop_when(result.samples.back());
   };

@@ -99,8 +99,16 @@ struct SimulationResult {
 // part (it grows without bound); rates 1e-5 / 1e-6; inflow 1e-6 m/s.
 IntegratorOptions default_integrator_options(IntegratorMethod method = IntegratorMethod::kAdaptiveRungeKutta);
 
+// Flies the full model (an AutogyroPlant built from options.plant).
 // @throws std::invalid_argument naming the option for invalid durations, periods or gains.
 SimulationResult simulate(const AutogyroModel& model, const WindField& wind, const PlantState& initial_state,
+                          const SimulationOptions& options);
+
+// Flies any plant with the same 28-state layout (the full model or the reduced-order model of
+// core/reduced_order_model.h); options.plant is not used (the plant comes configured). The plant
+// is used by this call only and must have been built on `wind`.
+// @throws std::invalid_argument as above.
+SimulationResult simulate(ClosedLoopPlant& plant, const WindField& wind, const PlantState& initial_state,
                           const SimulationOptions& options);
 
 }  // namespace autogyro::core

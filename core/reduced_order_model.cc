@@ -1,0 +1,298 @@
+#include "core/reduced_order_model.h"
+
+#include <cmath>
+#include <map>
+#include <mutex>
+#include <numbers>
+#include <utility>
+
+namespace autogyro::core {
+namespace {
+
+constexpr double kMinimumRotorSpeed = 1.0;  // rad/s: below it (mu > 10) the table says nothing
+
+}  // namespace
+
+ReducedOrderModel::ReducedOrderModel(const AutogyroParameters& parameters)
+    : ReducedOrderModel(parameters, cached_rotor_load_table(parameters)) {}
+
+ReducedOrderModel::ReducedOrderModel(const AutogyroParameters& parameters, std::shared_ptr<const RotorLoadTable> table)
+    : parameters_(parameters), table_(std::move(table)) {
+  const AutogyroModel full(parameters_);  // validates
+  // The airframe's rigid-body inertia about C from the full model's mass matrix, blades unflapped.
+  const double q[kCoordinateCount] = {};
+  const double q_dot[kCoordinateCount] = {};
+  MassMatrix mass;
+  CoordinateVector bias;
+  full.mass_matrix_and_bias(q, q_dot, mass, bias);
+  total_mass_ = mass(kHorizontalPosition, kHorizontalPosition);
+  first_moment_ = mass(kHorizontalPosition, kPitch);  // M h_G cos(0)
+  pitch_inertia_ = mass(kPitch, kPitch);
+  rotor_polar_inertia_ = full.rotor_polar_inertia();
+  apparent_mass_ = full.apparent_mass_factor();
+  disc_area_ = std::numbers::pi * parameters_.rotor_radius * parameters_.rotor_radius;
+}
+
+double ReducedOrderModel::air_density(double altitude_m) const {
+  if (parameters_.atmosphere == AtmosphereModel::kConstant) return parameters_.air_density;
+  const double base = std::max(1.0 - 2.25577e-5 * altitude_m, 0.05);
+  return parameters_.air_density * std::pow(base, 4.2559);
+}
+
+double ReducedOrderModel::rotor_loads(double rotor_speed_rad_s, double in_plane_m_s, double normal_m_s,
+                                      double inflow_m_s, double air_density_kg_m3, double gravity_along_shaft_m_s2,
+                                      RotorLoads& loads, RotorCoefficients* coefficients) const noexcept {
+  const double radius = parameters_.rotor_radius;
+  const double tip_speed = rotor_speed_rad_s * radius;
+  const double through_disc = normal_m_s - inflow_m_s;
+  loads.advance_ratio = std::abs(in_plane_m_s) / tip_speed;
+  loads.inflow_ratio = through_disc / tip_speed;
+  const double weight = gravity_along_shaft_m_s2 / (rotor_speed_rad_s * rotor_speed_rad_s * radius);
+  const RotorCoefficients c = table_->at(loads.advance_ratio, loads.inflow_ratio, weight);
+  if (coefficients != nullptr) *coefficients = c;
+  const double force_scale = air_density_kg_m3 * disc_area_ * tip_speed * tip_speed;
+  const double side = in_plane_m_s >= 0 ? 1.0 : -1.0;
+  loads.thrust_n = force_scale * c.thrust;
+  loads.h_force_n = side * force_scale * c.h_force;
+  loads.shaft_torque_nm = force_scale * radius * c.torque;
+  // Glauert momentum inflow with first-order dynamics, exactly as the full model (model.md 2.5).
+  const double resultant = std::max(std::sqrt(in_plane_m_s * in_plane_m_s + through_disc * through_disc), 0.1);
+  loads.quasi_steady_inflow_m_s = loads.thrust_n / (2.0 * air_density_kg_m3 * disc_area_ * resultant);
+  const double time_constant = 0.5 * apparent_mass_ * radius / resultant;
+  loads.inflow_rate_m_s2 = (loads.quasi_steady_inflow_m_s - inflow_m_s) / time_constant;
+  return side * force_scale * radius * c.pitch_moment;
+}
+
+ReducedOrderPlant::ReducedOrderPlant(const ReducedOrderModel& model, const WindField& wind, PlantConfiguration configuration)
+    : model_(model), wind_(wind), configuration_(configuration) {
+  if (configuration_.tether) tether_solver_.emplace(tether_properties(model.parameters()));
+}
+
+int ReducedOrderPlant::right_hand_side(double time_s, const double* state, double* derivative) noexcept {
+  evaluate(time_s, state, derivative, scratch_);
+  switch (last_failure_) {
+    case PlantFailure::kNone: return 0;
+    case PlantFailure::kTetherNotConverged: return 1;
+    default: return -1;
+  }
+}
+
+void ReducedOrderPlant::evaluate(double time_s, const double* state, double* derivative, PlantOutputs& outputs) noexcept {
+  last_failure_ = PlantFailure::kNone;
+  const AutogyroParameters& p = model_.parameters();
+  const double* q = state;
+  const double* q_dot = state + kCoordinateCount;
+  const double* inflow = state + kMechanicalStateCount;
+  const double pitch = q[kPitch], pitch_rate = q_dot[kPitch];
+  const double cb = std::cos(pitch), sb = std::sin(pitch);
+  const Vector3 x_f(cb, 0, -sb), z_f(sb, 0, cb);
+  const Vector3 frame_velocity(q_dot[kHorizontalPosition], 0, q_dot[kAltitude]);
+
+  for (int k = 0; k < kStateCount; ++k) derivative[k] = 0.0;
+  outputs.wind_m_s = wind_.velocity_m_s(time_s, q[kAltitude]);
+  outputs.air_density_kg_m3 = model_.air_density(q[kAltitude]);
+  outputs.aerodynamics.generalized_force.setZero();
+
+  double force_x = 0, force_z = 0, moment = 0;
+  double coning_first_moment = 0;  // sum over rotors of N_b m_b (L_b/2) sin a0
+  const double half_blade = 0.5 * (p.rotor_radius - p.hub_radius);
+  for (int rotor = 0; rotor < kRotorCount; ++rotor) {
+    RotorLoads& loads = outputs.aerodynamics.rotor[rotor];
+    loads = RotorLoads{};
+    const int psi = azimuth_index(rotor);
+    const double speed = q_dot[psi];
+    outputs.brake_torque_nm[rotor] = brake_torque_nm_[rotor];
+    outputs.regenerated_power_w[rotor] = -brake_torque_nm_[rotor] * speed;
+    if (!(speed >= kMinimumRotorSpeed)) {
+      last_failure_ = PlantFailure::kRotorStopped;
+      return;
+    }
+    const double side = rotor == 0 ? -1.0 : 1.0;
+    const Vector3 hub_offset = side * 0.5 * p.hub_separation * x_f + p.mast_height * z_f;
+    const Vector3 hub_velocity = frame_velocity + pitch_rate * Vector3(hub_offset.z(), 0, -hub_offset.x());
+    const Vector3 air = outputs.wind_m_s - hub_velocity;
+    RotorCoefficients coefficients;
+    const double hub_moment = model_.rotor_loads(speed, air.dot(x_f), air.dot(z_f), inflow[rotor],
+                                                 outputs.air_density_kg_m3, p.gravity * cb, loads, &coefficients);
+    if (!model_.table().contains(loads.advance_ratio, loads.inflow_ratio)) ++table_excursions_;
+    const Vector3 force = loads.thrust_n * z_f + loads.h_force_n * x_f;
+    force_x += force.x();
+    force_z += force.z();
+    moment += hub_offset.z() * force.x() - hub_offset.x() * force.z() + hub_moment;
+    coning_first_moment += kBladesPerRotor * p.blade_mass * half_blade * std::sin(coefficients.coning_rad);
+    derivative[psi] = speed;
+    derivative[kCoordinateCount + psi] = (loads.shaft_torque_nm + brake_torque_nm_[rotor]) / model_.rotor_polar_inertia();
+    derivative[inflow_state_index(rotor)] = loads.inflow_rate_m_s2;
+    outputs.aerodynamics.generalized_force(psi) = loads.shaft_torque_nm;
+  }
+  outputs.aerodynamics.generalized_force(kHorizontalPosition) = force_x;
+  outputs.aerodynamics.generalized_force(kAltitude) = force_z;
+  outputs.aerodynamics.generalized_force(kPitch) = moment;
+
+  if (configuration_.tether) {
+    const double horizontal = q[kHorizontalPosition];
+    outputs.tether = tether_solver_->solve(std::max(std::abs(horizontal), 1e-4), q[kAltitude]);
+    if (!outputs.tether.converged) last_failure_ = PlantFailure::kTetherNotConverged;
+    force_x -= std::copysign(outputs.tether.horizontal_force_n, horizontal);
+    force_z -= outputs.tether.vertical_force_n;
+  } else {
+    outputs.tether = TetherSolution{};
+  }
+
+  // Rigid airframe about C: A = [[M, 0, Mh c], [0, M, -Mh s], [Mh c, -Mh s, I]],
+  // B = (-Mh s b'^2, -Mh c b'^2 + M g, -M g h s); the coned blades add g s (first moment) to Q_beta.
+  const double g = p.gravity;
+  const double mass = model_.total_mass(), mh = model_.first_moment_kg_m(), inertia = model_.pitch_inertia_kg_m2();
+  for (int k = 0; k < kCoordinateCount; ++k) derivative[k] = q_dot[k];
+  for (int k = 0; k < kRotorCount; ++k)
+    for (int blade = 0; blade < kBladesPerRotor; ++blade) derivative[flap_index(k, blade)] = 0.0;
+  if (configuration_.lock_frame) return;
+  const double right_x = force_x + mh * sb * pitch_rate * pitch_rate;
+  const double right_z = force_z + mh * cb * pitch_rate * pitch_rate - mass * g;
+  const double right_b = moment + g * sb * (mh + coning_first_moment);
+  Eigen::Matrix3d a;
+  a << mass, 0, mh * cb, 0, mass, -mh * sb, mh * cb, -mh * sb, inertia;
+  const Eigen::Vector3d acceleration = a.llt().solve(Eigen::Vector3d(right_x, right_z, right_b));
+  derivative[kCoordinateCount + kHorizontalPosition] = acceleration(0);
+  derivative[kCoordinateCount + kAltitude] = acceleration(1);
+  derivative[kCoordinateCount + kPitch] = acceleration(2);
+}
+
+TrimPoint solve_reduced_trim(const ReducedOrderModel& model, double wind_speed_m_s, double pitch_rad,
+                             const TrimOptions& options) {
+  const AutogyroParameters& p = model.parameters();
+  TrimPoint point;
+  point.wind_speed_m_s = wind_speed_m_s;
+  point.pitch_rad = pitch_rad;
+  if (!(wind_speed_m_s > 0.0)) {
+    point.reason = "no wind";
+    return point;
+  }
+  const double density = model.air_density(0.5 * p.tether_length);  // as solve_trim
+  const double in_plane = wind_speed_m_s * std::cos(pitch_rad);
+  const double normal = wind_speed_m_s * std::sin(pitch_rad);
+  const double gravity_along_shaft = p.gravity * std::cos(pitch_rad);
+  double inflow = 0.5;
+  RotorLoads loads;
+  RotorCoefficients coefficients;
+  // Loads at advance ratio mu with the induced velocity converged to Glauert (warm-started).
+  auto solve_at = [&](double mu) {
+    const double omega = in_plane / (mu * p.rotor_radius);
+    for (int iteration = 0; iteration < 500; ++iteration) {
+      model.rotor_loads(omega, in_plane, normal, inflow, density, gravity_along_shaft, loads, &coefficients);
+      const double change = loads.quasi_steady_inflow_m_s - inflow;
+      inflow += 0.7 * change;
+      if (std::abs(change) < 1e-12) break;
+    }
+    model.rotor_loads(omega, in_plane, normal, inflow, density, gravity_along_shaft, loads, &coefficients);
+    ++point.torque_evaluations;
+    return loads.shaft_torque_nm + options.brake_torque_nm;
+  };
+  double low = 0.0, high = 0.0, f_low = 0.0, f_high = 0.0;
+  bool bracketed = false;
+  if (options.advance_ratio_guess > 0.0) {
+    double a = options.advance_ratio_guess / 1.05, b = options.advance_ratio_guess * 1.05;
+    double fa = solve_at(a), fb = solve_at(b);
+    for (int widen = 0; widen < 30 && !(fa < 0 && fb > 0); ++widen) {
+      if (fa >= 0) { b = a; fb = fa; a /= 1.2; fa = solve_at(a); }
+      else { a = b; fa = fb; b *= 1.2; fb = solve_at(b); }
+      if (b > 2.0 || a < 0.01) break;
+    }
+    if (fa < 0 && fb > 0) { low = a; high = b; f_low = fa; f_high = fb; bracketed = true; }
+  }
+  if (!bracketed) {
+    double a = 0.03, fa = solve_at(a);
+    for (double b = a * 1.2; b < 2.0; b *= 1.2) {
+      const double fb = solve_at(b);
+      if (fa < 0 && fb > 0) { low = a; high = b; f_low = fa; f_high = fb; bracketed = true; break; }
+      a = b;
+      fa = fb;
+    }
+  }
+  if (!bracketed) {
+    point.reason = "no autorotation: the shaft torque has no stable root for 0.03 <= mu <= 2";
+    return point;
+  }
+  double mu = low;
+  int side = 0;
+  for (int iteration = 0; iteration < 100; ++iteration) {
+    mu = (low * f_high - high * f_low) / (f_high - f_low);
+    const double f = solve_at(mu);
+    if (std::abs(f) < options.torque_tolerance_nm || (high - low) < 1e-12 * mu) break;
+    if (f < 0) {
+      low = mu; f_low = f;
+      if (side == -1) f_high *= 0.5;
+      side = -1;
+    } else {
+      high = mu; f_high = f;
+      if (side == 1) f_low *= 0.5;
+      side = 1;
+    }
+  }
+  const double residual = solve_at(mu);
+  const double omega = in_plane / (mu * p.rotor_radius);
+  point.advance_ratio = mu;
+  point.rotor_speed_rad_s = omega;
+  point.inflow_m_s = inflow;
+  point.inflow_ratio = (normal - inflow) / (omega * p.rotor_radius);
+  point.thrust_n = loads.thrust_n;
+  point.h_force_n = loads.h_force_n;
+  point.torque_residual_nm = residual;
+  point.coning_rad = coefficients.coning_rad;
+  point.longitudinal_flap_rad = coefficients.longitudinal_flap_rad;
+  point.lateral_flap_rad = coefficients.lateral_flap_rad;
+
+  const double cb = std::cos(pitch_rad), sb = std::sin(pitch_rad);
+  const double weight = model.total_mass() * p.gravity;
+  point.tether_vertical_force_n = kRotorCount * (loads.thrust_n * cb - loads.h_force_n * sb) - weight;
+  point.tether_horizontal_force_n = kRotorCount * (loads.thrust_n * sb + loads.h_force_n * cb);
+  if (!(point.tether_vertical_force_n > 0.0) || !(point.tether_horizontal_force_n > 0.0)) {
+    point.reason = "rotor lift below the weight";
+    return point;
+  }
+  const TetherProperties tether = tether_properties(p);
+  const TetherSpan span = catenary_span(tether, point.tether_horizontal_force_n, point.tether_vertical_force_n);
+  point.x_m = span.horizontal_m;
+  point.z_m = span.vertical_m;
+  point.tension_n = std::hypot(point.tether_horizontal_force_n, point.tether_vertical_force_n);
+  const double hanging =
+      std::max(point.tether_vertical_force_n - tether.weight_per_length_n_m * tether.unstretched_length_m, 0.0);
+  point.anchor_tension_n = std::hypot(point.tether_horizontal_force_n, hanging);
+  point.feasible = true;
+  return point;
+}
+
+std::array<double, kStateCount> reduced_initial_state(const TrimPoint& trim) {
+  std::array<double, kStateCount> state{};
+  state[kHorizontalPosition] = trim.x_m;
+  state[kAltitude] = trim.z_m;
+  state[kPitch] = trim.pitch_rad;
+  for (int rotor = 0; rotor < kRotorCount; ++rotor) {
+    state[kCoordinateCount + azimuth_index(rotor)] = trim.rotor_speed_rad_s;
+    state[inflow_state_index(rotor)] = trim.inflow_m_s;
+  }
+  return state;
+}
+
+AltitudeMaximum cached_reduced_altitude_maximum(const ReducedOrderModel& model, double wind_speed_m_s) {
+  static std::mutex mutex;
+  static std::map<std::pair<std::string, double>, AltitudeMaximum> cache;
+  const auto key = std::make_pair(parameters_fingerprint(model.parameters()), wind_speed_m_s);
+  {
+    std::lock_guard<std::mutex> lock(mutex);
+    const auto found = cache.find(key);
+    if (found != cache.end()) return found->second;
+  }
+  const AltitudeMaximum computed = find_altitude_maximum(
+      [&](double pitch, double guess) {
+        TrimOptions options;
+        options.advance_ratio_guess = guess;
+        return solve_reduced_trim(model, wind_speed_m_s, pitch, options);
+      },
+      wind_speed_m_s);
+  std::lock_guard<std::mutex> lock(mutex);
+  cache.emplace(key, computed);
+  return computed;
+}
+
+}  // namespace autogyro::core

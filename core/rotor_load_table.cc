@@ -1,0 +1,292 @@
+#include "core/rotor_load_table.h"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <map>
+#include <mutex>
+#include <numbers>
+#include <stdexcept>
+#include <string>
+
+#include "core/autogyro_model.h"
+
+namespace autogyro::core {
+namespace {
+
+constexpr int kRotor = 0;
+constexpr int kBlade = 0;
+constexpr double kReferenceRotorSpeed = 20.0;  // rad/s; the coefficients do not depend on it
+
+constexpr double kReferenceWeight = 0.015;     // g / (Omega^2 R) of the second layer; the third at twice it
+
+// The blade model with the weight parameter G = g_n / (Omega^2 R) at the reference speed (the shaft
+// is vertical in the periodic solution, so gravity acts along -z_F).
+AutogyroParameters with_weight(const AutogyroParameters& parameters, double weight) {
+  AutogyroParameters copy = parameters;
+  copy.gravity = weight * kReferenceRotorSpeed * kReferenceRotorSpeed * parameters.rotor_radius;
+  return copy;
+}
+
+// One blade of a rotor on a vertical shaft at rest, at constant speed, in the air (mu, 0, lambda)
+// Omega R; warm-started from the last solved point.
+class PeriodicBlade {
+ public:
+  PeriodicBlade(const AutogyroModel& model, int azimuth_steps) : model_(model), steps_(azimuth_steps) {}
+
+  RotorCoefficients solve(double advance_ratio, double inflow_ratio) {
+    const AutogyroParameters& p = model_.parameters();
+    const double tip_speed = kReferenceRotorSpeed * p.rotor_radius;
+    wind_ = Vector3(advance_ratio * tip_speed, 0.0, inflow_ratio * tip_speed);
+    // Newton on the periodic orbit: the one-revolution map theta -> Phi(theta) is nearly linear, so
+    // (Phi' - I) by finite differences converges in two or three steps.
+    Sums sums{};
+    const double flap_step = 1e-6, rate_step = 1e-6 * kReferenceRotorSpeed;
+    for (int iteration = 0; iteration < 20; ++iteration) {
+      double end_flap = 0, end_rate = 0;
+      sums = one_revolution(flap_, flap_rate_, end_flap, end_rate, true);
+      const double r0 = end_flap - flap_, r1 = end_rate - flap_rate_;
+      if (std::abs(r0) < 1e-12 && std::abs(r1) < 1e-10 * kReferenceRotorSpeed) break;
+      double f_flap = 0, f_rate = 0, g_flap = 0, g_rate = 0;
+      one_revolution(flap_ + flap_step, flap_rate_, f_flap, f_rate, false);
+      one_revolution(flap_, flap_rate_ + rate_step, g_flap, g_rate, false);
+      // J = dPhi/dx - I, columns from the perturbed revolutions.
+      const double j00 = (f_flap - end_flap) / flap_step - 1.0, j10 = (f_rate - end_rate) / flap_step;
+      const double j01 = (g_flap - end_flap) / rate_step, j11 = (g_rate - end_rate) / rate_step - 1.0;
+      const double determinant = j00 * j11 - j01 * j10;
+      if (!(std::abs(determinant) > 1e-14) || !std::isfinite(determinant)) {
+        flap_ = end_flap;  // fall back to marching
+        flap_rate_ = end_rate;
+        continue;
+      }
+      flap_ -= (j11 * r0 - j01 * r1) / determinant;
+      flap_rate_ -= (-j10 * r0 + j00 * r1) / determinant;
+      if (!std::isfinite(flap_) || std::abs(flap_) > 1.0) {  // diverged: restart from a plain cone
+        flap_ = 0.05;
+        flap_rate_ = 0.0;
+      }
+    }
+    const double density = p.air_density;
+    const double force_scale = density * std::numbers::pi * p.rotor_radius * p.rotor_radius * tip_speed * tip_speed;
+    const double moment_scale = force_scale * p.rotor_radius;
+    const double blades = kBladesPerRotor;
+    const double n = steps_;
+    RotorCoefficients c;
+    c.thrust = blades * sums.thrust / n / force_scale;
+    c.h_force = blades * sums.h_force / n / force_scale;
+    c.torque = blades * sums.torque / n / moment_scale;
+    // Q_beta of rotor 1's blades about C minus the moment of the hub force at r_A - r_C = (-l/2, 0, d).
+    const double hub_force_moment = p.mast_height * c.h_force * force_scale + 0.5 * p.hub_separation * c.thrust * force_scale;
+    c.pitch_moment = (blades * sums.pitch_moment / n - hub_force_moment) / moment_scale;
+    c.coning_rad = sums.flap / n;
+    c.longitudinal_flap_rad = -2.0 * sums.flap_cos / n;
+    c.lateral_flap_rad = -2.0 * sums.flap_sin / n;
+    return c;
+  }
+
+ private:
+  struct Sums {
+    double thrust, h_force, torque, pitch_moment, flap, flap_cos, flap_sin;
+  };
+
+  double flap_acceleration(double psi, double theta, double theta_dot, CoordinateVector& force, RotorLoads& loads) const {
+    double q[kCoordinateCount] = {};
+    double q_dot[kCoordinateCount] = {};
+    q[azimuth_index(kRotor)] = psi;
+    q[flap_index(kRotor, kBlade)] = theta;
+    q_dot[azimuth_index(kRotor)] = kReferenceRotorSpeed;
+    q_dot[flap_index(kRotor, kBlade)] = theta_dot;
+    model_.blade_aerodynamics(kRotor, kBlade, q, q_dot, 0.0, wind_, model_.parameters().air_density, force, loads);
+    const double bias = model_.flap_bias(kRotor, kBlade, q, q_dot);
+    return (force(flap_index(kRotor, kBlade)) - bias) / model_.flap_inertia();
+  }
+
+  Sums one_revolution(double theta, double rate, double& end_theta, double& end_rate, bool with_sums) const {
+    const double step_psi = 2.0 * std::numbers::pi / steps_;
+    const double h = step_psi / kReferenceRotorSpeed;
+    Sums sum{};
+    CoordinateVector force, ignored_force;
+    RotorLoads loads, ignored;
+    for (int step = 0; step < steps_; ++step) {
+      const double psi = step * step_psi;
+      // Rectangle rule on a periodic function: spectrally accurate means.
+      const double k1 = flap_acceleration(psi, theta, rate, force, loads);
+      if (with_sums) {
+        sum.thrust += loads.thrust_n;
+        sum.h_force += loads.h_force_n;
+        sum.torque += loads.shaft_torque_nm;
+        sum.pitch_moment += force(kPitch);
+        sum.flap += theta;
+        sum.flap_cos += theta * std::cos(psi);
+        sum.flap_sin += theta * std::sin(psi);
+      }
+      const double theta2 = theta + 0.5 * h * rate, rate2 = rate + 0.5 * h * k1;
+      const double k2 = flap_acceleration(psi + 0.5 * step_psi, theta2, rate2, ignored_force, ignored);
+      const double theta3 = theta + 0.5 * h * rate2, rate3 = rate + 0.5 * h * k2;
+      const double k3 = flap_acceleration(psi + 0.5 * step_psi, theta3, rate3, ignored_force, ignored);
+      const double theta4 = theta + h * rate3, rate4 = rate + h * k3;
+      const double k4 = flap_acceleration(psi + step_psi, theta4, rate4, ignored_force, ignored);
+      theta += h / 6.0 * (rate + 2 * rate2 + 2 * rate3 + rate4);
+      rate += h / 6.0 * (k1 + 2 * k2 + 2 * k3 + k4);
+    }
+    end_theta = theta;
+    end_rate = rate;
+    return sum;
+  }
+
+  const AutogyroModel& model_;
+  int steps_;
+  Vector3 wind_ = Vector3::Zero();
+  double flap_ = 0.05;
+  double flap_rate_ = 0.0;
+};
+
+void check_axis(const std::vector<double>& nodes, const char* field) {
+  bool ordered = nodes.size() >= 4;
+  for (std::size_t k = 1; ordered && k < nodes.size(); ++k) ordered = nodes[k] > nodes[k - 1];
+  for (double node : nodes) ordered = ordered && std::isfinite(node);
+  if (!ordered) {
+    throw std::invalid_argument(std::string("RotorLoadGrid.") + field + " has " + std::to_string(nodes.size()) +
+                                " nodes or is not strictly increasing: expected at least 4 finite, increasing nodes");
+  }
+}
+
+// Cubic Hermite cardinal weights at `x` for nodes base..base+3 (three-point slopes, one-sided at
+// the ends). x is clamped to the node range.
+void hermite_weights(const std::vector<double>& nodes, double x, int& base, double weight[4]) {
+  const int n = static_cast<int>(nodes.size());
+  x = std::clamp(x, nodes.front(), nodes.back());
+  int k = static_cast<int>(std::upper_bound(nodes.begin(), nodes.end(), x) - nodes.begin()) - 1;
+  k = std::clamp(k, 0, n - 2);
+  base = std::clamp(k - 1, 0, n - 4);
+  const double h = nodes[k + 1] - nodes[k];
+  const double t = (x - nodes[k]) / h;
+  const double t2 = t * t, t3 = t2 * t;
+  const double h00 = 2 * t3 - 3 * t2 + 1, h10 = t3 - 2 * t2 + t, h01 = -2 * t3 + 3 * t2, h11 = t3 - t2;
+  for (int j = 0; j < 4; ++j) weight[j] = 0.0;
+  auto add = [&](int node, double w) { weight[node - base] += w; };
+  // Slope at node j as weights on three nodes.
+  auto add_slope = [&](int j, double scale) {
+    if (j == 0) {
+      const double h1 = nodes[1] - nodes[0], h2 = nodes[2] - nodes[1];
+      add(0, -scale * (2 * h1 + h2) / (h1 * (h1 + h2)));
+      add(1, scale * (h1 + h2) / (h1 * h2));
+      add(2, -scale * h1 / (h2 * (h1 + h2)));
+    } else if (j == n - 1) {
+      const double h1 = nodes[n - 2] - nodes[n - 3], h2 = nodes[n - 1] - nodes[n - 2];
+      add(n - 3, scale * h2 / (h1 * (h1 + h2)));
+      add(n - 2, -scale * (h1 + h2) / (h1 * h2));
+      add(n - 1, scale * (2 * h2 + h1) / (h2 * (h1 + h2)));
+    } else {
+      const double hl = nodes[j] - nodes[j - 1], hr = nodes[j + 1] - nodes[j];
+      add(j - 1, -scale * hr / (hl * (hl + hr)));
+      add(j, scale * (hr - hl) / (hl * hr));
+      add(j + 1, scale * hl / (hr * (hl + hr)));
+    }
+  };
+  add(k, h00);
+  add(k + 1, h01);
+  add_slope(k, h10 * h);
+  add_slope(k + 1, h11 * h);
+}
+
+}  // namespace
+
+RotorLoadGrid default_rotor_load_grid() {
+  RotorLoadGrid grid;
+  for (int k = 2; k < 6; ++k) grid.advance_ratio.push_back(0.01 * k);
+  for (int k = 0; k < 20; ++k) grid.advance_ratio.push_back(0.06 + 0.015 * k);
+  for (int k = 0; k <= 5; ++k) grid.advance_ratio.push_back(0.35 + 0.05 * k);
+  for (int k = -5; k <= 12; ++k) grid.inflow_ratio.push_back(0.01 * k);
+  return grid;
+}
+
+RotorCoefficients RotorLoadTable::solve_point(const AutogyroParameters& parameters, double advance_ratio,
+                                              double inflow_ratio, double weight, int azimuth_steps) {
+  const AutogyroModel model(with_weight(parameters, weight));
+  PeriodicBlade blade(model, azimuth_steps);
+  return blade.solve(advance_ratio, inflow_ratio);
+}
+
+RotorLoadTable::RotorLoadTable(const AutogyroParameters& parameters, const RotorLoadGrid& grid) : grid_(grid) {
+  const auto start = std::chrono::steady_clock::now();
+  check_axis(grid_.advance_ratio, "advance_ratio");
+  check_axis(grid_.inflow_ratio, "inflow_ratio");
+  if (!(grid_.advance_ratio.front() > 0)) {
+    throw std::invalid_argument("RotorLoadGrid.advance_ratio starts at " + std::to_string(grid_.advance_ratio.front()) +
+                                ": expected mu > 0");
+  }
+  if (grid_.azimuth_steps < 36) {
+    throw std::invalid_argument("RotorLoadGrid.azimuth_steps = " + std::to_string(grid_.azimuth_steps) +
+                                " is too coarse: expected >= 36");
+  }
+  const AutogyroModel weightless(with_weight(parameters, 0.0));
+  const AutogyroModel weighted(with_weight(parameters, kReferenceWeight));
+  const AutogyroModel heavier(with_weight(parameters, 2.0 * kReferenceWeight));
+  PeriodicBlade blade(weightless, grid_.azimuth_steps), heavy_blade(weighted, grid_.azimuth_steps),
+      heavier_blade(heavier, grid_.azimuth_steps);
+  const std::size_t n_mu = grid_.advance_ratio.size(), n_lambda = grid_.inflow_ratio.size();
+  values_.assign(n_mu * n_lambda, {});
+  // Snake order: each point warm-starts from its neighbour.
+  for (std::size_t i = 0; i < n_mu; ++i) {
+    for (std::size_t step = 0; step < n_lambda; ++step) {
+      const std::size_t j = i % 2 == 0 ? step : n_lambda - 1 - step;
+      const RotorCoefficients c = blade.solve(grid_.advance_ratio[i], grid_.inflow_ratio[j]);
+      const RotorCoefficients h = heavy_blade.solve(grid_.advance_ratio[i], grid_.inflow_ratio[j]);
+      const RotorCoefficients k = heavier_blade.solve(grid_.advance_ratio[i], grid_.inflow_ratio[j]);
+      // The quadratic in G through G = 0, a, 2a.
+      const double a = kReferenceWeight;
+      const std::array<double, 7> c0 = {c.thrust, c.h_force, c.torque, c.pitch_moment, c.coning_rad,
+                                        c.longitudinal_flap_rad, c.lateral_flap_rad};
+      const std::array<double, 7> c1 = {h.thrust, h.h_force, h.torque, h.pitch_moment, h.coning_rad,
+                                        h.longitudinal_flap_rad, h.lateral_flap_rad};
+      const std::array<double, 7> c2 = {k.thrust, k.h_force, k.torque, k.pitch_moment, k.coning_rad,
+                                        k.longitudinal_flap_rad, k.lateral_flap_rad};
+      auto& node = values_[i * n_lambda + j];
+      for (int channel = 0; channel < 7; ++channel) {
+        node[channel] = c0[channel];
+        node[7 + channel] = (4 * c1[channel] - 3 * c0[channel] - c2[channel]) / (2 * a);
+        node[14 + channel] = (c2[channel] - 2 * c1[channel] + c0[channel]) / (2 * a * a);
+      }
+    }
+  }
+  build_time_s_ = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+}
+
+bool RotorLoadTable::contains(double advance_ratio, double inflow_ratio) const noexcept {
+  return advance_ratio >= grid_.advance_ratio.front() && advance_ratio <= grid_.advance_ratio.back() &&
+         inflow_ratio >= grid_.inflow_ratio.front() && inflow_ratio <= grid_.inflow_ratio.back();
+}
+
+RotorCoefficients RotorLoadTable::at(double advance_ratio, double inflow_ratio, double weight) const noexcept {
+  int base_mu = 0, base_lambda = 0;
+  double w_mu[4], w_lambda[4];
+  hermite_weights(grid_.advance_ratio, advance_ratio, base_mu, w_mu);
+  hermite_weights(grid_.inflow_ratio, inflow_ratio, base_lambda, w_lambda);
+  const std::size_t n_lambda = grid_.inflow_ratio.size();
+  double out[kChannels] = {};
+  for (int a = 0; a < 4; ++a) {
+    for (int b = 0; b < 4; ++b) {
+      const double w = w_mu[a] * w_lambda[b];
+      const auto& node = values_[(base_mu + a) * n_lambda + base_lambda + b];
+      for (int c = 0; c < kChannels; ++c) out[c] += w * node[c];
+    }
+  }
+  double c[7];
+  for (int channel = 0; channel < 7; ++channel) c[channel] = out[channel] + weight * (out[7 + channel] + weight * out[14 + channel]);
+  return {c[0], c[1], c[2], c[3], c[4], c[5], c[6]};
+}
+
+std::shared_ptr<const RotorLoadTable> cached_rotor_load_table(const AutogyroParameters& parameters) {
+  static std::mutex mutex;
+  static std::map<std::string, std::shared_ptr<const RotorLoadTable>> cache;
+  const std::string key = parameters_fingerprint(parameters);
+  std::lock_guard<std::mutex> lock(mutex);  // held while building: concurrent callers wait for one build
+  auto found = cache.find(key);
+  if (found != cache.end()) return found->second;
+  auto table = std::make_shared<const RotorLoadTable>(parameters);
+  cache.emplace(key, table);
+  return table;
+}
+
+}  // namespace autogyro::core
