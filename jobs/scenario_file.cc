@@ -210,7 +210,6 @@ core::ClosedLoopScenario read_scenario(TableReader& root) {
   if (auto name = root.optional_text("name")) scenario.name = *name;
   scenario.duration_s = root.real("duration_s", scenario.duration_s, 0.0, kMaximumDurationS, true);
   scenario.fidelity = core::parse_model_fidelity(root.choice("fidelity", "full", {"full", "reduced"}));
-  scenario.fidelity = core::parse_model_fidelity(root.choice("fidelity", "full", {"full", "reduced"}));
   read_model(root, scenario);
   read_wind(root, scenario);
   read_controller(root, scenario);
