@@ -50,6 +50,12 @@ TEST(ScenarioFile, DefaultsAreTheSeedScenario) {
   EXPECT_EQ(scenario.supervisor.mode, core::SupervisorMode::kAdaptive);
   EXPECT_EQ(scenario.integrator.method, core::IntegratorMethod::kFixedStepRk4);
   EXPECT_DOUBLE_EQ(scenario.integrator.fixed_step_s, 0.01);
+  EXPECT_EQ(scenario.fidelity, core::ModelFidelity::kFull);
+}
+
+TEST(ScenarioFile, FidelityChoosesTheReducedOrderModel) {
+  EXPECT_EQ(parse("fidelity = \"reduced\"").fidelity, core::ModelFidelity::kReduced);
+  EXPECT_EQ(parse("fidelity = \"full\"").fidelity, core::ModelFidelity::kFull);
 }
 
 TEST(ScenarioFile, BadScenariosNameTheKeyTheValueAndWhatIsAllowed) {
@@ -58,6 +64,8 @@ TEST(ScenarioFile, BadScenariosNameTheKeyTheValueAndWhatIsAllowed) {
       {"duration_s = -5", "duration_s = -5 is not allowed"},
       {"duration_s = \"long\"", "not a string"},
       {"duration_s = 1e9", "duration_s = 1000000000"},
+      {"fidelity = \"medium\"", "fidelity = \"medium\" is not allowed: expected one of \"full\", \"reduced\""},
+      {"fidelity = 1", "fidelity"},
       {"[model]\nchord_m = -0.1", "chord_m"},
       {"[model]\nwing_m = 1", "unknown parameter 'wing_m'"},
       {"[model]\nrotor_radius_m = 0.01", "hub_radius_m"},
