@@ -322,6 +322,7 @@ CampaignSpec parse_campaign_spec(const std::string& text, const std::string& sou
       if (spec.stages.size() > 20) campaign->refuse("stages", std::to_string(spec.stages.size()) + " stages", "at most 20 stages");
     }
     spec.validation_seeds = campaign->integer("validation_seeds", spec.validation_seeds, 0, kMaximumCampaignSeeds);
+    spec.fidelity = core::parse_model_fidelity(campaign->choice("fidelity", "full", {"full", "reduced"}));
     spec.initial_step = campaign->real("initial_step", spec.initial_step, 0.0, 1.0, true);
     spec.x_tolerance = campaign->real("x_tolerance", spec.x_tolerance, 0.0, 0.5);
     spec.f_tolerance = campaign->real("f_tolerance", spec.f_tolerance, 0.0, 1e12);
@@ -437,6 +438,13 @@ core::ClosedLoopScenario scenario_for_point(const CampaignSpec& spec, const std:
   for (std::size_t k = 0; k < point.size(); ++k) assign_scenario_value(table, spec.variables[k].scenario_key, point[k]);
   core::ClosedLoopScenario scenario = read_scenario_table(table, spec.source);
   scenario.wind.turbulence.seed = batch::derive_stream_seed(run_seed, kWindStream);
+  if (spec.fidelity == core::ModelFidelity::kReduced) {
+    // Training flies the reduced model, the validation seed set the full one (every rank decides
+    // alike from the seed alone).
+    const std::vector<std::uint64_t> validation = validation_seeds(spec);
+    const bool validating = std::find(validation.begin(), validation.end(), run_seed) != validation.end();
+    scenario.fidelity = validating ? core::ModelFidelity::kFull : core::ModelFidelity::kReduced;
+  }
   return scenario;
 }
 

@@ -11,7 +11,8 @@
 //                x_tolerance (fractions of each variable's scaled range), f_tolerance (objective
 //                units; set it above the Monte Carlo standard error), penalty_weight (bound-only
 //                algorithms), population (GN_ISRES, G_MLSL_LDS), reference = "seed_paper" |
-//                "scenario" (the gains compared with the winner)
+//                "scenario" (the gains compared with the winner), fidelity = "full" | "reduced"
+//                (the model the training stages fly; validation always flies the full model)
 //   [scenario]   as a scenario file
 //   [[variable]] key = "k1" | "k2" | "k3" | "kp2" | "ki2" | "e_amax" | "e_bmax" |
 //                "min_pitch_reference_deg" | "max_pitch_reference_deg" | "estimator_period_s" |
@@ -110,6 +111,10 @@ struct CampaignSpec {
   double penalty_weight = 1e4;
   std::int64_t population = 0;
   ReferenceGains reference = ReferenceGains::kSeedPaper;
+  // [campaign] fidelity: the model the optimiser's evaluations fly (core::ModelFidelity). With
+  // kReduced the training stages fly the reduced-order model and the validation seed set (the
+  // out-of-sample check of the best and the reference gains) flies the full model.
+  core::ModelFidelity fidelity = core::ModelFidelity::kFull;
   std::vector<DecisionVariable> variables;
   ObjectiveSpec objective;
   std::vector<ConstraintSpec> constraints;

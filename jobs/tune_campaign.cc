@@ -585,6 +585,9 @@ void print_campaign_report(std::ostream& out, const CampaignSpec& spec, const Ca
     return;
   }
   const char* reference = spec.reference == ReferenceGains::kSeedPaper ? "seed paper" : "scenario";
+  if (spec.fidelity == core::ModelFidelity::kReduced) {
+    out << "\nfidelity: in sample on the reduced-order model, out of sample on the full model\n";
+  }
   out << fmt::format("\n{:<20}{}\n", "best gains:", gains_text(spec, result.best_in_sample.point));
   out << fmt::format("{:<20}{}\n", std::string(reference) + " gains:", gains_text(spec, result.reference_in_sample.point));
 

@@ -135,6 +135,31 @@ TEST(TuneSpec, AValidSpecReadsEverySection) {
   EXPECT_NEAR(reference[3], 16.0, 1e-12);
 }
 
+// [campaign] fidelity = "reduced": training seeds fly the reduced-order model, the validation
+// seeds the full one; the default flies the full model everywhere.
+TEST(TuneSpec, ReducedFidelityTrainsOnTheReducedModelAndValidatesOnTheFullModel) {
+  const std::vector<double> point = {-0.001, 0.05, 250.0, 14.5};
+  const CampaignSpec full = parse_campaign_spec(kValid, "good.toml");
+  EXPECT_EQ(full.fidelity, core::ModelFidelity::kFull);
+  EXPECT_EQ(scenario_for_point(full, point, training_seeds(full, 4)[0]).fidelity, core::ModelFidelity::kFull);
+  std::string text = kValid;
+  text.replace(text.find("seed = 42"), 9, "seed = 42\nfidelity = \"reduced\"");
+  const CampaignSpec reduced = parse_campaign_spec(text, "reduced.toml");
+  EXPECT_EQ(reduced.fidelity, core::ModelFidelity::kReduced);
+  for (std::uint64_t seed : training_seeds(reduced, 8))
+    EXPECT_EQ(scenario_for_point(reduced, point, seed).fidelity, core::ModelFidelity::kReduced);
+  for (std::uint64_t seed : validation_seeds(reduced))
+    EXPECT_EQ(scenario_for_point(reduced, point, seed).fidelity, core::ModelFidelity::kFull);
+  std::string bad = kValid;
+  bad.replace(bad.find("seed = 42"), 9, "seed = 42\nfidelity = \"fast\"");
+  try {
+    parse_campaign_spec(bad, "bad.toml");
+    FAIL() << "no throw";
+  } catch (const SpecError& error) {
+    EXPECT_NE(std::string(error.what()).find("campaign.fidelity = \"fast\""), std::string::npos) << error.what();
+  }
+}
+
 TEST(TuneSpec, APointIsWrittenIntoTheScenarioAndValidated) {
   const CampaignSpec spec = parse_campaign_spec(kValid, "good.toml");
   const std::vector<double> point = {-0.001, 0.05, 250.0, 14.5};
