@@ -191,6 +191,8 @@ RunOutcome run_equilibrium_case(const SuiteCase& suite_case, const std::vector<s
       sweeps[w] = core::solve_trim_sweep(model, suite_case.winds_m_s[w], betas);
     } catch (const std::exception& error) {
       errors[w] = error.what();
+    } catch (...) {
+      errors[w] = "an exception that is not a std::exception";
     }
   }
   RunOutcome outcome;

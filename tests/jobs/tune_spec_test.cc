@@ -12,6 +12,7 @@
 
 #include "jobs/campaign_spec.h"
 #include "jobs/cli.h"
+#include "jobs/scenario_file.h"
 
 namespace autogyro::jobs {
 namespace {
@@ -158,6 +159,21 @@ TEST(TuneSpec, ReducedFidelityTrainsOnTheReducedModelAndValidatesOnTheFullModel)
   } catch (const SpecError& error) {
     EXPECT_NE(std::string(error.what()).find("campaign.fidelity = \"fast\""), std::string::npos) << error.what();
   }
+}
+
+TEST(TuneSpec, TheExampleCampaignsParse) {
+  const CampaignSpec example = load_campaign_spec_file(AUTOGYRO_SOURCE_DIR "/examples/tuning-campaign.toml");
+  EXPECT_EQ(example.fidelity, core::ModelFidelity::kFull);
+  EXPECT_EQ(example.stages, (std::vector<std::int64_t>{4, 8}));
+  // The seed's whole flight, tuned on the reduced-order model: the scenario is the seed's.
+  const CampaignSpec seed = load_campaign_spec_file(AUTOGYRO_SOURCE_DIR "/examples/tuning-seed-flight-reduced.toml");
+  EXPECT_EQ(seed.fidelity, core::ModelFidelity::kReduced);
+  const core::ClosedLoopScenario flight = load_scenario_file(AUTOGYRO_SOURCE_DIR "/examples/seed-paper.toml");
+  EXPECT_EQ(seed.base.duration_s, flight.duration_s);
+  EXPECT_EQ(seed.base.wind.schedule.levels.size(), 3u);
+  EXPECT_EQ(seed.base.braking.proportional_nm_per_rad, flight.braking.proportional_nm_per_rad);
+  EXPECT_EQ(seed.base.supervisor.hold_until_s, flight.supervisor.hold_until_s);
+  EXPECT_EQ(seed.base.parameters.chord, flight.parameters.chord);
 }
 
 TEST(TuneSpec, APointIsWrittenIntoTheScenarioAndValidated) {
