@@ -4,6 +4,7 @@
 #include <map>
 #include <mutex>
 #include <numbers>
+#include <optional>
 #include <utility>
 
 namespace autogyro::core {
@@ -188,47 +189,13 @@ TrimPoint solve_reduced_trim(const ReducedOrderModel& model, double wind_speed_m
     ++point.torque_evaluations;
     return loads.shaft_torque_nm + options.brake_torque_nm;
   };
-  double low = 0.0, high = 0.0, f_low = 0.0, f_high = 0.0;
-  bool bracketed = false;
-  if (options.advance_ratio_guess > 0.0) {
-    double a = options.advance_ratio_guess / 1.05, b = options.advance_ratio_guess * 1.05;
-    double fa = solve_at(a), fb = solve_at(b);
-    for (int widen = 0; widen < 30 && !(fa < 0 && fb > 0); ++widen) {
-      if (fa >= 0) { b = a; fb = fa; a /= 1.2; fa = solve_at(a); }
-      else { a = b; fa = fb; b *= 1.2; fb = solve_at(b); }
-      if (b > 2.0 || a < 0.01) break;
-    }
-    if (fa < 0 && fb > 0) { low = a; high = b; f_low = fa; f_high = fb; bracketed = true; }
-  }
-  if (!bracketed) {
-    double a = 0.03, fa = solve_at(a);
-    for (double b = a * 1.2; b < 2.0; b *= 1.2) {
-      const double fb = solve_at(b);
-      if (fa < 0 && fb > 0) { low = a; high = b; f_low = fa; f_high = fb; bracketed = true; break; }
-      a = b;
-      fa = fb;
-    }
-  }
-  if (!bracketed) {
-    point.reason = "no autorotation: the shaft torque has no stable root for 0.03 <= mu <= 2";
+  const std::optional<double> root =
+      solve_autorotation(solve_at, options.advance_ratio_guess, options.torque_tolerance_nm);
+  if (!root) {
+    point.reason = kNoAutorotation;
     return point;
   }
-  double mu = low;
-  int side = 0;
-  for (int iteration = 0; iteration < 100; ++iteration) {
-    mu = (low * f_high - high * f_low) / (f_high - f_low);
-    const double f = solve_at(mu);
-    if (std::abs(f) < options.torque_tolerance_nm || (high - low) < 1e-12 * mu) break;
-    if (f < 0) {
-      low = mu; f_low = f;
-      if (side == -1) f_high *= 0.5;
-      side = -1;
-    } else {
-      high = mu; f_high = f;
-      if (side == 1) f_low *= 0.5;
-      side = 1;
-    }
-  }
+  const double mu = *root;
   const double residual = solve_at(mu);
   const double omega = in_plane / (mu * p.rotor_radius);
   point.advance_ratio = mu;

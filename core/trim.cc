@@ -1,6 +1,8 @@
 #include "core/trim.h"
 
 #include <cmath>
+#include <functional>
+#include <optional>
 #include <numbers>
 
 #include "core/tether.h"
@@ -115,6 +117,51 @@ class PeriodicRotor {
 
 }  // namespace
 
+std::optional<double> solve_autorotation(const std::function<double(double)>& residual, double guess,
+                                         double tolerance_nm) {
+  // Bracket the stable root: residual < 0 at the lower mu, > 0 at the upper.
+  double low = 0.0, high = 0.0, f_low = 0.0, f_high = 0.0;
+  bool bracketed = false;
+  if (guess > 0.0) {
+    double a = guess / 1.05, b = guess * 1.05;
+    double fa = residual(a), fb = residual(b);
+    for (int widen = 0; widen < 30 && !(fa < 0 && fb > 0); ++widen) {
+      if (fa >= 0) { b = a; fb = fa; a /= 1.2; fa = residual(a); }
+      else { a = b; fa = fb; b *= 1.2; fb = residual(b); }
+      if (b > 2.0 || a < 0.01) break;
+    }
+    if (fa < 0 && fb > 0) { low = a; high = b; f_low = fa; f_high = fb; bracketed = true; }
+  }
+  if (!bracketed) {
+    double a = 0.03, fa = residual(a);
+    for (double b = a * 1.2; b < 2.0; b *= 1.2) {
+      const double fb = residual(b);
+      if (fa < 0 && fb > 0) { low = a; high = b; f_low = fa; f_high = fb; bracketed = true; break; }
+      a = b;
+      fa = fb;
+    }
+  }
+  if (!bracketed) return std::nullopt;
+  // Illinois-modified regula falsi: robust and superlinear.
+  double mu = low;
+  int side = 0;
+  for (int iteration = 0; iteration < 100; ++iteration) {
+    mu = (low * f_high - high * f_low) / (f_high - f_low);
+    const double f = residual(mu);
+    if (std::abs(f) < tolerance_nm || (high - low) < 1e-12 * mu) break;
+    if (f < 0) {
+      low = mu; f_low = f;
+      if (side == -1) f_high *= 0.5;
+      side = -1;
+    } else {
+      high = mu; f_high = f;
+      if (side == 1) f_low *= 0.5;
+      side = 1;
+    }
+  }
+  return mu;
+}
+
 TrimPoint solve_trim(const AutogyroModel& model, double wind_speed_m_s, double pitch_rad, const TrimOptions& options) {
   const AutogyroParameters& p = model.parameters();
   TrimPoint point;
@@ -133,49 +180,13 @@ TrimPoint solve_trim(const AutogyroModel& model, double wind_speed_m_s, double p
     return rotor.solve(omega_of(mu)).torque_nm + options.brake_torque_nm;
   };
 
-  // Bracket the stable root: residual < 0 at the lower mu, > 0 at the upper.
-  double low = 0.0, high = 0.0, f_low = 0.0, f_high = 0.0;
-  bool bracketed = false;
-  if (options.advance_ratio_guess > 0.0) {
-    double a = options.advance_ratio_guess / 1.05, b = options.advance_ratio_guess * 1.05;
-    double fa = residual(a), fb = residual(b);
-    for (int widen = 0; widen < 30 && !(fa < 0 && fb > 0); ++widen) {
-      if (fa >= 0) { b = a; fb = fa; a /= 1.2; fa = residual(a); }
-      else { a = b; fa = fb; b *= 1.2; fb = residual(b); }
-      if (b > 2.0 || a < 0.01) break;
-    }
-    if (fa < 0 && fb > 0) { low = a; high = b; f_low = fa; f_high = fb; bracketed = true; }
-  }
-  if (!bracketed) {
-    double a = 0.03, fa = residual(a);
-    for (double b = a * 1.2; b < 2.0; b *= 1.2) {
-      const double fb = residual(b);
-      if (fa < 0 && fb > 0) { low = a; high = b; f_low = fa; f_high = fb; bracketed = true; break; }
-      a = b;
-      fa = fb;
-    }
-  }
-  if (!bracketed) {
-    point.reason = "no autorotation: the shaft torque has no stable root for 0.03 <= mu <= 2";
+  const std::optional<double> root =
+      solve_autorotation(residual, options.advance_ratio_guess, options.torque_tolerance_nm);
+  if (!root) {
+    point.reason = kNoAutorotation;
     return point;
   }
-  // Illinois-modified regula falsi: robust and superlinear.
-  double mu = low;
-  int side = 0;
-  for (int iteration = 0; iteration < 100; ++iteration) {
-    mu = (low * f_high - high * f_low) / (f_high - f_low);
-    const double f = residual(mu);
-    if (std::abs(f) < options.torque_tolerance_nm || (high - low) < 1e-12 * mu) break;
-    if (f < 0) {
-      low = mu; f_low = f;
-      if (side == -1) f_high *= 0.5;
-      side = -1;
-    } else {
-      high = mu; f_high = f;
-      if (side == 1) f_low *= 0.5;
-      side = 1;
-    }
-  }
+  const double mu = *root;
   const double omega = omega_of(mu);
   const PeriodicRotor::Averages loads = rotor.solve(omega);
   point.advance_ratio = mu;

@@ -15,6 +15,8 @@
 #pragma once
 
 #include <array>
+#include <functional>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -56,6 +58,18 @@ struct TrimPoint {
   std::array<double, kTrimAzimuthSteps> flap_rad{};
   std::array<double, kTrimAzimuthSteps> flap_rate_rad_s{};
 };
+
+// Why a point has no autorotation (TrimPoint::reason).
+inline constexpr const char* kNoAutorotation = "no autorotation: the shaft torque has no stable root for 0.03 <= mu <= 2";
+
+// The stable autorotation root of a rotor-torque residual r(mu) [N m] (negative below the root:
+// the rotor slows; positive above it), shared by the full and the reduced-order trim: bracketed
+// around `guess` (0: none) by widening steps of 20 %, else by a scan of 0.03 <= mu <= 2 in steps of
+// 20 %, then refined by Illinois regula falsi until |r| < tolerance_nm or the bracket is 1e-12 mu
+// wide. Returns nullopt when no bracket is found. `residual` is called in a fixed order, so
+// callers that keep warm-start state in it stay deterministic.
+std::optional<double> solve_autorotation(const std::function<double(double)>& residual, double guess,
+                                         double tolerance_nm);
 
 TrimPoint solve_trim(const AutogyroModel& model, double wind_speed_m_s, double pitch_rad,
                      const TrimOptions& options = {});
