@@ -209,23 +209,7 @@ TrimPoint solve_reduced_trim(const ReducedOrderModel& model, double wind_speed_m
   point.longitudinal_flap_rad = coefficients.longitudinal_flap_rad;
   point.lateral_flap_rad = coefficients.lateral_flap_rad;
 
-  const double cb = std::cos(pitch_rad), sb = std::sin(pitch_rad);
-  const double weight = model.total_mass() * p.gravity;
-  point.tether_vertical_force_n = kRotorCount * (loads.thrust_n * cb - loads.h_force_n * sb) - weight;
-  point.tether_horizontal_force_n = kRotorCount * (loads.thrust_n * sb + loads.h_force_n * cb);
-  if (!(point.tether_vertical_force_n > 0.0) || !(point.tether_horizontal_force_n > 0.0)) {
-    point.reason = "rotor lift below the weight";
-    return point;
-  }
-  const TetherProperties tether = tether_properties(p);
-  const TetherSpan span = catenary_span(tether, point.tether_horizontal_force_n, point.tether_vertical_force_n);
-  point.x_m = span.horizontal_m;
-  point.z_m = span.vertical_m;
-  point.tension_n = std::hypot(point.tether_horizontal_force_n, point.tether_vertical_force_n);
-  const double hanging =
-      std::max(point.tether_vertical_force_n - tether.weight_per_length_n_m * tether.unstretched_length_m, 0.0);
-  point.anchor_tension_n = std::hypot(point.tether_horizontal_force_n, hanging);
-  point.feasible = true;
+  hang_from_tether(p, model.total_mass(), point);
   return point;
 }
 

@@ -162,6 +162,26 @@ std::optional<double> solve_autorotation(const std::function<double(double)>& re
   return mu;
 }
 
+void hang_from_tether(const AutogyroParameters& parameters, double total_mass_kg, TrimPoint& point) {
+  const double cb = std::cos(point.pitch_rad), sb = std::sin(point.pitch_rad);
+  const double weight = total_mass_kg * parameters.gravity;
+  point.tether_vertical_force_n = kRotorCount * (point.thrust_n * cb - point.h_force_n * sb) - weight;
+  point.tether_horizontal_force_n = kRotorCount * (point.thrust_n * sb + point.h_force_n * cb);
+  if (!(point.tether_vertical_force_n > 0.0) || !(point.tether_horizontal_force_n > 0.0)) {
+    point.reason = "rotor lift below the weight";
+    return;
+  }
+  const TetherProperties tether = tether_properties(parameters);
+  const TetherSpan span = catenary_span(tether, point.tether_horizontal_force_n, point.tether_vertical_force_n);
+  point.x_m = span.horizontal_m;
+  point.z_m = span.vertical_m;
+  point.tension_n = std::hypot(point.tether_horizontal_force_n, point.tether_vertical_force_n);
+  const double hanging =
+      std::max(point.tether_vertical_force_n - tether.weight_per_length_n_m * tether.unstretched_length_m, 0.0);
+  point.anchor_tension_n = std::hypot(point.tether_horizontal_force_n, hanging);
+  point.feasible = true;
+}
+
 TrimPoint solve_trim(const AutogyroModel& model, double wind_speed_m_s, double pitch_rad, const TrimOptions& options) {
   const AutogyroParameters& p = model.parameters();
   TrimPoint point;
@@ -209,22 +229,7 @@ TrimPoint solve_trim(const AutogyroModel& model, double wind_speed_m_s, double p
   point.longitudinal_flap_rad = -2.0 * cosine / kTrimAzimuthSteps;
   point.lateral_flap_rad = -2.0 * sine / kTrimAzimuthSteps;
 
-  const double cb = std::cos(pitch_rad), sb = std::sin(pitch_rad);
-  const double weight = model.total_mass() * p.gravity;
-  point.tether_vertical_force_n = kRotorCount * (loads.thrust_n * cb - loads.h_force_n * sb) - weight;
-  point.tether_horizontal_force_n = kRotorCount * (loads.thrust_n * sb + loads.h_force_n * cb);
-  if (!(point.tether_vertical_force_n > 0.0) || !(point.tether_horizontal_force_n > 0.0)) {
-    point.reason = "rotor lift below the weight";
-    return point;
-  }
-  const TetherProperties tether = tether_properties(p);
-  const TetherSpan span = catenary_span(tether, point.tether_horizontal_force_n, point.tether_vertical_force_n);
-  point.x_m = span.horizontal_m;
-  point.z_m = span.vertical_m;
-  point.tension_n = std::hypot(point.tether_horizontal_force_n, point.tether_vertical_force_n);
-  const double hanging = std::max(point.tether_vertical_force_n - tether.weight_per_length_n_m * tether.unstretched_length_m, 0.0);
-  point.anchor_tension_n = std::hypot(point.tether_horizontal_force_n, hanging);
-  point.feasible = true;
+  hang_from_tether(p, model.total_mass(), point);
   return point;
 }
 

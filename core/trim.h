@@ -71,6 +71,11 @@ inline constexpr const char* kNoAutorotation = "no autorotation: the shaft torqu
 std::optional<double> solve_autorotation(const std::function<double(double)>& residual, double guess,
                                          double tolerance_nm);
 
+// Hangs a trimmed rotor pair from the elastic catenary: from point.pitch_rad, thrust_n and
+// h_force_n (per rotor) and the vehicle's weight, fills the tether-end forces, x_m, z_m and both
+// tensions and sets feasible, or sets reason when the rotors do not lift the weight.
+void hang_from_tether(const AutogyroParameters& parameters, double total_mass_kg, TrimPoint& point);
+
 TrimPoint solve_trim(const AutogyroModel& model, double wind_speed_m_s, double pitch_rad,
                      const TrimOptions& options = {});
 
