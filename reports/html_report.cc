@@ -105,45 +105,10 @@ std::string with_unit(const std::string& label, const std::string& unit) {
 
 // ---- Text formatting -------------------------------------------------------------------------
 
-// 4 significant digits for people.
-std::string display(double value) {
-  if (std::isnan(value)) return "\u2013";
-  if (std::isinf(value)) return value > 0 ? "\u221e" : "\u2212\u221e";
-  if (value == 0.0) return "0";
-  const double magnitude = std::fabs(value);
-  if (magnitude >= 1e-3 && magnitude < 1e7) {
-    const int digits = std::max(0, 3 - static_cast<int>(std::floor(std::log10(magnitude))));
-    return fmt::format("{:.{}f}", value, digits);
-  }
-  return fmt::format("{:.3e}", value);
-}
-
-// Every digit for machines.
-std::string csv_number(double value) {
-  if (std::isnan(value)) return "";
-  if (std::isinf(value)) return value > 0 ? "inf" : "-inf";
-  return fmt::format("{:.17g}", value);
-}
-
-std::string csv_field(const std::string& text) {
-  if (text.find_first_of(",\"\r\n") == std::string::npos) return text;
-  std::string quoted = "\"";
-  for (char c : text) {
-    if (c == '"') quoted += "\"\"";
-    else quoted += c;
-  }
-  return quoted + "\"";
-}
-
-std::string utc_time(double seconds_since_epoch) {
-  if (!std::isfinite(seconds_since_epoch)) return "";
-  const auto seconds = static_cast<std::time_t>(std::floor(seconds_since_epoch));
-  std::tm parts{};
-  gmtime_r(&seconds, &parts);
-  char text[64];
-  std::strftime(text, sizeof text, "%Y-%m-%d %H:%M:%S UTC", &parts);
-  return text;
-}
+using page::csv_field;
+using page::csv_number;
+using page::display;
+using page::utc_time;
 
 std::string shell_quote(const std::string& word) {
   const bool plain = !word.empty() && word.find_first_not_of("ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz"
@@ -155,43 +120,6 @@ std::string shell_quote(const std::string& word) {
     else quoted += c;
   }
   return quoted + "'";
-}
-
-// A gnuplot string literal (single quotes: only '' is special). Line breaks become spaces.
-std::string gp_quote(std::string_view text) {
-  std::string quoted = "'";
-  for (char c : text) {
-    if (c == '\'') quoted += "''";
-    else if (c == '\n' || c == '\r') quoted += ' ';
-    else quoted += c;
-  }
-  return quoted + "'";
-}
-
-// Flattens a JSON value into (dotted key, text) pairs.
-void flatten_json(const nlohmann::json& value, const std::string& prefix,
-                  std::vector<std::pair<std::string, std::string>>& out) {
-  if (value.is_object()) {
-    for (const auto& [key, item] : value.items()) flatten_json(item, prefix.empty() ? key : prefix + "." + key, out);
-  } else if (value.is_string()) {
-    out.emplace_back(prefix, value.get<std::string>());
-  } else {
-    out.emplace_back(prefix, value.dump());
-  }
-}
-
-std::vector<std::pair<std::string, std::string>> flatten_json_text(const std::string& text) {
-  std::vector<std::pair<std::string, std::string>> fields;
-  if (text.empty()) return fields;
-  const nlohmann::json parsed = nlohmann::json::parse(text, nullptr, false);
-  if (parsed.is_discarded()) {
-    fields.emplace_back("(unparsed)", text);
-  } else if (parsed.is_object()) {
-    flatten_json(parsed, "", fields);
-  } else {
-    fields.emplace_back("(value)", parsed.dump());
-  }
-  return fields;
 }
 
 // ---- CSV tables ------------------------------------------------------------------------------
@@ -323,13 +251,13 @@ std::string plot_lines(const std::string& settings, const std::vector<Line>& lin
   std::string commands = kPlotPreamble + settings + "plot ";
   for (std::size_t k = 0; k < lines.size(); ++k) {
     if (k) commands += ", \\\n     ";
-    commands += "$" + lines[k].block + " using 1:2 " + lines[k].style + " title " + gp_quote(lines[k].title);
+    commands += "$" + lines[k].block + " using 1:2 " + lines[k].style + " title " + page::gnuplot_quote(lines[k].title);
   }
   return commands + "\n";
 }
 
 std::string axis_settings(const std::string& xlabel, const std::string& ylabel) {
-  return "set xlabel " + gp_quote(xlabel) + "\nset ylabel " + gp_quote(ylabel) + "\n";
+  return "set xlabel " + page::gnuplot_quote(xlabel) + "\nset ylabel " + page::gnuplot_quote(ylabel) + "\n";
 }
 
 std::string line_style(std::size_t index, double width = 1.5) {
@@ -637,7 +565,7 @@ void ReportBuilder::provenance_section() {
   number_row("wall_time.per_run_min_s", wall_times.empty() ? kNaN : *std::min_element(wall_times.begin(), wall_times.end()), "s");
   number_row("wall_time.per_run_max_s", wall_times.empty() ? kNaN : *std::max_element(wall_times.begin(), wall_times.end()), "s");
   number_row("wall_time.elapsed_s", elapsed, "s");
-  const auto provenance = flatten_json_text(job.provenance_json);
+  const auto provenance = page::flatten_json_fields(job.provenance_json);
   for (const auto& [key, value] : provenance) text_row("provenance." + key, value);
   if (provenance.empty()) text_row("provenance", "(none stored)");
   text_row("report.database", db_path_);
@@ -736,7 +664,7 @@ void ReportBuilder::single_run_section(std::int64_t run_index) {
         const std::string text = std::isfinite(wind) ? fmt::format("level {}: {} m/s", k + 1, display(wind))
                                                      : fmt::format("true maximum {}", k + 1);
         labels += fmt::format("set label {} at graph 0.01, first {} offset 0,0.55 font ',9' tc rgb '#333333'\n",
-                              gp_quote(text), zmax);
+                              page::gnuplot_quote(text), zmax);
       }
       if (!flight.rows.empty()) {
         plot.data.push_back(flight);
@@ -834,7 +762,7 @@ void ReportBuilder::single_run_section(std::int64_t run_index) {
   body_ += "<h3>Metrics</h3>\n";
   if (names.empty()) note("No metrics stored for this run.");
   else add_table(metrics, html, {"metric", "meaning", "value", "unit"}, {"text", "text", "", "text"}, "Metrics of the run as stored.");
-  const auto solver = flatten_json_text(run->solver_json);
+  const auto solver = page::flatten_json_fields(run->solver_json);
   if (!solver.empty()) {
     CsvTable table{"solver", {"field", "value"}, {}};
     std::vector<std::vector<std::string>> rows;

@@ -7,73 +7,25 @@
 #include <filesystem>
 #include <map>
 #include <fstream>
-#include <nlohmann/json.hpp>
 #include <set>
 
 #include "reports/gnuplot.h"
 #include "reports/html_report.h"
+#include "reports/report_page.h"
 
 namespace autogyro::reports {
 namespace {
 
-std::string csv_number(double value) {
-  if (std::isnan(value)) return "";
-  if (std::isinf(value)) return value > 0 ? "inf" : "-inf";
-  return fmt::format("{:.17g}", value);
-}
+// 6 significant digits (not page::display's 4): this page sets near-equal numbers side by side.
 std::string display(double value) {
   if (std::isnan(value)) return "\u2013";
   if (std::isinf(value)) return value > 0 ? "inf" : "-inf";
   return fmt::format("{:.6g}", value);
 }
-std::string csv_field(const std::string& text) {
-  if (text.find_first_of(",\"\r\n") == std::string::npos) return text;
-  std::string quoted = "\"";
-  for (char c : text) {
-    if (c == '"') quoted += "\"\"";
-    else quoted += c;
-  }
-  return quoted + "\"";
-}
-std::string utc_time(double seconds) {
-  if (!std::isfinite(seconds)) return "";
-  const auto whole = static_cast<std::time_t>(std::floor(seconds));
-  std::tm parts{};
-  gmtime_r(&whole, &parts);
-  char text[64];
-  std::strftime(text, sizeof text, "%Y-%m-%d %H:%M:%S UTC", &parts);
-  return text;
-}
-std::string quote_gnuplot(const std::string& text) {
-  std::string quoted = "'";
-  for (char c : text) {
-    if (c == '\'') quoted += "''";
-    else quoted += c;
-  }
-  return quoted + "'";
-}
 
-// (dotted key, text) of every field of a JSON object.
-void flatten(const nlohmann::json& value, const std::string& prefix, std::vector<std::pair<std::string, std::string>>& fields) {
-  if (value.is_object()) {
-    for (const auto& [key, child] : value.items()) flatten(child, prefix.empty() ? key : prefix + "." + key, fields);
-  } else if (value.is_string()) {
-    fields.emplace_back(prefix, value.get<std::string>());
-  } else {
-    fields.emplace_back(prefix, value.dump());
-  }
-}
-std::vector<std::pair<std::string, std::string>> provenance_fields(const std::string& json_text) {
-  std::vector<std::pair<std::string, std::string>> fields;
-  if (json_text.empty()) return fields;
-  const nlohmann::json parsed = nlohmann::json::parse(json_text, nullptr, false);
-  if (parsed.is_discarded()) {
-    fields.emplace_back("(unparsed)", json_text);
-  } else {
-    flatten(parsed, "", fields);
-  }
-  return fields;
-}
+using page::csv_field;
+using page::csv_number;
+using page::utc_time;
 
 struct Csv {
   std::string name;
@@ -168,8 +120,8 @@ RegressionReportFiles write_regression_report(const storage::RegressionRecord& r
   // Provenance side by side.
   {
     Csv csv{"provenance", {"source", "field", "value"}, {}};
-    const auto base = provenance_fields(regression.baseline_provenance_json);
-    const auto now = provenance_fields(regression.provenance_json);
+    const auto base = page::flatten_json_fields(regression.baseline_provenance_json);
+    const auto now = page::flatten_json_fields(regression.provenance_json);
     std::map<std::string, std::pair<std::string, std::string>> joined;
     for (const auto& [key, value] : base) joined[key].first = value;
     for (const auto& [key, value] : now) joined[key].second = value;
@@ -284,7 +236,7 @@ RegressionReportFiles write_regression_report(const storage::RegressionRecord& r
         any = true;
       }
       ratios.rows.push_back(row);
-      tics.append(k ? ", " : "").append(fmt::format("{} {}", quote_gnuplot(regression.cases[k].name), k + 1));
+      tics.append(k ? ", " : "").append(fmt::format("{} {}", page::gnuplot_quote(regression.cases[k].name), k + 1));
     }
     if (any) {
       Figure figure{"cost-ratios", {ratios}, {}, "Cost of the current run over the baseline's, per case (1 = unchanged)."};

@@ -69,15 +69,6 @@ footer { color: #6b7480; font-size: 0.8rem; text-align: center; padding: 1rem; }
 @media print { body { background: #fff; } section { break-inside: avoid; border: none; } nav { display: none; } }
 )css";
 
-std::string csv_field(const std::string& text) {
-  if (text.find_first_of(",\"\r\n") == std::string::npos) return text;
-  std::string quoted = "\"";
-  for (char c : text) {
-    if (c == '"') quoted += "\"\"";
-    else quoted += c;
-  }
-  return quoted + "\"";
-}
 
 void write_text_file(const std::string& path, const std::string& text) {
   std::ofstream out(path, std::ios::binary | std::ios::trunc);
@@ -109,6 +100,16 @@ std::string display(double value) {
     return fmt::format("{:.{}f}", value, digits);
   }
   return fmt::format("{:.3e}", value);
+}
+
+std::string csv_field(const std::string& text) {
+  if (text.find_first_of(",\"\r\n") == std::string::npos) return text;
+  std::string quoted = "\"";
+  for (char c : text) {
+    if (c == '"') quoted += "\"\"";
+    else quoted += c;
+  }
+  return quoted + "\"";
 }
 
 std::string csv_number(double value) {

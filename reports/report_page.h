@@ -27,7 +27,9 @@ namespace autogyro::reports::page {
 std::string display(double value);
 // Numbers for machines: 17 significant digits, "" for NaN, "inf" / "-inf".
 std::string csv_number(double value);
-// A gnuplot string literal in single quotes.
+// A CSV field (RFC 4180: quoted when it holds a comma, a quote or a line break).
+std::string csv_field(const std::string& text);
+// A gnuplot string literal in single quotes (line breaks become spaces).
 std::string gnuplot_quote(std::string_view text);
 // "2026-12-13 23:10:11 UTC" for seconds since the UNIX epoch ("" if not finite).
 std::string utc_time(double seconds_since_epoch);
