@@ -111,5 +111,26 @@ TEST(JobSpec, BadSpecsNameTheKeyTheValueAndWhatIsAllowed) {
   EXPECT_GE(cases.size(), 20u);
 }
 
+// Every run's seed and parameters as one text, hashed: a golden value of the designs.
+std::string design_digest(const JobSpec& spec) {
+  std::string all;
+  for (const RunDesign& design : design_runs(spec)) all += std::to_string(design.seed) + " " + design.parameters_json + "\n";
+  return sha256_hex(all);
+}
+
+// Jobs without an "each" entry design exactly the runs they designed before "each" existed (the
+// committed regression baselines and stored jobs depend on it): golden digests taken before the
+// change, for a Latin-hypercube job (the robustness example) and a Monte Carlo one with choice.
+TEST(JobSpec, DesignsWithoutEachAreUnchangedBitForBit) {
+  const JobSpec robustness = load_job_spec_file(AUTOGYRO_SOURCE_DIR "/examples/seed-paper-robustness.toml");
+  EXPECT_EQ(design_digest(robustness), "c1a9552627873e7c68544d386d9ac42eaba5dbd2ccaa5cbd30de45fd3fbc7609");
+  const JobSpec monte_carlo = parse_job_spec(std::string(kBase) +
+                                                 "[[vary]]\nkey = \"model.chord_m\"\ndistribution = \"uniform\"\nlow = 0.05\nhigh = 0.07\n"
+                                                 "[[vary]]\nkey = \"controller.pi.kp2\"\ndistribution = \"choice\"\nvalues = [50, 100, 200]\n",
+                                             "job.toml");
+  EXPECT_EQ(design_digest(monte_carlo), "d681a7b0914c9f85f54a58e6f8a2fc0dd5943669f6b2d5f3e7bcb8c37314bbda");
+  EXPECT_EQ(design_runs(monte_carlo)[3].parameters_json, "{\"controller.pi.kp2\":200.0,\"model.chord_m\":0.05812276159412628}");
+}
+
 }  // namespace
 }  // namespace autogyro::jobs
