@@ -27,6 +27,9 @@ struct Entry {
   bool lower_open;
   double upper;
   bool upper_open;
+  // The model accepts value == lower from code (tests build a weightless model with gravity 0),
+  // but users may not set it: the tether catenary needs weight, so such a flight cannot start.
+  bool lower_only_from_code = false;
 };
 
 std::string format_number(double value) {
@@ -76,7 +79,7 @@ const Entry kEntries[] = {
     {"air_density_kg_m3", "air density rho (at the ground for atmosphere=isa)", Kind::kReal, &P::air_density, nullptr, 0, true, 10, false},
     {"atmosphere", "air density model", Kind::kAtmosphere, nullptr, nullptr, 0, false, 0, false},
     {"inflow_model", "dynamic inflow apparent mass: dynamic (8/(3 pi)) or pitt_peters (128/(75 pi))", Kind::kInflow, nullptr, nullptr, 0, false, 0, false},
-    {"gravity_m_s2", "gravitational acceleration g", Kind::kReal, &P::gravity, nullptr, 0, false, 100, false},
+    {"gravity_m_s2", "gravitational acceleration g", Kind::kReal, &P::gravity, nullptr, 0, true, 100, false, true},
     {"tether_length_m", "tether unstretched length L_t", Kind::kReal, &P::tether_length, nullptr, 0, true, kInf, true},
     {"tether_mass_per_length_kg_m", "tether mass per length mu_t", Kind::kReal, &P::tether_mass_per_length, nullptr, 0, true, kInf, true},
     {"tether_axial_stiffness_n", "tether axial stiffness EA", Kind::kReal, &P::tether_axial_stiffness, nullptr, 0, true, kInf, true},
@@ -163,6 +166,7 @@ void validate(const AutogyroParameters& parameters) {
   for (const Entry& entry : kEntries) {
     if (entry.kind == Kind::kInflow || entry.kind == Kind::kAtmosphere) continue;
     const double value = user_value(entry, parameters);
+    if (entry.lower_only_from_code && value == entry.lower) continue;
     if (!in_range(entry, value)) refuse(entry.name, format_number(value), allowed_text(entry));
   }
   if (!(parameters.rotor_radius > parameters.hub_radius)) {

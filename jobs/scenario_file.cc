@@ -1,6 +1,7 @@
 #include "jobs/scenario_file.h"
 
 #include <cmath>
+#include <filesystem>
 #include <fstream>
 #include <limits>
 #include <numbers>
@@ -235,7 +236,84 @@ core::ClosedLoopScenario read_scenario(TableReader& root) {
   return scenario;
 }
 
+namespace {
+
+// The line (1-based) of text[offset].
+std::size_t line_of(const std::string& text, std::size_t offset) {
+  std::size_t line = 1;
+  for (std::size_t k = 0; k < offset && k < text.size(); ++k) line += text[k] == '\n';
+  return line;
+}
+
+// Refuses, before toml++ sees it, input whose parse would recurse deeply enough to overflow the
+// stack (toml++ nests a table per dotted key part and recurses per bracket): more than
+// kMaxTomlDepth dots in one key or table header, or brackets/braces nested deeper than
+// kMaxTomlDepth. Strings and comments are skipped; a key "run" is reset by any character that
+// cannot continue a key (=, comma, brackets, newline, ...), so 1.5 in a value counts one dot.
+void check_toml_nesting(const std::string& text, const std::string& source) {
+  std::size_t depth = 0, dots = 0;
+  const std::size_t n = text.size();
+  auto refuse = [&](std::size_t at, const std::string& what) {
+    throw SpecError(source + ":" + std::to_string(line_of(text, at)) + ": " + what);
+  };
+  for (std::size_t k = 0; k < n; ++k) {
+    const char c = text[k];
+    if (c == '#') {  // comment to the end of the line
+      while (k < n && text[k] != '\n') ++k;
+      dots = 0;
+      continue;
+    }
+    if (c == '"' || c == '\'') {
+      const bool multi = text.compare(k, 3, std::string(3, c)) == 0;
+      const bool escapes = c == '"';
+      k += multi ? 3 : 1;
+      for (;; ++k) {
+        if (k >= n) return;  // unterminated: toml++ reports it (no recursion inside a string)
+        if (escapes && text[k] == '\\') {
+          ++k;
+          continue;
+        }
+        if (!multi && text[k] == '\n') break;  // toml++ reports the unterminated string
+        if (text[k] == c && (!multi || text.compare(k, 3, std::string(3, c)) == 0)) {
+          if (multi) {
+            k += 2;
+            while (k + 1 < n && text[k + 1] == c) ++k;  // up to two quotes may end the content
+          }
+          break;
+        }
+      }
+      continue;  // a quoted key part keeps the run going
+    }
+    if (c == '.') {
+      if (++dots >= kMaxTomlDepth) {
+        refuse(k, "a key or table name with more than " + std::to_string(kMaxTomlDepth) +
+                      " dotted parts; at most " + std::to_string(kMaxTomlDepth) + " are allowed");
+      }
+      continue;
+    }
+    const bool key_character = (c >= 'A' && c <= 'Z') || (c >= 'a' && c <= 'z') || (c >= '0' && c <= '9') ||
+                               c == '_' || c == '-' || c == ' ' || c == '\t';
+    if (key_character) continue;
+    dots = 0;
+    if (c == '[' || c == '{') {
+      if (++depth > kMaxTomlDepth) {
+        refuse(k, "arrays, inline tables or table headers nested more than " + std::to_string(kMaxTomlDepth) +
+                      " deep; at most " + std::to_string(kMaxTomlDepth) + " levels are allowed");
+      }
+    } else if ((c == ']' || c == '}') && depth > 0) {
+      --depth;
+    }
+  }
+}
+
+}  // namespace
+
 toml::table parse_toml(const std::string& text, const std::string& source) {
+  if (text.size() > kMaxTomlBytes) {
+    throw SpecError(source + ": " + std::to_string(text.size()) + " bytes; a TOML file may have at most " +
+                    std::to_string(kMaxTomlBytes) + " bytes (4 MiB)");
+  }
+  check_toml_nesting(text, source);
   try {
     return toml::parse(text, source);
   } catch (const toml::parse_error& error) {
@@ -246,12 +324,30 @@ toml::table parse_toml(const std::string& text, const std::string& source) {
   }
 }
 
+void check_toml_file(const std::string& path) {
+  std::error_code error;
+  const std::filesystem::file_status status = std::filesystem::status(path, error);
+  if (error || !std::filesystem::exists(status)) throw SpecError(path + ": cannot read the file: no such file");
+  if (std::filesystem::is_directory(status)) throw SpecError(path + ": is a directory, not a TOML file");
+  if (std::filesystem::is_regular_file(status)) {
+    const std::uintmax_t bytes = std::filesystem::file_size(path, error);
+    if (!error && bytes > kMaxTomlBytes) {
+      throw SpecError(path + ": " + std::to_string(bytes) + " bytes; a TOML file may have at most " +
+                      std::to_string(kMaxTomlBytes) + " bytes (4 MiB)");
+    }
+  }
+}
+
 toml::table parse_toml_file(const std::string& path) {
+  check_toml_file(path);
   std::ifstream in(path, std::ios::binary);
   if (!in) throw SpecError(path + ": cannot read the file");
-  std::ostringstream text;
-  text << in.rdbuf();
-  return parse_toml(text.str(), path);
+  // At most one byte past the limit (a FIFO or device has no size to check first).
+  std::string text(kMaxTomlBytes + 1, '\0');
+  in.read(text.data(), static_cast<std::streamsize>(text.size()));
+  text.resize(static_cast<std::size_t>(in.gcount()));
+  if (in.bad()) throw SpecError(path + ": cannot read the file");
+  return parse_toml(text, path);
 }
 
 core::ClosedLoopScenario load_scenario_file(const std::string& path) {

@@ -4,6 +4,7 @@
 // embed the same format as their [scenario] table. examples/seed-paper.toml shows every key.
 #pragma once
 
+#include <cstddef>
 #include <string>
 
 #include "core/closed_loop.h"
@@ -35,8 +36,19 @@ toml::table embedded_scenario_table(TableReader& root);
 // @throws SpecError for a malformed key, a path through a non-table, or an index past an array.
 void assign_scenario_value(toml::table& scenario, const std::string& key, double value);
 
-// Parses TOML text; `source` names it in messages. @throws SpecError.
+// Limits on every TOML input, checked before toml++ parses it (a deeply nested key overflows its
+// recursive parser's stack): at most kMaxTomlBytes bytes, at most kMaxTomlDepth dotted parts in a
+// key or table header and at most kMaxTomlDepth nested brackets or braces.
+inline constexpr std::size_t kMaxTomlBytes = 4u << 20;
+inline constexpr std::size_t kMaxTomlDepth = 64;
+
+// Parses TOML text; `source` names it in messages. @throws SpecError, also for input beyond the
+// limits above.
 toml::table parse_toml(const std::string& text, const std::string& source);
+// @throws SpecError for a missing file, a directory, a file beyond kMaxTomlBytes, or bad TOML.
 toml::table parse_toml_file(const std::string& path);
+// The checks of parse_toml_file() on the file alone (exists, not a directory, size), for readers
+// that read the file themselves. @throws SpecError naming the path.
+void check_toml_file(const std::string& path);
 
 }  // namespace autogyro::jobs
