@@ -1,6 +1,8 @@
 # jobs: job specs, the CLI, provenance and the service. Depends on everything it drives.
 add_library(autogyro_jobs
   cli.cc
+  cli_checks.cc
+  output_files.cc
   job_spec.cc
   run_execution.cc
   progress.cc

@@ -15,6 +15,7 @@
 
 #include "core/equilibrium.h"
 #include "core/trim.h"
+#include "jobs/cli_checks.h"
 
 namespace autogyro::jobs {
 namespace {
@@ -75,7 +76,7 @@ void add_equilibrium_options(CLI::App& command, EquilibriumArguments& arguments)
   command.add_option("--set", arguments.assignments, "Model parameter name=value (repeatable), e.g. chord_m=0.3048");
   command.add_option("--csv", arguments.csv_path, "Write one row per (wind, beta) to this CSV file");
   command.add_option("--threads", arguments.threads, "timemarch: threads for the points (0: all cores)")
-      ->check(CLI::NonNegativeNumber);
+      ->check(thread_count_check());
 }
 
 int run_equilibrium(const EquilibriumArguments& arguments, std::ostream& out, std::ostream& err) {

@@ -21,6 +21,8 @@
 #include "core/parameters.h"
 #include "core/trim.h"
 #include "jobs/build_info.h"
+#include "jobs/cli_checks.h"
+#include "jobs/output_files.h"
 #include "jobs/job_spec.h"
 #include "jobs/progress.h"
 #include "jobs/provenance.h"
@@ -423,7 +425,7 @@ void add_regress_options(CLI::App& command, RegressArguments& arguments) {
   command.add_flag("--update-baseline", arguments.update_baseline,
                    "Run the suite and record the result as the baseline (also <baseline_dir>/<NAME>.json)");
   command.add_option("--out", arguments.out_html, "Report page (default: regress-<NAME>.html beside the database)");
-  command.add_option("--threads", arguments.threads, "OpenMP threads (0: every core)")->check(CLI::NonNegativeNumber);
+  command.add_option("--threads", arguments.threads, "OpenMP threads (0: every core)")->check(thread_count_check());
   command.add_option("--set", arguments.assignments, "Model parameter name=value in every case (repeatable)");
 }
 
@@ -433,6 +435,7 @@ int run_regress(const RegressArguments& arguments, std::ostream& out, std::ostre
     throw std::invalid_argument(fmt::format("--baseline '{}' is not allowed: expected a non-empty name without '/'",
                                             arguments.baseline));
   }
+  if (!arguments.out_html.empty()) refuse_database_report("--out", arguments.out_html, arguments.database_path);
   const std::vector<Assignment> assignments = parse_assignments(arguments.assignments);
   const Suite suite = load_suite_file(arguments.suite_path);
   storage::ResultsStore store(arguments.database_path);

@@ -6,8 +6,10 @@
 #include <bit>
 #include <cmath>
 #include <filesystem>
+#include <optional>
 #include <ostream>
 
+#include "jobs/cli_checks.h"
 #include "jobs/job_spec.h"
 #include "jobs/run_execution.h"
 #include "jobs/simulate_command.h"
@@ -25,8 +27,8 @@ bool same(const std::optional<double>& stored, double rerun) {
 }  // namespace
 
 void add_replay_options(CLI::App& command, ReplayArguments& arguments) {
-  command.add_option("job", arguments.job_id, "Job id")->required();
-  command.add_option("run", arguments.run_index, "Run index within the job")->required();
+  command.add_option("job", arguments.job_id, "Job id")->required()->check(whole_number_check("a job id", 1));
+  command.add_option("run", arguments.run_index, "Run index within the job")->required()->check(whole_number_check("a run index", 0));
   command.add_option("--db", arguments.database_path, "Database file")->capture_default_str();
   command.add_option("--out", arguments.out_dir, "Directory for timeseries.csv and metrics.json")->required();
 }
@@ -46,6 +48,13 @@ int run_replay(const ReplayArguments& arguments, std::ostream& out, std::ostream
     throw std::invalid_argument(fmt::format("run {} is not in job {} (runs 0..{})", arguments.run_index, arguments.job_id,
                                             runs.empty() ? 0 : runs.back().run_index));
   }
+  if (stored->status != storage::RunStatus::kDone && stored->status != storage::RunStatus::kFailed) {
+    throw std::invalid_argument(fmt::format(
+        "job {} run {} has no stored result to compare with (status {}): only a done or failed run can be replayed; "
+        "compute it first with: autogyro worker --job {} --db {}",
+        arguments.job_id, arguments.run_index, storage::to_string(stored->status), arguments.job_id,
+        arguments.database_path));
+  }
   const JobSpec spec = parse_job_spec(job->spec_text, fmt::format("job {} spec", arguments.job_id));
   std::error_code error;
   std::filesystem::create_directories(arguments.out_dir, error);
@@ -53,10 +62,28 @@ int run_replay(const ReplayArguments& arguments, std::ostream& out, std::ostream
 
   out << fmt::format("replaying job {} ({}) run {}: seed {}, sampled {}\n", arguments.job_id, job->name, arguments.run_index,
                      stored->seed, stored->parameters_json);
-  const core::ClosedLoopScenario scenario = scenario_for_run(spec, stored->seed, stored->parameters_json);
-  const core::ClosedLoopRun run = core::run_closed_loop(scenario);
-  write_timeseries_csv((std::filesystem::path(arguments.out_dir) / "timeseries.csv").string(), run);
-  write_metrics_json((std::filesystem::path(arguments.out_dir) / "metrics.json").string(), scenario, run);
+  std::optional<core::ClosedLoopScenario> scenario;
+  std::optional<core::ClosedLoopRun> run;
+  try {
+    scenario = scenario_for_run(spec, stored->seed, stored->parameters_json);
+    run = core::run_closed_loop(*scenario);
+  } catch (const std::exception&) {
+    // The flight cannot start (for example no equilibrium at the mean wind). A worker stored
+    // such a run as failed with the reason execute_run() gives: compare that.
+    const storage::RunResultRecord rerun = execute_run(spec, arguments.run_index, stored->seed, stored->parameters_json);
+    const bool stored_failed = stored->status == storage::RunStatus::kFailed;
+    if (stored_failed && stored->failure_reason == rerun.failure_reason) {
+      out << fmt::format("the flight cannot start, as stored: failure reproduced exactly: {}\n", rerun.failure_reason);
+      out << "no flight, so no timeseries.csv or metrics.json\n";
+      return 0;
+    }
+    err << fmt::format("  stored status {}{} but the rerun failed: {}\n", storage::to_string(stored->status),
+                       stored_failed ? " (" + stored->failure_reason + ")" : "", rerun.failure_reason);
+    out << "1 DIFFERENCES: the rerun could not start the flight\n";
+    return 1;
+  }
+  write_timeseries_csv((std::filesystem::path(arguments.out_dir) / "timeseries.csv").string(), *run);
+  write_metrics_json((std::filesystem::path(arguments.out_dir) / "metrics.json").string(), *scenario, *run);
 
   // The stored record of the same run, rebuilt exactly as a worker builds it.
   const storage::RunResultRecord rerun = execute_run(spec, arguments.run_index, stored->seed, stored->parameters_json);

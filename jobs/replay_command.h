@@ -2,7 +2,9 @@
 // seed and sampled parameters, writes the files of `autogyro simulate` (timeseries.csv,
 // metrics.json) and compares every stored metric and stored series sample with the rerun, bit for
 // bit. Exit 0 when everything is reproduced exactly, 1 when anything differs (the differences are
-// listed), 2 for bad input (unknown job or run, unreadable database).
+// listed), 2 for bad input (unknown job or run, a run with no stored result: pending, running or
+// cancelled; unreadable database). A run whose flight cannot start (no equilibrium at its mean
+// wind) writes no files: its stored failure reason is compared with the rerun's.
 #pragma once
 
 #include <cstdint>

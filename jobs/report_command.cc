@@ -8,6 +8,8 @@
 #include <ostream>
 
 #include "jobs/campaign_report.h"
+#include "jobs/cli_checks.h"
+#include "jobs/output_files.h"
 #include "reports/gnuplot.h"
 #include "reports/html_report.h"
 #include "storage/database.h"
@@ -16,12 +18,12 @@
 namespace autogyro::jobs {
 
 void add_report_options(CLI::App& command, ReportArguments& arguments) {
-  command.add_option("job", arguments.job_id, "Job id")->required();
+  command.add_option("job", arguments.job_id, "Job id")->required()->check(whole_number_check("a job id", 1));
   command.add_option("--db", arguments.database_path, "Database file")->capture_default_str();
   command.add_option("--out", arguments.out_html, "The HTML page to write; its tables go beside it as <stem>-<table>.csv")
       ->required();
   command.add_option("--run", arguments.run_index, "Also draw the single-flight figure set of this run of a batch")
-      ->check(CLI::NonNegativeNumber);
+      ->check(whole_number_check("a run index", 0));
   command.add_option("--confidence", arguments.confidence, "Two-sided confidence level of every interval")
       ->check(CLI::Range(0.5, 0.9999))
       ->capture_default_str();
@@ -45,6 +47,7 @@ int run_report(const ReportArguments& arguments, std::ostream& out, std::ostream
   if (arguments.run_index >= 0) options.run_index = arguments.run_index;
   options.confidence = arguments.confidence;
   const auto start = std::chrono::steady_clock::now();
+  refuse_database_report("--out", arguments.out_html, arguments.database_path);
   reports::ReportFiles files;
   try {
     if (is_campaign(arguments.database_path, arguments.job_id)) {

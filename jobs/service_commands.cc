@@ -16,8 +16,11 @@
 #include <stdexcept>
 
 #include "jobs/build_info.h"
+#include "jobs/cli_checks.h"
 #include "jobs/job_spec.h"
+#include "jobs/output_files.h"
 #include "jobs/provenance.h"
+#include "jobs/scenario_file.h"
 #include "jobs/worker.h"
 #include "jobs/worker_support.h"
 #include "storage/results_store.h"
@@ -30,7 +33,7 @@ void add_database_option(CLI::App& command, std::string& path) {
 }
 
 void add_job_argument(CLI::App& command, std::int64_t& job, bool required) {
-  CLI::Option* option = command.add_option("job", job, "Job id (see autogyro status)")->check(CLI::PositiveNumber);
+  CLI::Option* option = command.add_option("job", job, "Job id (see autogyro status)")->check(whole_number_check("a job id", 1));
   if (required) option->required();
 }
 
@@ -133,13 +136,15 @@ void add_submit_options(CLI::App& command, SubmitArguments& arguments) {
 void add_worker_options(CLI::App& command, WorkerArguments& arguments) {
   add_database_option(command, arguments.database_path);
   command.add_option("--threads", arguments.threads, "Simulations in parallel (0: one per core; with --mpi: per rank, default 1)")
-      ->check(CLI::NonNegativeNumber);
+      ->check(thread_count_check());
   command.add_flag("--once", arguments.once, "Exit when nothing is pending (default: keep polling for new jobs)");
-  command.add_option("--job", arguments.job, "Work on this job only")->check(CLI::PositiveNumber);
+  command.add_option("--job", arguments.job, "Work on this job only")->check(whole_number_check("a job id", 1));
   command.add_flag("--mpi", arguments.mpi, "Distribute over MPI ranks (under mpirun): rank 0 writes, the others compute");
   command.add_option("--lease-seconds", arguments.lease_seconds, "Lease of a claimed run [s]")
       ->check(CLI::Range(0.1, 86400.0))
       ->group("");
+  command.add_flag("--accept-failures", arguments.accept_failures,
+                   "Exit 0 when runs this worker executed failed (default: exit 1; Monte Carlo batches where failures are results)");
 }
 
 void add_status_options(CLI::App& command, StatusArguments& arguments) {
@@ -158,10 +163,12 @@ void add_resume_options(CLI::App& command, JobArguments& arguments) { add_cancel
 void add_run_options(CLI::App& command, RunArguments& arguments) {
   command.add_option("spec", arguments.spec_path, "Job spec (TOML)")->required();
   add_database_option(command, arguments.database_path);
-  command.add_option("--threads", arguments.threads, "Simulations in parallel (0: one per core)")->check(CLI::NonNegativeNumber);
+  command.add_option("--threads", arguments.threads, "Simulations in parallel (0: one per core)")->check(thread_count_check());
   command.add_option("--lease-seconds", arguments.lease_seconds, "Lease of a claimed run [s]")
       ->check(CLI::Range(0.1, 86400.0))
       ->group("");
+  command.add_flag("--accept-failures", arguments.accept_failures,
+                   "Exit 0 when runs of the job failed (default: exit 1; Monte Carlo batches where failures are results)");
 }
 
 void add_export_options(CLI::App& command, ExportArguments& arguments) {
@@ -173,6 +180,7 @@ void add_export_options(CLI::App& command, ExportArguments& arguments) {
 // ---- commands --------------------------------------------------------------------------------------
 
 std::int64_t submit_job_file(const std::string& spec_path, const std::string& database_path) {
+  check_toml_file(spec_path);  // a directory, a missing or an oversized file: refused as simulate does
   const JobSpec spec = load_job_spec_file(spec_path);  // validated before the database is touched
   const std::vector<RunDesign> designs = design_runs(spec);
   std::vector<storage::RunSeed> seeds;
@@ -212,7 +220,12 @@ int run_worker_command(const WorkerArguments& arguments, std::ostream& out, std:
     storage::ResultsReader reader(options.database_path);
     require_job(reader, *options.job_id, options.database_path);
   }
-  run_worker(options, out, err);
+  const WorkerSummary summary = run_worker(options, out, err);
+  if (summary.failed > 0 && !arguments.accept_failures) {
+    err << fmt::format("autogyro worker: {} run{} failed: exit 1 (--accept-failures exits 0; see autogyro status)\n",
+                       summary.failed, summary.failed == 1 ? "" : "s");
+    return 1;
+  }
   return 0;
 }
 
@@ -293,11 +306,17 @@ int run_run(const RunArguments& arguments, std::ostream& out, std::ostream& err)
     return 130;
   }
   if (job.running > 0) out << fmt::format("  {} runs still running in other workers\n", job.running);
+  if (job.failed > 0 && !arguments.accept_failures) {
+    err << fmt::format("autogyro run: {} of {} runs failed: exit 1 (--accept-failures exits 0)\n", job.failed,
+                       job.job.run_count);
+    return 1;
+  }
   return 0;
 }
 
 int run_export(const ExportArguments& arguments, std::ostream& out, std::ostream&) {
   detail::require_existing_database(arguments.database_path);
+  refuse_database_output("--csv", arguments.csv_path, arguments.database_path);
   storage::ResultsReader reader(arguments.database_path);
   require_job(reader, arguments.job, arguments.database_path);
   const std::vector<storage::RunRecord> runs = reader.runs(arguments.job);
@@ -316,12 +335,9 @@ int run_export(const ExportArguments& arguments, std::ostream& out, std::ostream
     parameters.push_back(std::move(values));
   }
 
-  // Written next to the target and renamed into place: a failed export leaves no partial file.
-  const std::filesystem::path target(arguments.csv_path);
-  const std::filesystem::path temporary = target.string() + fmt::format(".tmp{}", static_cast<long>(getpid()));
-  {
-    std::ofstream csv(temporary);
-    if (!csv) throw std::invalid_argument(fmt::format("--csv: cannot write '{}'", arguments.csv_path));
+  // A regular file is written next to the target and renamed into place (a failed export leaves
+  // no partial file); links are written through, FIFOs and devices written directly.
+  write_output_file("--csv", arguments.csv_path, [&](std::ostream& csv) {
     csv << "run_index,seed,status,failure_reason";
     for (const std::string& name : parameter_names) csv << "," << csv_field(name);
     for (const std::string& name : metric_names) csv << "," << csv_field(name);
@@ -348,21 +364,7 @@ int run_export(const ExportArguments& arguments, std::ostream& out, std::ostream
       }
       csv << "\n";
     }
-    csv.flush();
-    if (!csv) {
-      csv.close();
-      std::error_code ignored;
-      std::filesystem::remove(temporary, ignored);
-      throw std::invalid_argument(fmt::format("--csv: cannot write '{}'", arguments.csv_path));
-    }
-  }
-  std::error_code error;
-  std::filesystem::rename(temporary, target, error);
-  if (error) {
-    std::error_code ignored;
-    std::filesystem::remove(temporary, ignored);
-    throw std::invalid_argument(fmt::format("--csv: cannot write '{}': {}", arguments.csv_path, error.message()));
-  }
+  });
   out << fmt::format("wrote {} runs x ({} parameters, {} metrics) to {}\n", runs.size(), parameter_names.size(),
                      metric_names.size(), arguments.csv_path);
   return 0;

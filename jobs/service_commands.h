@@ -48,6 +48,7 @@ struct WorkerArguments {
   std::int64_t job = 0;        // 0: every active job
   bool mpi = false;
   double lease_seconds = 60;   // hidden option, for tests of lease expiry
+  bool accept_failures = false;  // exit 0 although runs it executed failed
 };
 
 struct StatusArguments {
@@ -66,6 +67,7 @@ struct RunArguments {
   std::string database_path = kDefaultDatabase;
   int threads = 0;
   double lease_seconds = 60;   // hidden
+  bool accept_failures = false;  // exit 0 although runs of the job failed
 };
 
 struct ExportArguments {

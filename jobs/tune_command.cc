@@ -11,6 +11,7 @@
 #include <unistd.h>
 
 #include "jobs/campaign_spec.h"
+#include "jobs/cli_checks.h"
 #include "jobs/mpi_flight_runner.h"
 #include "jobs/tune_campaign.h"
 #include "storage/results_store.h"
@@ -64,7 +65,7 @@ void add_tune_options(CLI::App& command, TuneArguments& arguments) {
   command.add_option("--db", arguments.database_path, "Results database (SQLite); the same spec resumes its campaign")
       ->capture_default_str();
   command.add_option("--threads", arguments.threads, "Flights of one evaluation in parallel (0: one per core)")
-      ->check(CLI::NonNegativeNumber);
+      ->check(thread_count_check());
   command.add_flag("--mpi", arguments.mpi,
                    "Under mpirun: rank 0 runs the campaign and the database, every rank flies flights (--threads per rank)");
 }
