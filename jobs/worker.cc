@@ -74,21 +74,30 @@ WorkerSummary run_worker(const WorkerOptions& options, std::ostream& out, std::o
   detail::require_existing_database(options.database_path);
 
   const auto start = SteadyClock::now();
-  detail::SignalGuard signals(options.handle_signals);
+  WorkerSummary summary;
+  summary.worker_id = options.worker_id.empty() ? make_worker_id() : options.worker_id;
+  // The second signal: release the claimed runs from a connection of its own, then die.
+  detail::SignalGuard signals(options.handle_signals, detail::kStopMessage, [&options, id = summary.worker_id] {
+    storage::StoreOptions release_options;
+    release_options.busy_timeout_ms = 2000;
+    storage::ResultsStore(options.database_path, release_options).release_runs(id);
+  });
   std::atomic<bool>& stop = detail::stop_flag();
   auto stopping = [&] {
     if (options.stop != nullptr && options.stop->load()) stop.store(true);
     return stop.load();
   };
 
-  WorkerSummary summary;
-  summary.worker_id = options.worker_id.empty() ? make_worker_id() : options.worker_id;
   summary.threads = batch::resolve_thread_count(options.threads);
   const std::int64_t claim_batch = options.claim_batch > 0 ? options.claim_batch : 2 * std::int64_t{summary.threads};
   const double heartbeat_s = detail::heartbeat_period_s(options);
 
-  storage::ResultsStore store(options.database_path);
-  storage::ResultsReader reader(options.database_path);
+  storage::StoreOptions store_options;
+  store_options.busy_timeout_ms = options.busy_timeout_ms;
+  store_options.owner_is_gone = detail::lease_owner_is_gone;
+  storage::ResultsStore store(options.database_path, store_options);
+  storage::ResultsReader reader(options.database_path, options.busy_timeout_ms);
+  const auto retried = [&](const char* what, auto&& call) { return detail::retry_when_busy(options.busy_retries, err, what, call); };
   detail::SpecCache specs;
   detail::WorkerProgress progress(err, options.job_id ? fmt::format("worker (job {})", *options.job_id) : "worker");
 
@@ -105,7 +114,8 @@ WorkerSummary run_worker(const WorkerOptions& options, std::ostream& out, std::o
     while (!stopping()) {
       const auto claimed_at = SteadyClock::now();
       std::vector<storage::ClaimedRun> claims = timed(summary.storage_time_s, nullptr, [&] {
-        return store.claim_runs(summary.worker_id, options.lease_seconds, claim_batch, options.job_id);
+        return retried("claiming runs",
+                       [&] { return store.claim_runs(summary.worker_id, options.lease_seconds, claim_batch, options.job_id); });
       });
       if (claims.empty()) {
         if (options.once) break;
@@ -135,7 +145,8 @@ WorkerSummary run_worker(const WorkerOptions& options, std::ostream& out, std::o
       callbacks.sink = [&](std::vector<storage::RunResultRecord>& results) {
         const bool after_stop = stop.load();
         const std::vector<storage::ResultOutcome> outcomes =
-            timed(summary.storage_time_s, &summary.store_time_s, [&] { return store.store_results(results); });
+            timed(summary.storage_time_s, &summary.store_time_s,
+                  [&] { return retried("storing results", [&] { return store.store_results(results); }); });
         for (std::size_t k = 0; k < results.size(); ++k) {
           summary.run_time_s += results[k].wall_time_s;
           if (outcomes[k] == storage::ResultOutcome::kStored) {
@@ -154,7 +165,9 @@ WorkerSummary run_worker(const WorkerOptions& options, std::ostream& out, std::o
       callbacks.tick = [&] {
         stopping();
         if (seconds_since(last_heartbeat) >= heartbeat_s) {
-          timed(summary.storage_time_s, nullptr, [&] { return store.heartbeat(summary.worker_id, options.lease_seconds); });
+          timed(summary.storage_time_s, nullptr, [&] {
+            return retried("renewing leases", [&] { return store.heartbeat(summary.worker_id, options.lease_seconds); });
+          });
           last_heartbeat = SteadyClock::now();
         }
       };
@@ -176,7 +189,8 @@ WorkerSummary run_worker(const WorkerOptions& options, std::ostream& out, std::o
     throw;
   }
   summary.interrupted = stopping();
-  summary.released += timed(summary.storage_time_s, nullptr, [&] { return store.release_runs(summary.worker_id); });
+  summary.released += timed(summary.storage_time_s, nullptr,
+                            [&] { return retried("releasing runs", [&] { return store.release_runs(summary.worker_id); }); });
   progress.finish(fmt::format("{} failed", summary.failed));
   summary.wall_time_s = seconds_since(start);
   out << "worker " << summary.worker_id << ": " << describe(summary) << "\n";

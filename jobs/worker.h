@@ -12,8 +12,13 @@
 //
 // Signals: while run_worker() runs, SIGINT and SIGTERM make it stop claiming; the runs in flight
 // finish and are stored, claimed runs not started are released (back to 'pending'), and it
-// returns normally (exit code 0). A second SIGINT/SIGTERM restores the default action and
-// re-raises it: the process dies at once (its leased runs are requeued after their lease expires).
+// returns normally. A second SIGINT/SIGTERM (`timeout` may send one to the process and one to its
+// group) releases the claimed runs (back to 'pending', as a clean stop does; results not yet stored
+// are lost), then restores the default action and re-raises it: the process dies. A third kills at once.
+// Leases of dead workers on the same host (host:pid of the worker id, no such process) are requeued
+// by the next claim at once, without waiting for them to expire.
+// A lock held by another connection is waited for busy_timeout_ms, and a store call tried again
+// busy_retries times, before the worker gives up (exit 2; computed results not stored are lost).
 // The previous handlers are restored on return.
 // A worker killed outright (SIGKILL, power loss) leaves its runs 'running'; the next claim by any
 // worker after their lease expired puts them back to 'pending' (ResultsStore::claim_runs). As a
@@ -52,6 +57,8 @@ struct WorkerOptions {
   std::size_t store_batch = 16;           // results per store transaction (at most)
   double store_period_s = 1.0;            // a result waits at most this long to be stored [s]
   std::string worker_id;                  // "": hostname:pid:random
+  int busy_timeout_ms = 30000;            // wait for another connection's write lock [ms] ...
+  int busy_retries = 4;                   // ... and try a store call again this often before giving up
   bool handle_signals = true;             // install the SIGINT/SIGTERM handlers
   const std::atomic<bool>* stop = nullptr;  // optional: set to stop as a signal would
 };

@@ -3,11 +3,13 @@
 #include <fmt/format.h>
 #include <unistd.h>
 
+#include <cerrno>
 #include <cmath>
 #include <cstring>
 #include <filesystem>
 #include <stdexcept>
 
+#include "jobs/cli_checks.h"
 #include "jobs/run_execution.h"
 
 namespace autogyro::jobs::detail {
@@ -22,12 +24,19 @@ static_assert(std::atomic<bool>::is_always_lock_free && std::atomic<int>::is_alw
 char g_message[512] = {};
 std::size_t g_message_size = 0;
 
+// Set by the second signal when a watcher thread will release the runs before dying.
+std::atomic<bool> g_abort_watched{false};
+std::atomic<int> g_abort_signal{0};
+
 extern "C" void on_stop_signal(int signal_number) {
-  if (g_signals.fetch_add(1) == 0) {
+  const int count = g_signals.fetch_add(1);
+  if (count == 0) {
     g_stop.store(true);
     if (::write(STDERR_FILENO, g_message, g_message_size) < 0) {
       // Nothing to do: stderr is gone.
     }
+  } else if (count == 1 && g_abort_watched.load()) {
+    g_abort_signal.store(signal_number);
   } else {
     struct sigaction default_action {};
     default_action.sa_handler = SIG_DFL;
@@ -41,10 +50,33 @@ extern "C" void on_stop_signal(int signal_number) {
 
 std::atomic<bool>& stop_flag() { return g_stop; }
 
-SignalGuard::SignalGuard(bool install, const std::string& message) : installed_(install) {
+SignalGuard::SignalGuard(bool install, const std::string& message, std::function<void()> on_abort)
+    : installed_(install), on_abort_(std::move(on_abort)) {
   g_stop.store(false);
   g_signals.store(0);
+  g_abort_signal.store(0);
   if (!installed_) return;
+  if (on_abort_) {
+    watching_.store(true);
+    g_abort_watched.store(true);
+    watcher_ = std::thread([this] {
+      while (watching_.load()) {
+        if (const int signal_number = g_abort_signal.load(); signal_number != 0) {
+          try {
+            on_abort_();
+          } catch (...) {
+            // The database is failing: the leases expire instead.
+          }
+          struct sigaction default_action {};
+          default_action.sa_handler = SIG_DFL;
+          sigemptyset(&default_action.sa_mask);
+          sigaction(signal_number, &default_action, nullptr);
+          raise(signal_number);
+        }
+        std::this_thread::sleep_for(std::chrono::milliseconds(20));
+      }
+    });
+  }
   std::string text(1, '\n');
   text.append(message, 0, sizeof g_message - 3);
   text.push_back('\n');
@@ -60,6 +92,11 @@ SignalGuard::SignalGuard(bool install, const std::string& message) : installed_(
 
 SignalGuard::~SignalGuard() {
   if (!installed_) return;
+  g_abort_watched.store(false);
+  if (watcher_.joinable()) {
+    watching_.store(false);
+    watcher_.join();
+  }
   sigaction(SIGINT, &previous_interrupt_, nullptr);
   sigaction(SIGTERM, &previous_terminate_, nullptr);
 }
@@ -78,6 +115,21 @@ void SpecCache::prepare(std::int64_t job_id, const std::function<std::optional<s
     }
   }
   entries_.emplace(job_id, std::move(entry));
+}
+
+bool lease_owner_is_gone(const std::string& lease_owner) {
+  const std::size_t tag = lease_owner.rfind(':');
+  if (tag == std::string::npos || tag == 0) return false;
+  const std::size_t pid_start = lease_owner.rfind(':', tag - 1);
+  if (pid_start == std::string::npos) return false;
+  const std::string host = lease_owner.substr(0, pid_start);
+  const std::string digits = lease_owner.substr(pid_start + 1, tag - pid_start - 1);
+  if (digits.empty() || digits.size() > 9 || digits.find_first_not_of("0123456789") != std::string::npos) return false;
+  const long pid = std::stol(digits);
+  char this_host[256] = {};
+  if (gethostname(this_host, sizeof this_host - 1) != 0 || host != this_host) return false;
+  if (pid <= 0 || pid == static_cast<long>(getpid())) return false;
+  return ::kill(static_cast<pid_t>(pid), 0) != 0 && errno == ESRCH;
 }
 
 const SpecCache::Entry& SpecCache::find(std::int64_t job_id) const { return entries_.at(job_id); }
@@ -157,7 +209,10 @@ void require_existing_database(const std::string& path) {
 }
 
 void validate_worker_options(const WorkerOptions& options) {
-  if (options.threads < 0) throw std::invalid_argument(fmt::format("--threads {}: expected >= 0 (0: all cores)", options.threads));
+  if (options.threads < 0 || options.threads > max_thread_count()) {
+    throw std::invalid_argument(fmt::format("--threads {}: expected a thread count from 0 to {} (0: one per core)",
+                                            options.threads, max_thread_count()));
+  }
   if (!(options.lease_seconds > 0) || !std::isfinite(options.lease_seconds)) {
     throw std::invalid_argument(fmt::format("--lease-seconds {}: expected a finite number > 0", options.lease_seconds));
   }
@@ -168,6 +223,10 @@ void validate_worker_options(const WorkerOptions& options) {
   if (!(options.poll_seconds > 0)) throw std::invalid_argument(fmt::format("poll period {} s: expected > 0", options.poll_seconds));
   if (options.claim_batch < 0) throw std::invalid_argument(fmt::format("claim batch {}: expected >= 0", options.claim_batch));
   if (options.store_batch < 1) throw std::invalid_argument("store batch: expected >= 1");
+  if (options.busy_timeout_ms < 0 || options.busy_retries < 0) {
+    throw std::invalid_argument(fmt::format("busy timeout {} ms, retries {}: expected >= 0", options.busy_timeout_ms,
+                                            options.busy_retries));
+  }
   if (!(options.store_period_s >= 0)) throw std::invalid_argument(fmt::format("store period {} s: expected >= 0", options.store_period_s));
   if (options.job_id && *options.job_id < 1) throw std::invalid_argument(fmt::format("--job {}: expected a job id >= 1", *options.job_id));
 }

@@ -11,7 +11,9 @@
 #include <map>
 #include <memory>
 #include <optional>
+#include <ostream>
 #include <string>
+#include <thread>
 
 #include "batch/batch_executor.h"
 #include "jobs/job_spec.h"
@@ -28,9 +30,14 @@ std::atomic<bool>& stop_flag();
 // `message` to stderr; second: default action, re-raised) and clears stop_flag(). Restores the
 // previous handlers on destruction. `install` false: only clears the flag.
 inline constexpr const char* kStopMessage = "autogyro worker: stopping: finishing the runs in flight (press Ctrl-C again to abort)";
+//
+// With `on_abort`, the second signal does not kill at once: a watcher thread calls on_abort()
+// (the worker releases its claimed runs there, so they are not left 'running' until their lease
+// expires), then the default action is restored and the signal re-raised. A third signal kills at
+// once (on_abort stuck on a locked database).
 class SignalGuard {
  public:
-  explicit SignalGuard(bool install, const std::string& message = kStopMessage);
+  explicit SignalGuard(bool install, const std::string& message = kStopMessage, std::function<void()> on_abort = {});
   ~SignalGuard();
   SignalGuard(const SignalGuard&) = delete;
   SignalGuard& operator=(const SignalGuard&) = delete;
@@ -39,7 +46,30 @@ class SignalGuard {
   bool installed_;
   struct sigaction previous_interrupt_ {};
   struct sigaction previous_terminate_ {};
+  std::function<void()> on_abort_;
+  std::atomic<bool> watching_{false};
+  std::thread watcher_;
 };
+
+// Whether the worker named by a lease owner ("host:pid:tag", make_worker_id()) is certainly gone:
+// it ran on this host and no process with its pid exists (kill(pid, 0) fails with ESRCH). Any
+// other owner (another host, an unparsable name, this process, a live pid) is not known to be gone.
+bool lease_owner_is_gone(const std::string& lease_owner);
+
+// Calls `call`; while it throws a StorageError for a lock held by another connection (after the
+// store's busy timeout), tries again up to `retries` times, saying so on `err`.
+template <typename Call>
+auto retry_when_busy(int retries, std::ostream& err, const char* what, Call&& call) -> decltype(call()) {
+  for (int attempt = 0;; ++attempt) {
+    try {
+      return call();
+    } catch (const storage::StorageError& error) {
+      if (!error.is_busy() || attempt >= retries) throw;
+      err << "autogyro worker: " << what << ": the database is locked by another connection; trying again ("
+          << attempt + 1 << " of " << retries << ")\n";
+    }
+  }
+}
 
 // Parsed job specs by job id: each job's spec text is parsed once. A spec that does not parse is
 // kept as its error message, and its runs fail with it.

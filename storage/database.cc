@@ -1,16 +1,68 @@
 #include "storage/database.h"
 
+#include <sys/stat.h>
+#include <unistd.h>
+
+#include <cctype>
 #include <chrono>
+#include <cstdio>
+#include <filesystem>
 #include <thread>
 #include <utility>
 
 namespace autogyro::storage {
 
+namespace {
+
+bool has_write_bits(const struct stat& info) { return (info.st_mode & (S_IWUSR | S_IWGRP | S_IWOTH)) != 0; }
+
+// Whether nobody can be writing the file: it or its directory has no write permission bits, or
+// access(2) says it cannot be written (a read-only mount: EROFS, also for root).
+bool cannot_be_written(const std::string& path) {
+  const std::filesystem::path file = std::filesystem::absolute(path);
+  const std::filesystem::path directory = file.parent_path();
+  struct stat info {};
+  if (::stat(file.c_str(), &info) != 0) return false;  // absent: SQLite reports it
+  if (!has_write_bits(info) || ::access(file.c_str(), W_OK) != 0) return true;
+  if (::stat(directory.c_str(), &info) != 0) return false;
+  return !has_write_bits(info) || ::access(directory.c_str(), W_OK) != 0;
+}
+
+std::string percent_encoded(const std::string& path) {
+  std::string encoded;
+  for (const unsigned char c : path) {
+    if (std::isalnum(c) || c == '/' || c == '-' || c == '_' || c == '.' || c == '~') {
+      encoded += static_cast<char>(c);
+    } else {
+      char hex[4];
+      std::snprintf(hex, sizeof hex, "%%%02X", static_cast<unsigned>(c));
+      encoded += hex;
+    }
+  }
+  return encoded;
+}
+
+}  // namespace
+
+std::string read_only_uri(const std::string& path) {
+  if (path.empty() || path == ":memory:") return path;
+  // immutable=1 tells SQLite the file cannot change: it takes no locks and opens no -wal or -shm
+  // file, which a read-only directory or mount could not hold anyway. Only when nobody can write
+  // the file (a writer's changes would be missed), and not when a non-empty -wal holds committed
+  // transactions (an archive copied with its WAL): those are read through the WAL as usual.
+  bool immutable = cannot_be_written(path);
+  struct stat wal {};
+  if (immutable && ::stat((path + "-wal").c_str(), &wal) == 0 && wal.st_size > 0) immutable = false;
+  return "file://" + percent_encoded(std::filesystem::absolute(path).string()) + "?mode=ro" +
+         (immutable ? "&immutable=1" : "");
+}
+
 Database::Database(const std::string& path, OpenMode mode, int busy_timeout_ms)
     : path_(path), busy_timeout_ms_(busy_timeout_ms) {
-  const int flags = mode == OpenMode::kReadOnly ? SQLITE_OPEN_READONLY
-                                                : (SQLITE_OPEN_READWRITE | SQLITE_OPEN_CREATE);
-  if (sqlite3_open_v2(path.c_str(), &connection_, flags | SQLITE_OPEN_NOMUTEX, nullptr) != SQLITE_OK) {
+  const bool read_only = mode == OpenMode::kReadOnly;
+  const int flags = read_only ? (SQLITE_OPEN_READONLY | SQLITE_OPEN_URI) : (SQLITE_OPEN_READWRITE | SQLITE_OPEN_CREATE);
+  const std::string name = read_only ? read_only_uri(path) : path;
+  if (sqlite3_open_v2(name.c_str(), &connection_, flags | SQLITE_OPEN_NOMUTEX, nullptr) != SQLITE_OK) {
     const std::string message = connection_ ? sqlite3_errmsg(connection_) : "out of memory";
     sqlite3_close(connection_);
     connection_ = nullptr;
@@ -70,18 +122,18 @@ std::string Database::describe_last_error() const {
 }
 
 void Database::fail(std::string_view operation) const {
-  throw StorageError("database '" + path_ + "': " + std::string(operation) + " failed: " +
-                     describe_last_error());
+  throw StorageError("database '" + path_ + "': " + std::string(operation) + " failed: " + describe_last_error(),
+                     sqlite3_extended_errcode(connection_));
 }
 
 void Database::execute(std::string_view sql) {
   char* message = nullptr;
   const std::string text(sql);
-  if (sqlite3_exec(connection_, text.c_str(), nullptr, nullptr, &message) != SQLITE_OK) {
+  if (const int code = sqlite3_exec(connection_, text.c_str(), nullptr, nullptr, &message); code != SQLITE_OK) {
     std::string reason = describe_last_error();
     if (message != nullptr && reason.rfind(message, 0) != 0) reason = message;
     sqlite3_free(message);
-    throw StorageError("database '" + path_ + "': '" + text.substr(0, 60) + "' failed: " + reason);
+    throw StorageError("database '" + path_ + "': '" + text.substr(0, 60) + "' failed: " + reason, code);
   }
 }
 
@@ -192,8 +244,11 @@ void Statement::reset() {
 std::int64_t Statement::column_int(int index) const { return sqlite3_column_int64(statement_, index); }
 double Statement::column_double(int index) const { return sqlite3_column_double(statement_, index); }
 std::string Statement::column_text(int index) const {
+  // By length, not up to the first NUL: text with a NUL character (a name typed "a\u0000b") is
+  // stored whole and must read back whole.
   const unsigned char* text = sqlite3_column_text(statement_, index);
-  return text ? std::string(reinterpret_cast<const char*>(text)) : std::string();
+  if (text == nullptr) return std::string();
+  return std::string(reinterpret_cast<const char*>(text), static_cast<std::size_t>(sqlite3_column_bytes(statement_, index)));
 }
 std::vector<unsigned char> Statement::column_blob(int index) const {
   const auto* data = static_cast<const unsigned char*>(sqlite3_column_blob(statement_, index));

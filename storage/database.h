@@ -20,6 +20,15 @@ namespace autogyro::storage {
 class StorageError : public std::runtime_error {
  public:
   using std::runtime_error::runtime_error;
+  // `sqlite_code`: SQLite's (extended) result code of the failure, 0 when not from SQLite.
+  StorageError(const std::string& message, int sqlite_code) : std::runtime_error(message), sqlite_code_(sqlite_code) {}
+  int sqlite_code() const { return sqlite_code_; }
+  // Another connection held the lock beyond the busy timeout (SQLITE_BUSY or SQLITE_LOCKED):
+  // trying again later may succeed.
+  bool is_busy() const { return (sqlite_code_ & 0xff) == SQLITE_BUSY || (sqlite_code_ & 0xff) == SQLITE_LOCKED; }
+
+ private:
+  int sqlite_code_ = 0;
 };
 
 class Database;
@@ -64,6 +73,7 @@ enum class OpenMode { kReadWrite, kReadOnly };
 class Database {
  public:
   // Opens (creating in read-write mode) the file at path; ":memory:" for an in-memory database.
+  // Read-only: opened by read_only_uri(path) (immutable when the file cannot be written).
   // Read-write: WAL, synchronous=NORMAL, foreign keys on. Both modes: busy_timeout_ms [ms], how
   // long a statement waits for another connection's lock before failing with "database is locked".
   // @throws StorageError if the file cannot be opened, is not a database, or is locked.
@@ -114,6 +124,12 @@ class ImmediateTransaction {
   Database& database_;
   bool open_ = true;
 };
+
+// The name a read-only connection opens: "file://<absolute path, percent-encoded>?mode=ro", plus
+// "&immutable=1" when nobody can write the file (it or its directory has no write permission bits,
+// or the mount is read-only) and no non-empty -wal file is beside it: then SQLite creates no -wal
+// or -shm file and takes no lock, so an archive on a read-only mount can be read.
+std::string read_only_uri(const std::string& path);
 
 // The SQLite library version this program runs with, e.g. "3.40.1".
 std::string sqlite_version();

@@ -586,7 +586,7 @@ struct ResultsStore::Impl {
         return result;
       }
     } catch (const StorageError& error) {
-      throw StorageError(std::string(operation) + ": " + error.what());
+      throw StorageError(std::string(operation) + ": " + error.what(), error.sqlite_code());
     }
   }
 
@@ -609,12 +609,29 @@ struct ResultsStore::Impl {
     if (database.changes() > 0) Use(finish_jobs_statement)->run();
   }
 
+  // The leases of owners known to be gone (StoreOptions::owner_is_gone) expire now.
+  void expire_gone_owners(double now_s) {
+    std::vector<std::string> gone;
+    {
+      Use use(running_owners);
+      while (use->step()) {
+        std::string owner = use->column_text(0);
+        if (options.owner_is_gone(owner)) gone.push_back(std::move(owner));
+      }
+    }
+    for (const std::string& owner : gone) {
+      Use use(expire_owner);
+      use->bind(1, std::string_view(owner)).bind(2, now_s - 1.0).run();
+    }
+  }
+
   std::vector<ClaimedRun> claim(const std::string& worker_id, double lease_seconds, std::int64_t max_count,
                                 std::optional<std::int64_t> job_id) {
     check_lease(worker_id, lease_seconds);
     if (max_count < 1) throw std::invalid_argument("claim_runs: max_count must be >= 1");
     return transaction("claiming runs", [&] {
       const double now_s = now();
+      if (options.owner_is_gone) expire_gone_owners(now_s);
       requeue_expired(now_s);
       Use use(job_id ? claim_in_job : claim_any);
       use->bind(1, std::string_view(worker_id)).bind(2, now_s + lease_seconds).bind(3, now_s).bind(4, max_count);
@@ -750,6 +767,9 @@ struct ResultsStore::Impl {
                       WHERE run.status = 'pending' AND job.status = 'active' AND run.job_id = ?5
                       ORDER BY run.run_index LIMIT ?4)
       RETURNING job_id, run_index, seed, parameters_json, attempts, lease_expires_at)sql"};
+  Statement running_owners{database,
+                           "SELECT DISTINCT lease_owner FROM run WHERE status = 'running' AND lease_owner IS NOT NULL"};
+  Statement expire_owner{database, "UPDATE run SET lease_expires_at = ?2 WHERE status = 'running' AND lease_owner = ?1"};
   Statement extend_leases{database,
                           "UPDATE run SET lease_expires_at = ?2 WHERE status = 'running' AND lease_owner = ?1"};
   Statement release{database, R"sql(
@@ -870,7 +890,8 @@ std::vector<ResultOutcome> ResultsStore::store_results(const std::vector<RunResu
         outcomes.push_back(s.store_one(result, now_s));
       } catch (const StorageError& error) {
         throw StorageError("job " + std::to_string(result.job_id) + " run " + std::to_string(result.run_index) +
-                           ": " + error.what());
+                               ": " + error.what(),
+                           error.sqlite_code());
       }
       any_stored = any_stored || outcomes.back() == ResultOutcome::kStored;
     }

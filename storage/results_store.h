@@ -228,6 +228,10 @@ struct StoreOptions {
   // When a lease expires on the run's max_attempts-th claim the run becomes 'failed' (a run that
   // kills its worker every time must not kill them all); 0 requeues forever.
   int max_attempts = 3;
+  // Optional: whether the worker named by a lease owner is certainly gone (the worker sets it to
+  // "a process of this host that no longer exists"). A claim first expires such owners' leases,
+  // so their runs are requeued at once (attempts counted as for an expired lease), not after it.
+  std::function<bool(const std::string& lease_owner)> owner_is_gone = nullptr;
 };
 
 // The single read-write connection of a process to a results file.
