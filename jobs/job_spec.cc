@@ -21,7 +21,12 @@ namespace {
 constexpr std::uint64_t kWindStream = 1;
 constexpr std::uint64_t kParameterStreamBase = 1000;
 
-double sample_value(const VariedParameter& parameter, double u) {
+nlohmann::json json_of(const DesignValue& value) {
+  if (const auto* text = std::get_if<std::string>(&value)) return *text;
+  return std::get<double>(value);
+}
+
+nlohmann::json sample_value(const VariedParameter& parameter, double u) {
   switch (parameter.distribution) {
     case Distribution::kFixed: return parameter.value;
     case Distribution::kUniform: return parameter.low + u * (parameter.high - parameter.low);
@@ -29,16 +34,17 @@ double sample_value(const VariedParameter& parameter, double u) {
     case Distribution::kLogNormal: return std::exp(parameter.mean + parameter.standard_deviation * reports::normal_quantile(u));
     case Distribution::kChoice: {
       const std::size_t index = std::min(parameter.choices.size() - 1, static_cast<std::size_t>(u * parameter.choices.size()));
-      return parameter.choices[index];
+      return json_of(parameter.choices[index]);
     }
+    case Distribution::kEach: break;  // not sampled: chosen by the run's combination index
   }
   return parameter.value;
 }
 
-// The Latin-hypercube strata of parameter k: a permutation of 0..N-1 drawn from the job seed, the
-// same for every run of the job (Fisher-Yates).
+// The Latin-hypercube strata of parameter k: a permutation of 0..D-1 (D design points) drawn from
+// the job seed, the same for every run of the job (Fisher-Yates).
 std::vector<std::int64_t> strata_permutation(const JobSpec& spec, std::size_t parameter) {
-  std::vector<std::int64_t> strata(static_cast<std::size_t>(spec.run_count));
+  std::vector<std::int64_t> strata(static_cast<std::size_t>(design_point_count(spec)));
   std::iota(strata.begin(), strata.end(), 0);
   core::PortableRandom job_random(batch::derive_stream_seed(batch::mix64(spec.seed), kParameterStreamBase + parameter));
   for (std::size_t k = strata.size() - 1; k > 0; --k) {
@@ -48,33 +54,75 @@ std::vector<std::int64_t> strata_permutation(const JobSpec& spec, std::size_t pa
   return strata;
 }
 
-// A uniform in (0, 1) for parameter k of run i: Monte Carlo from the run's stream; Latin hypercube
-// from the run's stratum plus a jitter from the run's stream.
-double design_uniform(const JobSpec& spec, std::size_t parameter, std::int64_t run_index, std::uint64_t run_seed,
+// A uniform in (0, 1) for parameter k of design point d: Monte Carlo from the point's stream;
+// Latin hypercube from the point's stratum plus a jitter from the point's stream.
+double design_uniform(const JobSpec& spec, std::size_t parameter, std::int64_t design_point, std::uint64_t point_seed,
                       const std::vector<std::vector<std::int64_t>>& permutations) {
-  core::PortableRandom run_random(batch::derive_stream_seed(run_seed, kParameterStreamBase + parameter));
+  core::PortableRandom run_random(batch::derive_stream_seed(point_seed, kParameterStreamBase + parameter));
   const double jitter = std::max(run_random.uniform(), 1e-12);
-  if (spec.sampling == Sampling::kMonteCarlo || spec.run_count <= 1) return jitter;
-  const double stratum = static_cast<double>(permutations[parameter][static_cast<std::size_t>(run_index)]);
-  return (stratum + jitter) / static_cast<double>(spec.run_count);
+  const std::int64_t points = design_point_count(spec);
+  if (spec.sampling == Sampling::kMonteCarlo || points <= 1) return jitter;
+  const double stratum = static_cast<double>(permutations[parameter][static_cast<std::size_t>(design_point)]);
+  return (stratum + jitter) / static_cast<double>(points);
 }
 
 std::vector<std::vector<std::int64_t>> all_permutations(const JobSpec& spec) {
   std::vector<std::vector<std::int64_t>> permutations;
-  if (spec.sampling != Sampling::kLatinHypercube || spec.run_count <= 1) return permutations;
+  if (spec.sampling != Sampling::kLatinHypercube || design_point_count(spec) <= 1) return permutations;
   for (std::size_t k = 0; k < spec.varied.size(); ++k) permutations.push_back(strata_permutation(spec, k));
   return permutations;
 }
 
+// Run r: design point d = r / n, combination c = r % n of the "each" values (the first "each"
+// entry fastest). The seed and every sampled value come from d; parameter k keeps its stream
+// (k counts every entry, "each" ones too), so a job without "each" designs what it always did.
 RunDesign design_with(const JobSpec& spec, std::int64_t run_index, const std::vector<std::vector<std::int64_t>>& permutations) {
+  const std::int64_t per_point = std::max<std::int64_t>(spec.runs_per_design_point, 1);
+  const std::int64_t design_point = run_index / per_point;
+  std::int64_t combination = run_index % per_point;
   RunDesign design;
-  design.seed = batch::derive_run_seed(spec.seed, static_cast<std::uint64_t>(run_index));
+  design.seed = batch::derive_run_seed(spec.seed, static_cast<std::uint64_t>(design_point));
   nlohmann::json values = nlohmann::json::object();
   for (std::size_t k = 0; k < spec.varied.size(); ++k) {
-    values[spec.varied[k].key] = sample_value(spec.varied[k], design_uniform(spec, k, run_index, design.seed, permutations));
+    const VariedParameter& parameter = spec.varied[k];
+    if (parameter.distribution == Distribution::kEach) {
+      const auto count = static_cast<std::int64_t>(parameter.choices.size());
+      values[parameter.key] = json_of(parameter.choices[static_cast<std::size_t>(combination % count)]);
+      combination /= count;
+      continue;
+    }
+    values[parameter.key] = sample_value(parameter, design_uniform(spec, k, design_point, design.seed, permutations));
   }
   design.parameters_json = values.dump();
   return design;
+}
+
+// The values of choice and each: numbers (integers read as reals) or strings, in order.
+std::vector<DesignValue> read_design_values(TableReader& reader, const std::string& distribution) {
+  constexpr double kBig = 1e15;
+  const std::string allowed = "a non-empty array of numbers or strings for distribution = \"" + distribution + "\"";
+  std::vector<DesignValue> values;
+  const toml::node* found = reader.node("values");
+  if (found == nullptr) reader.refuse("values", "missing", allowed);
+  const toml::array* array = found->as_array();
+  if (array == nullptr) reader.refuse("values", describe(*found), allowed);
+  for (std::size_t k = 0; k < array->size(); ++k) {
+    const toml::node& item = *array->get(k);
+    const std::string item_key = "values[" + std::to_string(k) + "]";
+    if (const auto* text = item.as_string()) {
+      if (text->get().empty()) reader.refuse(item_key, "\"\"", "a non-empty string or a number");
+      values.emplace_back(text->get());
+      continue;
+    }
+    double value = 0;
+    if (const auto* floating = item.as_floating_point()) value = floating->get();
+    else if (const auto* integral = item.as_integer()) value = static_cast<double>(integral->get());
+    else reader.refuse(item_key, describe(item), "a number or a string");
+    if (!std::isfinite(value) || std::abs(value) > kBig) reader.refuse(item_key, describe(item), "a finite number in [-1e15, 1e15]");
+    values.emplace_back(value);
+  }
+  if (values.empty()) reader.refuse("values", "[]", allowed);
+  return values;
 }
 
 VariedParameter read_varied(TableReader& reader) {
@@ -83,7 +131,7 @@ VariedParameter read_varied(TableReader& reader) {
   if (!key || key->empty()) reader.refuse("key", "missing", "the dotted scenario key to vary, e.g. \"model.chord_m\"");
   parameter.key = *key;
   const std::string distribution =
-      reader.choice("distribution", "fixed", {"fixed", "uniform", "normal", "lognormal", "choice"});
+      reader.choice("distribution", "fixed", {"fixed", "uniform", "normal", "lognormal", "choice", "each"});
   constexpr double kBig = 1e15;
   if (distribution == "fixed") {
     parameter.distribution = Distribution::kFixed;
@@ -107,9 +155,18 @@ VariedParameter read_varied(TableReader& reader) {
     parameter.mean = *mean;
     parameter.standard_deviation = *sd;
   } else {
-    parameter.distribution = Distribution::kChoice;
-    parameter.choices = reader.reals("values", -kBig, kBig);
-    if (parameter.choices.empty()) reader.refuse("values", "[]", "a non-empty array of numbers for distribution = \"choice\"");
+    parameter.distribution = distribution == "choice" ? Distribution::kChoice : Distribution::kEach;
+    parameter.choices = read_design_values(reader, distribution);
+    if (parameter.distribution == Distribution::kEach) {
+      for (std::size_t k = 0; k < parameter.choices.size(); ++k) {
+        for (std::size_t j = 0; j < k; ++j) {
+          if (parameter.choices[j] == parameter.choices[k]) {
+            reader.refuse("values[" + std::to_string(k) + "]", describe_design_value(parameter.choices[k]),
+                          "each value once for distribution = \"each\" (it is also values[" + std::to_string(j) + "])");
+          }
+        }
+      }
+    }
   }
   reader.finish();
   return parameter;
@@ -128,6 +185,18 @@ std::string sha256_hex(const std::string& text) {
     out.push_back(hex[digest[k] & 15]);
   }
   return out;
+}
+
+std::int64_t design_point_count(const JobSpec& spec) {
+  return spec.run_count / std::max<std::int64_t>(spec.runs_per_design_point, 1);
+}
+
+std::string describe_design_value(const DesignValue& value) {
+  if (const auto* text = std::get_if<std::string>(&value)) return "\"" + *text + "\"";
+  std::ostringstream out;
+  out.precision(12);
+  out << std::get<double>(value);
+  return out.str();
 }
 
 JobSpec parse_job_spec(const std::string& text, const std::string& source) {
@@ -162,30 +231,51 @@ JobSpec parse_job_spec(const std::string& text, const std::string& source) {
       }
       // The key must be a scenario key whose every value of the distribution's support is valid
       // at its ends: check with the extreme (or central) values now, so a typo fails at submit.
-      std::vector<double> probes;
+      std::vector<DesignValue> probes;
       switch (parameter.distribution) {
         case Distribution::kFixed: probes = {parameter.value}; break;
         case Distribution::kUniform: probes = {parameter.low, parameter.high}; break;
         case Distribution::kNormal: probes = {parameter.mean}; break;
         case Distribution::kLogNormal: probes = {std::exp(parameter.mean)}; break;
-        case Distribution::kChoice: probes = parameter.choices; break;
+        case Distribution::kChoice:
+        case Distribution::kEach: probes = parameter.choices; break;
       }
-      for (double probe : probes) {
+      for (const DesignValue& probe : probes) {
         toml::table trial = spec.scenario_table;
         try {
-          assign_scenario_value(trial, parameter.key, probe);
+          if (const auto* text = std::get_if<std::string>(&probe)) assign_scenario_value(trial, parameter.key, *text);
+          else assign_scenario_value(trial, parameter.key, std::get<double>(probe));
         } catch (const std::invalid_argument& error) {
-          reader.refuse("key", "\"" + parameter.key + "\"", std::string("a numeric scenario key: ") + error.what());
+          reader.refuse("key", "\"" + parameter.key + "\"", std::string("a scenario key: ") + error.what());
         }
         try {
           read_scenario_table(trial, source);
         } catch (const SpecError& error) {
-          throw SpecError(source + ": vary[" + std::to_string(k) + "] (" + parameter.key + " = " + std::to_string(probe) +
-                          "): " + error.what());
+          const std::string shown = std::holds_alternative<double>(probe) && parameter.distribution != Distribution::kChoice &&
+                                            parameter.distribution != Distribution::kEach
+                                        ? std::to_string(std::get<double>(probe))
+                                        : describe_design_value(probe);
+          throw SpecError(source + ": vary[" + std::to_string(k) + "] (" + parameter.key + " = " + shown + "): " + error.what());
+        }
+      }
+      if (parameter.distribution == Distribution::kEach) {
+        spec.runs_per_design_point *= static_cast<std::int64_t>(parameter.choices.size());
+        if (spec.runs_per_design_point > kMaximumRunsPerJob) {
+          reader.refuse("values", std::to_string(parameter.choices.size()) + " values",
+                        "at most " + std::to_string(kMaximumRunsPerJob) + " combinations of \"each\" values in all");
         }
       }
       spec.varied.push_back(parameter);
     }
+  }
+  if (spec.run_count % spec.runs_per_design_point != 0) {
+    std::string counts;
+    for (const VariedParameter& parameter : spec.varied) {
+      if (parameter.distribution != Distribution::kEach) continue;
+      counts += (counts.empty() ? "" : " x ") + std::to_string(parameter.choices.size()) + " (" + parameter.key + ")";
+    }
+    throw SpecError(source + ": job.runs = " + std::to_string(spec.run_count) + " is not allowed: expected a multiple of n = " +
+                    std::to_string(spec.runs_per_design_point) + ", the runs per design point of the \"each\" entries: " + counts);
   }
   if (auto record = root.table("record")) {
     spec.series_period_s = record->real("series_period_s", spec.series_period_s, 0.0, 3600.0);
@@ -224,7 +314,8 @@ core::ClosedLoopScenario scenario_for_run(const JobSpec& spec, std::uint64_t see
   const nlohmann::json values = nlohmann::json::parse(parameters_json.empty() ? "{}" : parameters_json);
   for (const auto& [key, value] : values.items()) {
     try {
-      assign_scenario_value(table, key, value.get<double>());
+      if (value.is_string()) assign_scenario_value(table, key, value.get<std::string>());
+      else assign_scenario_value(table, key, value.get<double>());
     } catch (const std::exception& error) {
       throw SpecError(spec.source + ": sampled " + key + ": " + error.what());
     }

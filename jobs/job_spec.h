@@ -3,22 +3,33 @@
 //
 //   [job]       name, runs, seed, sampling = "monte_carlo" | "latin_hypercube"
 //   [[vary]]    key = "model.chord_m" | "controller.adaptive.k1" | "wind.turbulence.intensity" |
-//               "wind.speeds_m_s[1]" | ... (any numeric scenario key, by its dotted path),
-//               distribution = "fixed" | "uniform" | "normal" | "lognormal" | "choice", with
-//               value | low, high | mean, sd (normal; lognormal: of the logarithm) | values = [...]
+//               "wind.speeds_m_s[1]" | "controller.mode" | ... (any scenario key, by its dotted
+//               path), distribution = "fixed" | "uniform" | "normal" | "lognormal" | "choice" |
+//               "each", with value | low, high | mean, sd (normal; lognormal: of the logarithm) |
+//               values = [...] (choice, each: numbers or strings, e.g. ["adaptive", "hold"])
 //   [record]    series_period_s (decimated series stored per run; 0: none),
 //               flagged_series_period_s (finer series for failed runs)
 //
-// Every run's wind seed and sampled values derive from (job seed, run index) only, so a run can
-// be replayed alone and batches give the same results whatever the thread count. A sampled value
+// Design points and "each": with n = the product of the value counts of every "each" entry (1
+// without one), `runs` must be a multiple of n and the job has runs / n design points. Run r flies
+// design point d = r / n with combination c = r % n of the "each" values (the first "each" entry
+// varies fastest). Every other sampled value (Monte Carlo, or Latin hypercube in runs / n strata)
+// and the wind seed derive from (job seed, d) only, so the n runs of a design point are paired:
+// the same wind seed and the same sampled values, one run per combination. Without "each", d = r
+// and the designs are those of earlier versions, bit for bit.
+//
+// Every run's wind seed and sampled values derive from (job seed, run index) only (through its
+// design point), so a run can be replayed alone and batches give the same results whatever the thread count. A sampled value
 // is applied by rewriting the scenario table and reading it again, so every sampled scenario is
-// validated exactly like a hand-written one.
+// validated exactly like a hand-written one. Sampled strings are stored as JSON strings in the
+// run's parameters and written into the scenario table as TOML strings.
 //
 // Thread safety: JobSpec is an immutable value after parsing; functions are pure.
 #pragma once
 
 #include <cstdint>
 #include <string>
+#include <variant>
 #include <vector>
 
 #include "core/closed_loop.h"
@@ -30,13 +41,16 @@ namespace autogyro::jobs {
 constexpr std::int64_t kMaximumRunsPerJob = 100000;
 
 enum class Sampling { kMonteCarlo, kLatinHypercube };
-enum class Distribution { kFixed, kUniform, kNormal, kLogNormal, kChoice };
+enum class Distribution { kFixed, kUniform, kNormal, kLogNormal, kChoice, kEach };
+
+// A value of `choice` or `each`: a number or a string (e.g. a controller mode).
+using DesignValue = std::variant<double, std::string>;
 
 struct VariedParameter {
   std::string key;  // dotted scenario path, e.g. "controller.adaptive.k1" or "wind.speeds_m_s[1]"
   Distribution distribution = Distribution::kFixed;
   double value = 0, low = 0, high = 0, mean = 0, standard_deviation = 0;
-  std::vector<double> choices;
+  std::vector<DesignValue> choices;  // choice and each: the values, in the order written
 };
 
 struct JobSpec {
@@ -49,6 +63,7 @@ struct JobSpec {
   Sampling sampling = Sampling::kMonteCarlo;
   bool vary_wind_seed = true;         // each run gets its own wind seed from (job seed, index)
   std::vector<VariedParameter> varied;
+  std::int64_t runs_per_design_point = 1;  // n: the product of the value counts of the "each" entries
   double series_period_s = 10.0;      // decimated series stored for every run (0: none)
   double flagged_series_period_s = 1.0;  // series stored for failed runs (0: as series_period_s)
   toml::table scenario_table;         // [scenario] as written
@@ -59,7 +74,14 @@ struct JobSpec {
 JobSpec parse_job_spec(const std::string& text, const std::string& source);
 JobSpec load_job_spec_file(const std::string& path);
 
-// The seed and sampled values of run `run_index` (values as a JSON object key -> number).
+// The number of design points: run_count / runs_per_design_point.
+std::int64_t design_point_count(const JobSpec& spec);
+
+// The text of a design value as a person writes it ("adaptive" quoted, numbers as %g).
+std::string describe_design_value(const DesignValue& value);
+
+// The seed and sampled values of run `run_index` (values as a JSON object key -> number, or
+// key -> string for string values of choice and each).
 struct RunDesign {
   std::uint64_t seed;
   std::string parameters_json;

@@ -386,9 +386,10 @@ std::vector<std::string> split_key(const std::string& key, long& index) {
 
 }  // namespace
 
-void assign_scenario_value(toml::table& scenario, const std::string& key, double value) {
-  long index = -1;
-  const std::vector<std::string> parts = split_key(key, index);
+namespace {
+
+// The table that holds the leaf of `parts` (every element but the last), created as needed.
+toml::table& parent_table(toml::table& scenario, const std::vector<std::string>& parts) {
   toml::table* table = &scenario;
   for (std::size_t k = 0; k + 1 < parts.size(); ++k) {
     toml::node* next = table->get(parts[k]);
@@ -399,15 +400,30 @@ void assign_scenario_value(toml::table& scenario, const std::string& key, double
     if (!next->is_table()) throw SpecError("'" + parts[k] + "' is not a table");
     table = next->as_table();
   }
+  return *table;
+}
+
+// The array `leaf` of `table` when element `index` of it exists. @throws SpecError otherwise.
+toml::array& indexed_array(toml::table& table, const std::string& leaf, long index) {
+  toml::array* array = table.get(leaf) != nullptr ? table.get(leaf)->as_array() : nullptr;
+  if (array == nullptr) throw SpecError("the scenario has no array '" + leaf + "' to index");
+  if (static_cast<std::size_t>(index) >= array->size()) {
+    throw SpecError("index " + std::to_string(index) + " is beyond the " + std::to_string(array->size()) +
+                    " elements of '" + leaf + "'");
+  }
+  return *array;
+}
+
+}  // namespace
+
+void assign_scenario_value(toml::table& scenario, const std::string& key, double value) {
+  long index = -1;
+  const std::vector<std::string> parts = split_key(key, index);
+  toml::table* table = &parent_table(scenario, parts);
   const std::string& leaf = parts.back();
   const bool integral = value == std::floor(value) && std::abs(value) < 9e15;
   if (index >= 0) {
-    toml::array* array = table->get(leaf) != nullptr ? table->get(leaf)->as_array() : nullptr;
-    if (array == nullptr) throw SpecError("the scenario has no array '" + leaf + "' to index");
-    if (static_cast<std::size_t>(index) >= array->size()) {
-      throw SpecError("index " + std::to_string(index) + " is beyond the " + std::to_string(array->size()) +
-                      " elements of '" + leaf + "'");
-    }
+    toml::array* array = &indexed_array(*table, leaf, index);
     array->replace(array->begin() + index, value);
     return;
   }
@@ -417,6 +433,19 @@ void assign_scenario_value(toml::table& scenario, const std::string& key, double
   } else {
     table->insert_or_assign(leaf, value);
   }
+}
+
+void assign_scenario_value(toml::table& scenario, const std::string& key, const std::string& value) {
+  long index = -1;
+  const std::vector<std::string> parts = split_key(key, index);
+  toml::table& table = parent_table(scenario, parts);
+  const std::string& leaf = parts.back();
+  if (index >= 0) {
+    toml::array& array = indexed_array(table, leaf, index);
+    array.replace(array.begin() + index, value);
+    return;
+  }
+  table.insert_or_assign(leaf, value);
 }
 
 core::ClosedLoopScenario read_scenario_table(const toml::table& table, const std::string& source) {

@@ -35,6 +35,8 @@ toml::table embedded_scenario_table(TableReader& root);
 // is not checked here: read_scenario_table() checks it as a hand-written one.
 // @throws SpecError for a malformed key, a path through a non-table, or an index past an array.
 void assign_scenario_value(toml::table& scenario, const std::string& key, double value);
+// The same for a string (e.g. "controller.mode" = "hold"), written as a TOML string.
+void assign_scenario_value(toml::table& scenario, const std::string& key, const std::string& value);
 
 // Limits on every TOML input, checked before toml++ parses it (a deeply nested key overflows its
 // recursive parser's stack): at most kMaxTomlBytes bytes, at most kMaxTomlDepth dotted parts in a
