@@ -17,7 +17,12 @@ void validate(const ClosedLoopScenario& scenario) {
   validate(scenario.parameters);
   scenario.wind.validate();
   if (!(scenario.duration_s > 0) || !std::isfinite(scenario.duration_s)) refuse("duration_s", scenario.duration_s, "a finite time > 0");
-  if (!(scenario.pi_period_s > 0) || scenario.pi_period_s > 1.0) refuse("pi_period_s", scenario.pi_period_s, "a period in (0, 1] s");
+  // A period shorter than 1 ms would make a flight's work unbounded (1e-9 s: 1e13 samples).
+  if (!(scenario.pi_period_s >= 1e-3) || scenario.pi_period_s > 1.0) refuse("pi_period_s", scenario.pi_period_s, "a period in [0.001, 1] s");
+  if (scenario.integrator.method == IntegratorMethod::kFixedStepRk4 && scenario.pi_period_s < scenario.integrator.fixed_step_s) {
+    refuse("pi_period_s", scenario.pi_period_s,
+           "a period >= the integrator step " + std::to_string(scenario.integrator.fixed_step_s) + " s");
+  }
   if (!(scenario.record_period_s >= scenario.pi_period_s) && scenario.record_period_s != 0) {
     refuse("record.period_s", scenario.record_period_s, "0 (none) or a period >= pi_period_s");
   }
@@ -43,6 +48,20 @@ std::vector<LevelWindow> level_windows(const MeanWindSchedule& schedule, double 
     windows.push_back({start, std::min(end, duration_s), schedule.levels[k].speed_m_s});
   }
   return windows;
+}
+
+TrackingMapGrid tracking_map_grid(const MeanWindSchedule& schedule) {
+  double lowest = 1e9, highest = 0;
+  for (const WindLevel& level : schedule.levels) {
+    lowest = std::min(lowest, level.speed_m_s);
+    highest = std::max(highest, level.speed_m_s);
+  }
+  TrackingMapGrid grid;
+  grid.lowest_wind_m_s = std::max(4.0, 2.0 * std::floor(lowest / 2.0) - 2.0);
+  grid.highest_wind_m_s = std::max(grid.lowest_wind_m_s + 4.0, 2.0 * std::ceil(highest / 2.0) + 2.0);
+  grid.wind_step_m_s = 2.0;
+  grid.pitch_step_rad = 0.017453292519943295;  // 1 deg, parabola-refined
+  return grid;
 }
 
 namespace {
@@ -125,7 +144,31 @@ ClosedLoopRun run_closed_loop(const ClosedLoopScenario& scenario, const std::fun
                 : fit_equilibrium_quadratic(model, first_wind, start_pitch);
   }
   run.initial_estimate = supervisor_options.initial_estimate;
+  const TrackingConstraints constraints{scenario.metrics.advance_ratio_min, scenario.metrics.tension_limit_n};
   PitchSupervisor supervisor(supervisor_options, scenario.pi_period_s);
+  std::optional<TrackingSupervisor> tracker;
+  if (is_tracking_mode(supervisor_options.mode)) {
+    const std::string key = std::string(to_string(scenario.fidelity)) + "|" + parameters_fingerprint(scenario.parameters);
+    run.tracking_map = cached_tracking_map(
+        key,
+        [&](double wind_m_s, double pitch, double guess) {
+          TrimOptions trim_options;
+          trim_options.advance_ratio_guess = guess;
+          return reduced ? solve_reduced_trim(*reduced_model, wind_m_s, pitch, trim_options)
+                         : solve_trim(model, wind_m_s, pitch, trim_options);
+        },
+        tracking_map_grid(scenario.wind.schedule), constraints);
+    TrackingContext context;
+    context.map = run.tracking_map;
+    context.rotor_radius_m = scenario.parameters.rotor_radius;
+    context.torque_min_nm = scenario.braking.torque_min_nm;
+    context.hold_pitch_rad = supervisor_options.hold_pitch_rad;
+    context.hold_until_s = supervisor_options.hold_until_s;
+    context.min_reference_rad = supervisor_options.min_reference_rad;
+    context.max_reference_rad = supervisor_options.max_reference_rad;
+    context.update_period_s = supervisor_options.estimator_period_s;
+    tracker.emplace(tracking_law(supervisor_options.mode), supervisor_options.tracking, context, scenario.pi_period_s);
+  }
   const TurbulentWind wind(scenario.wind);
 
   SimulationOptions options;
@@ -134,7 +177,7 @@ ClosedLoopRun run_closed_loop(const ClosedLoopScenario& scenario, const std::fun
   options.record_period_s = scenario.record_period_s;
   options.integrator = scenario.integrator;
   options.braking = scenario.braking;
-  options.pitch_reference = &supervisor;
+  options.pitch_reference = tracker ? static_cast<PitchReferenceSource*>(&*tracker) : &supervisor;
   options.progress = progress;
   if (reduced) {
     ReducedOrderPlant plant(*reduced_model, wind);
@@ -151,6 +194,18 @@ ClosedLoopRun run_closed_loop(const ClosedLoopScenario& scenario, const std::fun
   for (const WindLevel& level : scenario.wind.schedule.levels) {
     AltitudeMaximum top = maximum_at(level.speed_m_s);
     run.level_maxima.push_back(top);
+    AltitudeMaximum constrained = top;
+    if (top.found) {
+      const TrimPoint point = find_constrained_maximum([&](double pitch) { return trim_at(level.speed_m_s, pitch); },
+                                                       top.pitch_rad, 0.0349065850398866, constraints);
+      constrained.found = point.feasible;
+      constrained.pitch_rad = point.pitch_rad;
+      constrained.altitude_m = point.z_m;
+      constrained.drift_m = point.x_m;
+      constrained.tension_n = point.tension_n;
+      constrained.advance_ratio = point.advance_ratio;
+    }
+    run.level_constrained_maxima.push_back(constrained);
   }
   run.maxima.reserve(run.simulation.samples.size());
   for (const TimeSample& sample : run.simulation.samples) {
@@ -184,6 +239,8 @@ ClosedLoopRun run_closed_loop(const ClosedLoopScenario& scenario, const std::fun
   metrics_options.loop_closed_s = scenario.supervisor.hold_until_s;
   metrics_options.brake_limit_nm = scenario.braking.torque_min_nm;
   run.metrics = compute_run_metrics_with_maxima(run.simulation, run.levels, run.maxima, metrics_options);
+  add_constrained_metrics(run.simulation, run.levels, run.level_maxima, run.level_constrained_maxima, metrics_options,
+                          run.metrics);
   run.metrics.values["estimator_non_concave_samples"] = static_cast<double>(run.estimator_non_concave);
   run.metrics.values["solver_rhs_evaluations"] = static_cast<double>(run.simulation.statistics.rhs_evaluations);
   run.metrics.values["solver_steps"] = static_cast<double>(run.simulation.statistics.steps);

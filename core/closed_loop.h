@@ -9,6 +9,7 @@
 // of true maxima, which is locked).
 #pragma once
 
+#include <memory>
 #include <optional>
 #include <string>
 #include <vector>
@@ -20,6 +21,7 @@
 #include "core/pitch_supervisor.h"
 #include "core/run_metrics.h"
 #include "core/simulation.h"
+#include "core/tracking_map.h"
 #include "core/trim.h"
 #include "core/turbulent_wind.h"
 
@@ -57,6 +59,10 @@ struct ClosedLoopScenario {
   MetricsOptions metrics;
 };
 
+// The wind grid of the tracking map for a schedule: every 2 m/s from 2 m/s below the lowest level
+// to 2 m/s above the highest (even speeds), at least 4 m/s.
+TrackingMapGrid tracking_map_grid(const MeanWindSchedule& schedule);
+
 // Checks everything that can be checked before flying.
 // @throws std::invalid_argument naming the field.
 void validate(const ClosedLoopScenario& scenario);
@@ -68,7 +74,9 @@ struct ClosedLoopRun {
   QuadraticEstimate initial_estimate;   // as used (fitted or given)
   std::vector<LevelWindow> levels;
   std::vector<AltitudeMaximum> level_maxima;  // true maximum at each level's mean wind
+  std::vector<AltitudeMaximum> level_constrained_maxima;  // with mu >= mu_min, tension <= limit
   std::vector<AltitudeMaximum> maxima;  // at each recorded sample's mean wind (linear between levels)
+  std::shared_ptr<const TrackingMap> tracking_map;  // the map a tracking law flew by (else null)
   long estimator_updates = 0;
   long estimator_non_concave = 0;
   long simulation_table_excursions = 0;  // reduced model: RHS calls outside its load table

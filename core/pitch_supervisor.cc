@@ -8,6 +8,29 @@
 
 namespace autogyro::core {
 
+bool is_tracking_mode(SupervisorMode mode) {
+  return mode == SupervisorMode::kMapSchedule || mode == SupervisorMode::kSlopeSeeking ||
+         mode == SupervisorMode::kExtremumSeeking;
+}
+
+TrackingLaw tracking_law(SupervisorMode mode) {
+  return mode == SupervisorMode::kMapSchedule    ? TrackingLaw::kMapSchedule
+         : mode == SupervisorMode::kSlopeSeeking ? TrackingLaw::kSlopeSeeking
+                                                 : TrackingLaw::kExtremumSeeking;
+}
+
+const char* to_string(SupervisorMode mode) {
+  switch (mode) {
+    case SupervisorMode::kHold: return "hold";
+    case SupervisorMode::kAdaptive: return "adaptive";
+    case SupervisorMode::kPidAltitude: return "pid_altitude";
+    case SupervisorMode::kMapSchedule: return "map_schedule";
+    case SupervisorMode::kSlopeSeeking: return "slope_seeking";
+    case SupervisorMode::kExtremumSeeking: return "extremum_seeking";
+  }
+  return "unknown";
+}
+
 void validate(const SupervisorOptions& options, double controller_period_s) {
   auto refuse = [](const char* field, double value, const std::string& allowed) {
     throw std::invalid_argument(std::string(field) + " = " + std::to_string(value) + " is not allowed: expected " + allowed);
@@ -20,6 +43,7 @@ void validate(const SupervisorOptions& options, double controller_period_s) {
     refuse("min_pitch_reference_deg", options.min_reference_rad * 180 / 3.141592653589793, "below max_pitch_reference_deg");
   }
   if (options.mode == SupervisorMode::kAdaptive) validate(options.adaptive);
+  if (is_tracking_mode(options.mode)) validate(options.tracking, tracking_law(options.mode));
 }
 
 PitchSupervisor::PitchSupervisor(const SupervisorOptions& options, double controller_period_s)
@@ -50,6 +74,9 @@ double PitchSupervisor::pitch_reference(double time_s, const double* state) {
   }
   switch (options_.mode) {
     case SupervisorMode::kHold:
+    case SupervisorMode::kMapSchedule:  // flown by TrackingSupervisor; held if given here
+    case SupervisorMode::kSlopeSeeking:
+    case SupervisorMode::kExtremumSeeking:
       reference_ = options_.hold_pitch_rad;
       break;
     case SupervisorMode::kAdaptive:

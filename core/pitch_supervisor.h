@@ -15,10 +15,16 @@
 
 #include "core/adaptive_estimator.h"
 #include "core/simulation.h"
+#include "core/tracking_supervisor.h"
 
 namespace autogyro::core {
 
-enum class SupervisorMode { kHold, kAdaptive, kPidAltitude };
+// kMapSchedule, kSlopeSeeking, kExtremumSeeking are the maximum-altitude tracking laws of
+// core/tracking_supervisor.h (flown by a TrackingSupervisor, not by this class).
+enum class SupervisorMode { kHold, kAdaptive, kPidAltitude, kMapSchedule, kSlopeSeeking, kExtremumSeeking };
+bool is_tracking_mode(SupervisorMode mode);
+TrackingLaw tracking_law(SupervisorMode mode);  // @pre is_tracking_mode(mode)
+const char* to_string(SupervisorMode mode);
 
 struct PidAltitudeGains {
   double proportional_rad_per_m = 5e-4;   // K_p (the seed gives no values: baseline defaults)
@@ -37,6 +43,7 @@ struct SupervisorOptions {
   double min_reference_rad = 0.06981317007977318;   // 4 deg: safe range of beta_r
   double max_reference_rad = 0.2792526803190927;    // 16 deg
   PidAltitudeGains pid;
+  TrackingOptions tracking;                    // the tracking modes' keys
 };
 
 // @throws std::invalid_argument naming the field (periods, an inverted safe range, the gains).

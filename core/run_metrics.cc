@@ -48,8 +48,18 @@ RunMetrics compute_run_metrics_with_maxima(const SimulationResult& run, const st
   tensions.reserve(samples.size());
   double tension_max = 0, time_above = 0, mu_min = 1e9, mu_max = -1e9;
   double excursion = 0, longest_excursion = 0;
+  double pitch_lost = 0, longest_pitch_lost = 0, pitch_lost_at = kNaN;
   for (std::size_t k = 0; k < samples.size(); ++k) {
     const TimeSample& s = samples[k];
+    if (s.time_s >= options.loop_closed_s && std::abs(s.pitch_rad - s.pitch_reference_rad) > options.pitch_lost_error_rad) {
+      pitch_lost += dt;
+      if (pitch_lost > longest_pitch_lost) {
+        longest_pitch_lost = pitch_lost;
+        if (longest_pitch_lost > options.pitch_lost_time_s && !std::isfinite(pitch_lost_at)) pitch_lost_at = s.time_s;
+      }
+    } else {
+      pitch_lost = 0;
+    }
     tensions.push_back(s.tension_n);
     tension_max = std::max(tension_max, s.tension_n);
     if (s.tension_n > options.tension_limit_n) time_above += dt;
@@ -89,7 +99,8 @@ RunMetrics compute_run_metrics_with_maxima(const SimulationResult& run, const st
   for (std::size_t level = 0; level < levels.size(); ++level) {
     const LevelWindow& l = levels[level];
     const double settled_from = l.end_s - options.settle_fraction * (l.end_s - l.start_s);
-    Accumulator deficit, altitude, pitch;
+    Accumulator deficit, altitude, pitch, pitch_error_max;
+    double settled_above = 0;
     double e_zmax_end = kNaN, pitch_at_max_end = kNaN;
     for (std::size_t k = 0; k < samples.size(); ++k) {
       const TimeSample& s = samples[k];
@@ -100,8 +111,10 @@ RunMetrics compute_run_metrics_with_maxima(const SimulationResult& run, const st
       }
       if (s.time_s >= settled_from) {
         if (k < maxima.size() && maxima[k].found) deficit.add(maxima[k].altitude_m - s.z_m);
+        if (k < maxima.size() && maxima[k].found) pitch_error_max.add((s.pitch_rad - maxima[k].pitch_rad) / kDegree);
         altitude.add(s.z_m);
         pitch.add(s.pitch_rad / kDegree);
+        if (s.tension_n > options.tension_limit_n) settled_above += dt;
       }
     }
     const std::string prefix = "level_" + std::to_string(level + 1) + "_";
@@ -111,6 +124,8 @@ RunMetrics compute_run_metrics_with_maxima(const SimulationResult& run, const st
     v[prefix + "altitude_deficit_mean_m"] = deficit.mean();
     v[prefix + "altitude_mean_m"] = altitude.mean();
     v[prefix + "pitch_mean_deg"] = pitch.mean();
+    v[prefix + "pitch_error_mean_deg"] = pitch_error_max.mean();
+    v[prefix + "settled_time_above_tension_limit_s"] = settled_above;
   }
 
   // Failure flags.
@@ -122,6 +137,9 @@ RunMetrics compute_run_metrics_with_maxima(const SimulationResult& run, const st
   v["failed_non_finite"] = non_finite;
   v["failed_ground_strike"] = ground;
   v["failed_mu_out_of_range"] = mu_out;
+  const bool pitch_lost_flag = longest_pitch_lost > options.pitch_lost_time_s;
+  v["pitch_lost_longest_s"] = longest_pitch_lost;
+  v["failed_pitch_control_lost"] = pitch_lost_flag;
   if (solver_failed || non_finite || ground) metrics.failure_reasons.push_back(run.reason);
   if (mu_out) {
     char reason[160];
@@ -129,8 +147,55 @@ RunMetrics compute_run_metrics_with_maxima(const SimulationResult& run, const st
                   options.advance_ratio_max, longest_excursion, options.advance_ratio_excursion_limit_s);
     metrics.failure_reasons.push_back(reason);
   }
+  if (pitch_lost_flag) {
+    char reason[200];
+    std::snprintf(reason, sizeof reason, "pitch control lost: |beta - beta_r| > %.3g deg for %.0f s (longer than %g s) from t = %.0f s",
+                  options.pitch_lost_error_rad / kDegree, longest_pitch_lost, options.pitch_lost_time_s,
+                  pitch_lost_at - options.pitch_lost_time_s);
+    metrics.failure_reasons.push_back(reason);
+  }
   v["failed"] = metrics.failed();
   return metrics;
+}
+
+void add_constrained_metrics(const SimulationResult& run, const std::vector<LevelWindow>& levels,
+                             const std::vector<AltitudeMaximum>& level_maxima,
+                             const std::vector<AltitudeMaximum>& level_constrained, const MetricsOptions& options,
+                             RunMetrics& metrics) {
+  auto& v = metrics.values;
+  const std::vector<TimeSample>& samples = run.samples;
+  const double dt = samples.size() > 1 ? samples[1].time_s - samples[0].time_s : 0.0;
+  Accumulator deficit_over_levels, constrained_over_levels;
+  double settled_above = 0;
+  for (std::size_t level = 0; level < levels.size(); ++level) {
+    const LevelWindow& l = levels[level];
+    const std::string prefix = "level_" + std::to_string(level + 1) + "_";
+    const AltitudeMaximum* top = level < level_maxima.size() && level_maxima[level].found ? &level_maxima[level] : nullptr;
+    const AltitudeMaximum* constrained =
+        level < level_constrained.size() && level_constrained[level].found ? &level_constrained[level] : nullptr;
+    v[prefix + "beta_max_deg"] = top ? top->pitch_rad / kDegree : kNaN;
+    v[prefix + "z_max_m"] = top ? top->altitude_m : kNaN;
+    v[prefix + "beta_constrained_deg"] = constrained ? constrained->pitch_rad / kDegree : kNaN;
+    v[prefix + "z_constrained_m"] = constrained ? constrained->altitude_m : kNaN;
+    const double settled_from = l.end_s - options.settle_fraction * (l.end_s - l.start_s);
+    Accumulator deficit, pitch_error;
+    for (const TimeSample& s : samples) {
+      if (s.time_s < settled_from || s.time_s >= l.end_s) continue;
+      if (constrained) {
+        deficit.add(constrained->altitude_m - s.z_m);
+        pitch_error.add((s.pitch_rad - constrained->pitch_rad) / kDegree);
+      }
+      if (s.tension_n > options.tension_limit_n) settled_above += dt;
+    }
+    v[prefix + "constrained_deficit_mean_m"] = deficit.mean();
+    v[prefix + "constrained_pitch_error_mean_deg"] = pitch_error.mean();
+    const auto unconstrained = v.find(prefix + "altitude_deficit_mean_m");
+    if (unconstrained != v.end()) deficit_over_levels.add(unconstrained->second);
+    constrained_over_levels.add(deficit.mean());
+  }
+  v["settled_deficit_mean_m"] = deficit_over_levels.mean();
+  v["settled_constrained_deficit_mean_m"] = constrained_over_levels.mean();
+  v["settled_time_above_tension_limit_s"] = settled_above;
 }
 
 }  // namespace autogyro::core

@@ -62,7 +62,7 @@ TimeSample make_sample(double time_s, const double* state, double pitch_referenc
   TimeSample sample{};
   const double not_estimated = std::numeric_limits<double>::quiet_NaN();
   sample.a_hat = sample.b_hat = sample.c_hat = not_estimated;
-  sample.pitch_at_max_rad = sample.estimator_error_m = not_estimated;
+  sample.pitch_at_max_rad = sample.estimator_error_m = sample.wind_estimate_m_s = not_estimated;
   sample.mean_wind_m_s = wind.mean_speed_m_s(time_s);
   sample.time_s = time_s;
   sample.x_m = state[kHorizontalPosition];
@@ -138,6 +138,7 @@ SimulationResult simulate(ClosedLoopPlant& plant, const WindField& wind, const P
       command = controller.update(pitch_reference, state[kPitch], k == 0 ? 0.0 : options.controller_period_s);
     }
     plant.set_brake_torques(command.torque_nm[0], command.torque_nm[1]);
+    if (options.pitch_reference != nullptr) options.pitch_reference->observe_brakes(command.torque_nm);
     if (record_every > 0 && k % record_every == 0 && record(time_s, state, pitch_reference)) {
       result.status = RunStatus::kStopped;
       break;

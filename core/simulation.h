@@ -45,6 +45,7 @@ struct TimeSample {
   double a_hat, b_hat, c_hat;   // estimate of z ~ -a beta^2 + b beta + c (beta in rad)
   double pitch_at_max_rad;      // beta|zmax = b_hat / (2 a_hat)
   double estimator_error_m;     // e_zh on entry of the last estimator update
+  double wind_estimate_m_s;     // a tracking law's estimate of the mean wind (NaN without one)
 };
 
 // Supplies the pitch reference beta_r [rad] at each controller sample. Implementations hold their
@@ -56,6 +57,8 @@ class PitchReferenceSource {
   virtual double pitch_reference(double time_s, const double* state) = 0;
   // Adds the source's own quantities (estimates) to a recorded sample.
   virtual void annotate(TimeSample& /*sample*/) const {}
+  // Told the brake torques the PI law commanded at this sample (after pitch_reference()).
+  virtual void observe_brakes(const std::array<double, kRotorCount>& /*torque_nm*/) {}
 };
 
 // Holds a fixed pitch.
