@@ -58,6 +58,9 @@ void read_wind(TableReader& root, core::ClosedLoopScenario& scenario) {
     return;
   }
   const std::vector<double> speeds = table->reals("speeds_m_s", 0.0, 60.0);
+  if (table->has("speeds_m_s") && speeds.empty()) {
+    table->refuse("speeds_m_s", "[]", "at least one mean wind speed (omit the key for the default 8, 10, 12 m/s)");
+  }
   const std::vector<double> changes = table->reals("change_times_s", 0.0, kMaximumDurationS);
   if (!speeds.empty()) {
     if (changes.size() + 1 != speeds.size()) {
@@ -124,11 +127,15 @@ void read_controller(TableReader& root, core::ClosedLoopScenario& scenario) {
   auto table = root.table("controller");
   if (!table) return;
   core::SupervisorOptions& supervisor = scenario.supervisor;
-  const std::string mode = table->choice("mode", "adaptive", {"adaptive", "hold", "pid_altitude"});
-  supervisor.mode = mode == "adaptive" ? core::SupervisorMode::kAdaptive
-                    : mode == "hold"   ? core::SupervisorMode::kHold
-                                       : core::SupervisorMode::kPidAltitude;
-  scenario.pi_period_s = table->real("pi_period_s", scenario.pi_period_s, 0.0, 1.0, true);
+  const std::string mode = table->choice(
+      "mode", "adaptive", {"adaptive", "hold", "pid_altitude", "map_schedule", "slope_seeking", "extremum_seeking"});
+  supervisor.mode = mode == "adaptive"           ? core::SupervisorMode::kAdaptive
+                    : mode == "hold"             ? core::SupervisorMode::kHold
+                    : mode == "pid_altitude"     ? core::SupervisorMode::kPidAltitude
+                    : mode == "map_schedule"     ? core::SupervisorMode::kMapSchedule
+                    : mode == "slope_seeking"    ? core::SupervisorMode::kSlopeSeeking
+                                                 : core::SupervisorMode::kExtremumSeeking;
+  scenario.pi_period_s = table->real("pi_period_s", scenario.pi_period_s, 0.001, 1.0);
   supervisor.estimator_period_s = table->real("estimator_period_s", supervisor.estimator_period_s, 0.0, 100.0, true);
   supervisor.hold_pitch_rad = table->real("hold_pitch_deg", supervisor.hold_pitch_rad / kDegree, 0.5, 40.0) * kDegree;
   supervisor.hold_until_s = table->real("hold_until_s", supervisor.hold_until_s, 0.0, kMaximumDurationS);
@@ -175,6 +182,29 @@ void read_controller(TableReader& root, core::ClosedLoopScenario& scenario) {
     }
     adaptive->finish();
     checked(root, "controller.adaptive", [&] { core::validate(gains); });
+  }
+  if (auto tracking = table->table("tracking")) {
+    core::TrackingOptions& t = supervisor.tracking;
+    t.wind_time_constant_s = tracking->real("wind_time_constant_s", t.wind_time_constant_s, 0.1, 3600.0);
+    t.max_reference_rate_rad_s =
+        tracking->real("max_reference_rate_deg_s", t.max_reference_rate_rad_s / kDegree, 0.0, 1.0, true) * kDegree;
+    t.mu_margin = tracking->real("mu_margin", t.mu_margin, 0.0, 0.1);
+    t.tension_margin_n = tracking->real("tension_margin_n", t.tension_margin_n, 0.0, 1e5);
+    t.authority_margin = tracking->real("authority_margin", t.authority_margin, 0.0, 0.99);
+    t.authority_time_constant_s = tracking->real("authority_time_constant_s", t.authority_time_constant_s, 0.1, 3600.0);
+    t.map_bias_rad = tracking->real("map_bias_deg", t.map_bias_rad / kDegree, -10.0, 10.0) * kDegree;
+    t.dither_amplitude_rad = tracking->real("dither_amplitude_deg", t.dither_amplitude_rad / kDegree, 0.0, 3.0) * kDegree;
+    t.dither_period_s = tracking->real("dither_period_s", t.dither_period_s, 5.0, 3600.0);
+    t.gain_deg2_per_m_s = tracking->real("gain", t.gain_deg2_per_m_s, 0.0, 10.0, true);
+    t.warmup_s = tracking->real("warmup_s", t.warmup_s, 0.0, 1e5);
+    t.window_s = tracking->real("window_s", t.window_s, 10.0, 1e5);
+    t.response_time_s = tracking->real("response_time_s", t.response_time_s, 0.0, 600.0);
+    t.max_step_rad = tracking->real("max_step_deg", t.max_step_rad / kDegree, 0.0, 10.0, true) * kDegree;
+    t.phase_rad = tracking->real("phase_deg", t.phase_rad / kDegree, -90.0, 90.0) * kDegree;
+    tracking->finish();
+  }
+  if (core::is_tracking_mode(supervisor.mode)) {
+    checked(root, "controller.tracking", [&] { core::validate(supervisor.tracking, core::tracking_law(supervisor.mode)); });
   }
   if (auto pid = table->table("pid")) {
     core::PidAltitudeGains& gains = supervisor.pid;
@@ -226,6 +256,8 @@ core::ClosedLoopScenario read_scenario(TableReader& root) {
     m.advance_ratio_max = metrics->real("mu_max", m.advance_ratio_max, 0.0, 2.0, true);
     m.advance_ratio_excursion_limit_s = metrics->real("mu_excursion_limit_s", m.advance_ratio_excursion_limit_s, 0.0, kInf);
     m.settle_fraction = metrics->real("settle_fraction", m.settle_fraction, 0.0, 1.0, true);
+    m.pitch_lost_error_rad = metrics->real("pitch_lost_error_deg", m.pitch_lost_error_rad / kDegree, 0.0, 90.0, true) * kDegree;
+    m.pitch_lost_time_s = metrics->real("pitch_lost_time_s", m.pitch_lost_time_s, 0.0, kMaximumDurationS, true);
     if (!(m.advance_ratio_min < m.advance_ratio_max)) {
       metrics->refuse("mu_max", std::to_string(m.advance_ratio_max), "a value above mu_min");
     }

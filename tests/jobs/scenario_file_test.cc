@@ -45,6 +45,16 @@ TEST(ScenarioFile, TheSeedExampleParsesToTheSeedsValues) {
   EXPECT_GT(positive.supervisor.adaptive.k2, 0);
 }
 
+TEST(ScenarioFile, TrackingExamplesParseToTheirModes) {
+  EXPECT_EQ(load_scenario_file(AUTOGYRO_SOURCE_DIR "/examples/tracking-map-schedule.toml").supervisor.mode,
+            core::SupervisorMode::kMapSchedule);
+  EXPECT_EQ(load_scenario_file(AUTOGYRO_SOURCE_DIR "/examples/tracking-slope.toml").supervisor.mode,
+            core::SupervisorMode::kSlopeSeeking);
+  const core::ClosedLoopScenario extremum = load_scenario_file(AUTOGYRO_SOURCE_DIR "/examples/tracking-extremum.toml");
+  EXPECT_EQ(extremum.supervisor.mode, core::SupervisorMode::kExtremumSeeking);
+  EXPECT_NEAR(extremum.supervisor.tracking.dither_amplitude_rad, 0.5 * std::numbers::pi / 180, 1e-15);
+}
+
 TEST(ScenarioFile, DefaultsAreTheSeedScenario) {
   const core::ClosedLoopScenario scenario = parse("");
   EXPECT_EQ(scenario.supervisor.mode, core::SupervisorMode::kAdaptive);
@@ -78,6 +88,14 @@ TEST(ScenarioFile, BadScenariosNameTheKeyTheValueAndWhatIsAllowed) {
       {"[wind.turbulence]\nseed = -3", "wind.turbulence.seed = -3"},
       {"[wind.shear]\nprofile = \"power\"\nexponent = 2", "wind.shear.exponent = 2"},
       {"[controller]\nmode = \"fuzzy\"", "controller.mode"},
+      {"[wind]\nspeeds_m_s = []", "wind.speeds_m_s = [] is not allowed"},
+      {"[controller]\npi_period_s = 1e-9", "controller.pi_period_s = 1e-09 is not allowed"},
+      {"[controller]\nmode = \"map_schedule\"\n[controller.tracking]\nmap_bias_deg = 20", "controller.tracking.map_bias_deg = 20"},
+      {"[controller]\nmode = \"slope_seeking\"\n[controller.tracking]\nwindow_s = 1", "controller.tracking.window_s = 1"},
+      {"[controller]\nmode = \"extremum_seeking\"\n[controller.tracking]\ndither_amplitude_deg = 0", "dither_amplitude_deg = 0"},
+      {"[controller]\nmode = \"extremum_seeking\"\n[controller.tracking]\ngain = 0", "controller.tracking.gain = 0"},
+      {"[controller]\nmode = \"map_schedule\"\n[controller.tracking]\nmax_reference_rate_deg_s = 2", "max_reference_rate_deg_s = 2"},
+      {"[controller.tracking]\nwobble = 1", "unknown key"},
       {"[controller]\nmin_pitch_reference_deg = 10\nmax_pitch_reference_deg = 5", "above min_pitch_reference_deg"},
       {"[controller.pi]\ntorque_max_nm = 1", "controller.pi.torque_max_nm = 1"},
       {"[controller.adaptive]\nk1 = 0\nk2 = 0\nk3 = -1", "k1 + k2 + k3 > 0"},
