@@ -9,6 +9,15 @@
 //                           its extension ("report.html" -> "report-kpi.csv", ...).
 //
 // The page, by <section id="...">:
+//   side-by-side    (a paired job: a [[vary]] distribution = "each", found from the runs by
+//                   reports/comparison.h) first, right after the header: one column per value
+//                   (combination) of the compared keys; rows runs, failed runs (count, rate with
+//                   its Wilson interval) and the mean with its t interval of each metric of
+//                   comparison_metrics() that is stored (per level: settled deficit below the true
+//                   and the constrained maximum, pitch error, time above the tension limit; then
+//                   tension P99 and maximum, mu_min); a table of paired differences against the
+//                   first column (per design point, mean and t interval, n pairs); one figure of the
+//                   per-level settled deficit (level_K_altitude_deficit_mean_m) per column.
 //   provenance      job id, name, kind, status counts, the spec (escaped, in a <pre>), its hash,
 //                   the job seed, run count, created time, every provenance_json field (git
 //                   commit, library versions, host, flattened to dotted keys), total, per-run and
@@ -68,6 +77,11 @@
 //   levels           level,mean_wind_m_s,metric,unit,n,mean,sd,p5,p50,p95,max
 //   worst-runs       criterion,rank,run_index,seed,value,status,failure_reason,parameters_json,
 //                    replay_command
+//   side-by-side     quantity,unit,column,count,n,value,ci_lower,ci_upper,confidence (quantity runs:
+//                    count = runs, n = finished; failed_runs: count = failed, value = rate with the
+//                    Wilson interval; a metric: n runs with a value, value = mean, t interval)
+//   side-by-side-differences
+//                    metric,unit,column,baseline,n_pairs,mean_difference,ci_lower,ci_upper,confidence
 //
 // Errors: ReportError for a database file that does not exist, a job that is not in it, a run
 // index not in the job, or an output file that cannot be written; storage::StorageError (its
