@@ -393,7 +393,10 @@ TEST(Reliability, ASecondSigtermReleasesTheClaimedRuns) {
   kill(child, SIGTERM);
   const int status = wait_for(child);
   ASSERT_TRUE(running) << read_text(dir + "/child.err");
-  EXPECT_TRUE(WIFSIGNALED(status) && WTERMSIG(status) == SIGTERM) << "status " << status;
+  // The second signal kills the worker after it released its runs; on a fast machine the graceful
+  // stop of the first may already have finished the run in flight and exited. Either way no run
+  // may be left 'running'.
+  EXPECT_TRUE((WIFSIGNALED(status) && WTERMSIG(status) == SIGTERM) || WIFEXITED(status)) << "status " << status;
   storage::ResultsReader reader(db);
   const storage::JobSummary summary = *reader.job_summary(1);
   EXPECT_EQ(summary.running, 0) << "the aborted worker left runs 'running'";
