@@ -56,13 +56,19 @@ AltitudeMaximum find_altitude_maximum(const EquilibriumAtPitch& equilibrium, dou
   }
   const TrimPoint top = equilibrium(0.5 * (low + high), guess);
   if (!top.feasible) return best;
-  best.found = true;
-  best.pitch_rad = top.pitch_rad;
-  best.altitude_m = top.z_m;
-  best.drift_m = top.x_m;
-  best.tension_n = top.tension_n;
-  best.advance_ratio = top.advance_ratio;
-  return best;
+  return altitude_maximum_at(top, wind_speed_m_s);
+}
+
+AltitudeMaximum altitude_maximum_at(const TrimPoint& point, double wind_speed_m_s) {
+  AltitudeMaximum maximum;
+  maximum.wind_speed_m_s = wind_speed_m_s;
+  maximum.found = point.feasible;
+  maximum.pitch_rad = point.pitch_rad;
+  maximum.altitude_m = point.z_m;
+  maximum.drift_m = point.x_m;
+  maximum.tension_n = point.tension_n;
+  maximum.advance_ratio = point.advance_ratio;
+  return maximum;
 }
 
 AltitudeMaximum cached_altitude_maximum(const AutogyroModel& model, double wind_speed_m_s) {

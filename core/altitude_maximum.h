@@ -36,6 +36,9 @@ using EquilibriumAtPitch = std::function<TrimPoint(double pitch_rad, double adva
 AltitudeMaximum find_altitude_maximum(const EquilibriumAtPitch& equilibrium, double wind_speed_m_s,
                                       double min_pitch_rad = 0.0349065850398866, double max_pitch_rad = 0.4363323129985824);
 
+// The maximum an equilibrium stands for (found = point.feasible).
+AltitudeMaximum altitude_maximum_at(const TrimPoint& point, double wind_speed_m_s);
+
 // As find_altitude_maximum(), remembered per (parameters_fingerprint, wind speed).
 AltitudeMaximum cached_altitude_maximum(const AutogyroModel& model, double wind_speed_m_s);
 

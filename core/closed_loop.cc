@@ -116,8 +116,11 @@ ClosedLoopRun run_closed_loop(const ClosedLoopScenario& scenario, const std::fun
   std::optional<ReducedOrderModel> reduced_model;
   if (reduced) reduced_model.emplace(scenario.parameters);
   // The flown model's equilibria and true maxima.
-  auto trim_at = [&](double wind_m_s, double pitch) {
-    return reduced ? solve_reduced_trim(*reduced_model, wind_m_s, pitch) : solve_trim(model, wind_m_s, pitch);
+  auto trim_at = [&](double wind_m_s, double pitch, double advance_ratio_guess = 0.0) {
+    TrimOptions trim_options;
+    trim_options.advance_ratio_guess = advance_ratio_guess;
+    return reduced ? solve_reduced_trim(*reduced_model, wind_m_s, pitch, trim_options)
+                   : solve_trim(model, wind_m_s, pitch, trim_options);
   };
   auto maximum_at = [&](double wind_m_s) {
     return reduced ? cached_reduced_altitude_maximum(*reduced_model, wind_m_s) : cached_altitude_maximum(model, wind_m_s);
@@ -149,15 +152,7 @@ ClosedLoopRun run_closed_loop(const ClosedLoopScenario& scenario, const std::fun
   std::optional<TrackingSupervisor> tracker;
   if (is_tracking_mode(supervisor_options.mode)) {
     const std::string key = std::string(to_string(scenario.fidelity)) + "|" + parameters_fingerprint(scenario.parameters);
-    run.tracking_map = cached_tracking_map(
-        key,
-        [&](double wind_m_s, double pitch, double guess) {
-          TrimOptions trim_options;
-          trim_options.advance_ratio_guess = guess;
-          return reduced ? solve_reduced_trim(*reduced_model, wind_m_s, pitch, trim_options)
-                         : solve_trim(model, wind_m_s, pitch, trim_options);
-        },
-        tracking_map_grid(scenario.wind.schedule), constraints);
+    run.tracking_map = cached_tracking_map(key, trim_at, tracking_map_grid(scenario.wind.schedule), constraints);
     TrackingContext context;
     context.map = run.tracking_map;
     context.rotor_radius_m = scenario.parameters.rotor_radius;
@@ -194,18 +189,11 @@ ClosedLoopRun run_closed_loop(const ClosedLoopScenario& scenario, const std::fun
   for (const WindLevel& level : scenario.wind.schedule.levels) {
     AltitudeMaximum top = maximum_at(level.speed_m_s);
     run.level_maxima.push_back(top);
-    AltitudeMaximum constrained = top;
-    if (top.found) {
-      const TrimPoint point = find_constrained_maximum([&](double pitch) { return trim_at(level.speed_m_s, pitch); },
-                                                       top.pitch_rad, 0.0349065850398866, constraints);
-      constrained.found = point.feasible;
-      constrained.pitch_rad = point.pitch_rad;
-      constrained.altitude_m = point.z_m;
-      constrained.drift_m = point.x_m;
-      constrained.tension_n = point.tension_n;
-      constrained.advance_ratio = point.advance_ratio;
-    }
-    run.level_constrained_maxima.push_back(constrained);
+    run.level_constrained_maxima.push_back(
+        top.found ? altitude_maximum_at(find_constrained_maximum([&](double pitch) { return trim_at(level.speed_m_s, pitch); },
+                                                                 top.pitch_rad, 0.0349065850398866, constraints),
+                                        level.speed_m_s)
+                  : top);
   }
   run.maxima.reserve(run.simulation.samples.size());
   for (const TimeSample& sample : run.simulation.samples) {

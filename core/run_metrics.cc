@@ -25,6 +25,11 @@ struct Accumulator {
   double rms() const { return count ? std::sqrt(sum_squares / count) : kNaN; }
 };
 
+// Where the settled window of a level starts: its last settle_fraction.
+double settled_start(const LevelWindow& level, const MetricsOptions& options) {
+  return level.end_s - options.settle_fraction * (level.end_s - level.start_s);
+}
+
 }  // namespace
 
 double quantile(std::vector<double> values, double q) {
@@ -98,7 +103,7 @@ RunMetrics compute_run_metrics_with_maxima(const SimulationResult& run, const st
   // Per wind level: e_zmax at the level's end, and averages over its settled part.
   for (std::size_t level = 0; level < levels.size(); ++level) {
     const LevelWindow& l = levels[level];
-    const double settled_from = l.end_s - options.settle_fraction * (l.end_s - l.start_s);
+    const double settled_from = settled_start(l, options);
     Accumulator deficit, altitude, pitch, pitch_error_max;
     double settled_above = 0;
     double e_zmax_end = kNaN, pitch_at_max_end = kNaN;
@@ -163,8 +168,6 @@ void add_constrained_metrics(const SimulationResult& run, const std::vector<Leve
                              const std::vector<AltitudeMaximum>& level_constrained, const MetricsOptions& options,
                              RunMetrics& metrics) {
   auto& v = metrics.values;
-  const std::vector<TimeSample>& samples = run.samples;
-  const double dt = samples.size() > 1 ? samples[1].time_s - samples[0].time_s : 0.0;
   Accumulator deficit_over_levels, constrained_over_levels;
   double settled_above = 0;
   for (std::size_t level = 0; level < levels.size(); ++level) {
@@ -177,16 +180,17 @@ void add_constrained_metrics(const SimulationResult& run, const std::vector<Leve
     v[prefix + "z_max_m"] = top ? top->altitude_m : kNaN;
     v[prefix + "beta_constrained_deg"] = constrained ? constrained->pitch_rad / kDegree : kNaN;
     v[prefix + "z_constrained_m"] = constrained ? constrained->altitude_m : kNaN;
-    const double settled_from = l.end_s - options.settle_fraction * (l.end_s - l.start_s);
+    const double settled_from = settled_start(l, options);
     Accumulator deficit, pitch_error;
-    for (const TimeSample& s : samples) {
-      if (s.time_s < settled_from || s.time_s >= l.end_s) continue;
-      if (constrained) {
+    if (constrained) {
+      for (const TimeSample& s : run.samples) {
+        if (s.time_s < settled_from || s.time_s >= l.end_s) continue;
         deficit.add(constrained->altitude_m - s.z_m);
         pitch_error.add((s.pitch_rad - constrained->pitch_rad) / kDegree);
       }
-      if (s.tension_n > options.tension_limit_n) settled_above += dt;
     }
+    const auto above = v.find(prefix + "settled_time_above_tension_limit_s");  // from compute_run_metrics_with_maxima
+    if (above != v.end()) settled_above += above->second;
     v[prefix + "constrained_deficit_mean_m"] = deficit.mean();
     v[prefix + "constrained_pitch_error_mean_deg"] = pitch_error.mean();
     const auto unconstrained = v.find(prefix + "altitude_deficit_mean_m");

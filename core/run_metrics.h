@@ -68,6 +68,7 @@ RunMetrics compute_run_metrics_with_maxima(const SimulationResult& run, const st
 //   level_K_constrained_deficit_mean_m, level_K_constrained_pitch_error_mean_deg (settled window)
 //   settled_deficit_mean_m, settled_constrained_deficit_mean_m (mean over levels),
 //   settled_time_above_tension_limit_s (sum over levels' settled windows).
+// @pre metrics holds compute_run_metrics_with_maxima()'s values for the same run and levels.
 void add_constrained_metrics(const SimulationResult& run, const std::vector<LevelWindow>& levels,
                              const std::vector<AltitudeMaximum>& level_maxima,
                              const std::vector<AltitudeMaximum>& level_constrained_maxima, const MetricsOptions& options,

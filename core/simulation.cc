@@ -62,7 +62,7 @@ TimeSample make_sample(double time_s, const double* state, double pitch_referenc
   TimeSample sample{};
   const double not_estimated = std::numeric_limits<double>::quiet_NaN();
   sample.a_hat = sample.b_hat = sample.c_hat = not_estimated;
-  sample.pitch_at_max_rad = sample.estimator_error_m = sample.wind_estimate_m_s = not_estimated;
+  sample.pitch_at_max_rad = sample.estimator_error_m = not_estimated;
   sample.mean_wind_m_s = wind.mean_speed_m_s(time_s);
   sample.time_s = time_s;
   sample.x_m = state[kHorizontalPosition];

@@ -45,7 +45,6 @@ struct TimeSample {
   double a_hat, b_hat, c_hat;   // estimate of z ~ -a beta^2 + b beta + c (beta in rad)
   double pitch_at_max_rad;      // beta|zmax = b_hat / (2 a_hat)
   double estimator_error_m;     // e_zh on entry of the last estimator update
-  double wind_estimate_m_s;     // a tracking law's estimate of the mean wind (NaN without one)
 };
 
 // Supplies the pitch reference beta_r [rad] at each controller sample. Implementations hold their

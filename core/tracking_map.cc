@@ -80,14 +80,13 @@ TrackingMap::TrackingMap(const EquilibriumAt& equilibrium, const TrackingMapGrid
     column.constrained_altitude_m = column.constrained_pitch_rad == column.best_pitch_rad ? column.best_altitude_m
                                     : std::isfinite(z0) && std::isfinite(z1) ? z0 + w * (z1 - z0)
                                                                              : column.best_altitude_m;
+    best_maxima_.emplace_back(column.wind_speed_m_s, column.best_pitch_rad);
+    constrained_maxima_.emplace_back(column.wind_speed_m_s, column.constrained_pitch_rad);
   }
 }
 
 double TrackingMap::interpolate_over_wind(double wind_m_s, bool constrained) const {
-  std::vector<std::pair<double, double>> points;  // (wind, pitch) of columns with a maximum
-  for (const TrackingMapColumn& column : columns_) {
-    if (column.found) points.emplace_back(column.wind_speed_m_s, constrained ? column.constrained_pitch_rad : column.best_pitch_rad);
-  }
+  const std::vector<std::pair<double, double>>& points = constrained ? constrained_maxima_ : best_maxima_;
   if (points.empty()) return kNaN;
   if (points.size() == 1) return points[0].second;
   const double v = std::clamp(wind_m_s, points.front().first, points.back().first);

@@ -18,6 +18,7 @@
 #include <functional>
 #include <memory>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "core/trim.h"
@@ -77,6 +78,8 @@ class TrackingMap {
   TrackingMapGrid grid_;
   TrackingConstraints constraints_;
   std::vector<TrackingMapColumn> columns_;
+  // (wind, pitch) of the columns with a maximum, for the interpolation (no allocation per call).
+  std::vector<std::pair<double, double>> best_maxima_, constrained_maxima_;
 };
 
 constexpr std::size_t kTrackingMapCacheSize = 16;

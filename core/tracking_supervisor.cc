@@ -54,7 +54,13 @@ ExtremumGradient::ExtremumGradient(double amplitude_rad, double period_s, double
       phase_(phase_rad),
       dt_(update_period_s),
       highpass_tau_(period_s / std::numbers::pi),
-      lowpass_tau_(period_s) {}
+      lowpass_tau_(period_s) {
+  // The high-pass filter leads by atan(1 / (omega tau)) and passes omega tau / sqrt(1 + (omega tau)^2):
+  // both are undone in update(), so phase_ is the plant's own lag at the dither frequency.
+  const double omega_tau = omega_ * highpass_tau_;
+  highpass_lead_ = std::atan(1.0 / omega_tau);
+  highpass_gain_ = omega_tau / std::sqrt(1.0 + omega_tau * omega_tau);
+}
 
 double ExtremumGradient::dither(double time_s) const { return amplitude_ * std::sin(omega_ * time_s); }
 
@@ -66,12 +72,8 @@ void ExtremumGradient::update(double time_s, double output) {
   output_mean_ += dt_ / highpass_tau_ * (output - output_mean_);
   const double high_passed = output - output_mean_;
   if (amplitude_ <= 0) return;
-  // The high-pass filter leads by atan(1 / (omega tau)) and passes omega tau / sqrt(1 + (omega tau)^2):
-  // both are undone, so phase_ is the plant's own lag at the dither frequency.
-  const double omega_tau = omega_ * highpass_tau_;
-  const double lead = std::atan(1.0 / omega_tau);
-  const double gain = omega_tau / std::sqrt(1.0 + omega_tau * omega_tau);
-  const double demodulated = high_passed * std::sin(omega_ * time_s - phase_ + lead) * 2.0 / (amplitude_ * gain);
+  const double demodulated =
+      high_passed * std::sin(omega_ * time_s - phase_ + highpass_lead_) * 2.0 / (amplitude_ * highpass_gain_);
   gradient_ += dt_ / lowpass_tau_ * (demodulated - gradient_);
 }
 
@@ -107,7 +109,7 @@ TrackingSupervisor::TrackingSupervisor(TrackingLaw law, const TrackingOptions& o
       options_(options),
       context_(context),
       update_every_(std::max(1L, std::lround(context.update_period_s / controller_period_s))),
-      dt_(static_cast<double>(std::max(1L, std::lround(context.update_period_s / controller_period_s))) * controller_period_s),
+      dt_(static_cast<double>(update_every_) * controller_period_s),
       fit_(1.0 - std::min(0.5, dt_ / options.window_s), 1e4),
       gradient_(options.dither_amplitude_rad, options.dither_period_s, options.phase_rad, dt_) {
   validate(options_, law_);
@@ -115,10 +117,6 @@ TrackingSupervisor::TrackingSupervisor(TrackingLaw law, const TrackingOptions& o
   reference_ = centre_ = context_.hold_pitch_rad;
   authority_high_ = context_.max_reference_rad;
   authority_low_ = context_.min_reference_rad;
-}
-
-double TrackingSupervisor::slope_m_per_rad() const {
-  return law_ == TrackingLaw::kExtremumSeeking ? gradient_.gradient() : fit_.coefficients()[1] / kDegree;
 }
 
 void TrackingSupervisor::observe_brakes(const std::array<double, kRotorCount>& torque_nm) {
@@ -211,7 +209,6 @@ double TrackingSupervisor::pitch_reference(double time_s, const double* state) {
 
 void TrackingSupervisor::annotate(TimeSample& sample) const {
   sample.pitch_at_max_rad = centre_;  // the law's estimate of where the constrained maximum is
-  sample.wind_estimate_m_s = wind_estimate_;
 }
 
 }  // namespace autogyro::core

@@ -78,6 +78,7 @@ class ExtremumGradient {
  private:
   double amplitude_, omega_, phase_, dt_;
   double highpass_tau_, lowpass_tau_;
+  double highpass_lead_, highpass_gain_;
   double output_mean_ = 0, gradient_ = 0;
   bool started_ = false;
 };
@@ -116,8 +117,6 @@ class TrackingSupervisor final : public PitchReferenceSource {
   void annotate(TimeSample& sample) const override;
 
   double wind_estimate_m_s() const { return wind_estimate_; }
-  double centre_rad() const { return centre_; }
-  double slope_m_per_rad() const;
 
  private:
   void update(double time_s, const double* state);
