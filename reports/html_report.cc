@@ -595,6 +595,11 @@ void ReportBuilder::side_by_side_section(const ComparisonDesign& design) {
     return out;
   };
   const std::string confidence = csv_number(options_.confidence);
+  // A metric's first cell: its label with the unit, then its stored name.
+  auto metric_cell = [&](const std::string& metric, const std::string& unit) {
+    return "<span class=\"name\">" + html_escape(with_unit(comparison_metric_label(metric, data_), unit)) + "</span><code>" +
+           html_escape(metric) + "</code>";
+  };
 
   CsvTable table{"side-by-side", {"quantity", "unit", "column", "count", "n", "value", "ci_lower", "ci_upper", "confidence"}, {}};
   std::vector<std::string> header = {"quantity"};
@@ -623,8 +628,7 @@ void ReportBuilder::side_by_side_section(const ComparisonDesign& design) {
   for (const std::string& metric : metrics) {
     const std::map<std::int64_t, double> values = values_of(metric);
     const std::string unit = metric_unit(metric);
-    std::vector<std::string> row = {"<span class=\"name\">" + html_escape(with_unit(comparison_metric_label(metric, data_), unit)) +
-                                    "</span><code>" + html_escape(metric) + "</code>"};
+    std::vector<std::string> row = {metric_cell(metric, unit)};
     for (std::size_t c = 0; c < columns; ++c) {
       const std::vector<double> sample = column_values(values, c);
       const Interval interval = mean_interval(sample, options_.confidence);
@@ -651,8 +655,7 @@ void ReportBuilder::side_by_side_section(const ComparisonDesign& design) {
     for (const std::string& metric : metrics) {
       const std::map<std::int64_t, double> values = values_of(metric);
       const std::string unit = metric_unit(metric);
-      std::vector<std::string> row = {"<span class=\"name\">" + html_escape(with_unit(comparison_metric_label(metric, data_), unit)) +
-                                      "</span><code>" + html_escape(metric) + "</code>"};
+      std::vector<std::string> row = {metric_cell(metric, unit)};
       for (std::size_t c = 1; c < columns; ++c) {
         const std::vector<double> paired = paired_differences(design, c, 0, values);
         const Interval interval = mean_interval(paired, options_.confidence);
