@@ -166,7 +166,9 @@ TEST(JobSpec, EachFliesEveryDesignPointOncePerValuePairedOnSeedAndSampledValues)
       EXPECT_EQ(values["model.chord_m"].get<double>(), first["model.chord_m"].get<double>());
       EXPECT_EQ(values["wind.turbulence.intensity"].get<double>(), first["wind.turbulence.intensity"].get<double>());
       if (r % 4 == 0) chords.push_back(values["model.chord_m"].get<double>());
-      if (r >= 4) EXPECT_NE(designs[r].seed, designs[r - 4].seed);
+      if (r >= 4) {
+        EXPECT_NE(designs[r].seed, designs[r - 4].seed);
+      }
       EXPECT_EQ(design_run(spec, r).parameters_json, designs[r].parameters_json);
     }
     // Latin hypercube over the 3 design points: one chord in each third of the range.
