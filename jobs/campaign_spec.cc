@@ -29,29 +29,56 @@ struct VariableInfo {
   double minimum;  // the scenario key's own range (scenario_file.cc)
   double maximum;
   bool minimum_open;
-  bool adaptive;   // only meaningful with controller.mode = "adaptive"
+  // The controller modes that use it: any, "adaptive" only, or the tracking modes only.
+  enum class Needs { kAnyMode, kAdaptive, kTracking } needs;
   double (*read)(const core::ClosedLoopScenario&);
 };
+constexpr auto kAny = VariableInfo::Needs::kAnyMode;
+constexpr auto kAdaptive = VariableInfo::Needs::kAdaptive;
+constexpr auto kTracking = VariableInfo::Needs::kTracking;
 
 const VariableInfo kVariables[] = {
-    {"k1", "controller.adaptive.k1", -10, 10, false, true, [](const core::ClosedLoopScenario& s) { return s.supervisor.adaptive.k1; }},
-    {"k2", "controller.adaptive.k2", -10, 10, false, true, [](const core::ClosedLoopScenario& s) { return s.supervisor.adaptive.k2; }},
-    {"k3", "controller.adaptive.k3", -10, 10, false, true, [](const core::ClosedLoopScenario& s) { return s.supervisor.adaptive.k3; }},
-    {"kp2", "controller.pi.kp2", -1e6, 1e6, false, false,
+    {"k1", "controller.adaptive.k1", -10, 10, false, kAdaptive, [](const core::ClosedLoopScenario& s) { return s.supervisor.adaptive.k1; }},
+    {"k2", "controller.adaptive.k2", -10, 10, false, kAdaptive, [](const core::ClosedLoopScenario& s) { return s.supervisor.adaptive.k2; }},
+    {"k3", "controller.adaptive.k3", -10, 10, false, kAdaptive, [](const core::ClosedLoopScenario& s) { return s.supervisor.adaptive.k3; }},
+    {"kp2", "controller.pi.kp2", -1e6, 1e6, false, kAny,
      [](const core::ClosedLoopScenario& s) { return s.braking.proportional_nm_per_rad; }},
-    {"ki2", "controller.pi.ki2", -1e6, 1e6, false, false,
+    {"ki2", "controller.pi.ki2", -1e6, 1e6, false, kAny,
      [](const core::ClosedLoopScenario& s) { return s.braking.integral_nm_per_rad_s; }},
-    {"e_amax", "controller.adaptive.e_amax", 0, 1e9, false, true,
+    {"e_amax", "controller.adaptive.e_amax", 0, 1e9, false, kAdaptive,
      [](const core::ClosedLoopScenario& s) { return s.supervisor.adaptive.e_amax; }},
-    {"e_bmax", "controller.adaptive.e_bmax", 0, 1e9, false, true,
+    {"e_bmax", "controller.adaptive.e_bmax", 0, 1e9, false, kAdaptive,
      [](const core::ClosedLoopScenario& s) { return s.supervisor.adaptive.e_bmax; }},
-    {"min_pitch_reference_deg", "controller.min_pitch_reference_deg", 0.5, 40, false, false,
+    {"min_pitch_reference_deg", "controller.min_pitch_reference_deg", 0.5, 40, false, kAny,
      [](const core::ClosedLoopScenario& s) { return s.supervisor.min_reference_rad / kDegree; }},
-    {"max_pitch_reference_deg", "controller.max_pitch_reference_deg", 0.5, 40, false, false,
+    {"max_pitch_reference_deg", "controller.max_pitch_reference_deg", 0.5, 40, false, kAny,
      [](const core::ClosedLoopScenario& s) { return s.supervisor.max_reference_rad / kDegree; }},
-    {"estimator_period_s", "controller.estimator_period_s", 0, 100, true, true,
+    {"estimator_period_s", "controller.estimator_period_s", 0, 100, true, kAdaptive,
      [](const core::ClosedLoopScenario& s) { return s.supervisor.estimator_period_s; }},
-    {"pi_period_s", "controller.pi_period_s", 0, 1, true, false, [](const core::ClosedLoopScenario& s) { return s.pi_period_s; }},
+    {"pi_period_s", "controller.pi_period_s", 0.001, 1, false, kAny, [](const core::ClosedLoopScenario& s) { return s.pi_period_s; }},
+    // The tracking laws' keys (core/tracking_supervisor.h; ranges as in scenario_file.cc).
+    {"wind_time_constant_s", "controller.tracking.wind_time_constant_s", 0.1, 3600, false, kTracking,
+     [](const core::ClosedLoopScenario& s) { return s.supervisor.tracking.wind_time_constant_s; }},
+    {"max_reference_rate_deg_s", "controller.tracking.max_reference_rate_deg_s", 0, 1, true, kTracking,
+     [](const core::ClosedLoopScenario& s) { return s.supervisor.tracking.max_reference_rate_rad_s / kDegree; }},
+    {"mu_margin", "controller.tracking.mu_margin", 0, 0.1, false, kTracking,
+     [](const core::ClosedLoopScenario& s) { return s.supervisor.tracking.mu_margin; }},
+    {"tension_margin_n", "controller.tracking.tension_margin_n", 0, 1e5, false, kTracking,
+     [](const core::ClosedLoopScenario& s) { return s.supervisor.tracking.tension_margin_n; }},
+    {"map_bias_deg", "controller.tracking.map_bias_deg", -10, 10, false, kTracking,
+     [](const core::ClosedLoopScenario& s) { return s.supervisor.tracking.map_bias_rad / kDegree; }},
+    {"dither_amplitude_deg", "controller.tracking.dither_amplitude_deg", 0, 3, false, kTracking,
+     [](const core::ClosedLoopScenario& s) { return s.supervisor.tracking.dither_amplitude_rad / kDegree; }},
+    {"dither_period_s", "controller.tracking.dither_period_s", 5, 3600, false, kTracking,
+     [](const core::ClosedLoopScenario& s) { return s.supervisor.tracking.dither_period_s; }},
+    {"gain", "controller.tracking.gain", 0, 10, true, kTracking,
+     [](const core::ClosedLoopScenario& s) { return s.supervisor.tracking.gain_deg2_per_m_s; }},
+    {"window_s", "controller.tracking.window_s", 10, 1e5, false, kTracking,
+     [](const core::ClosedLoopScenario& s) { return s.supervisor.tracking.window_s; }},
+    {"response_time_s", "controller.tracking.response_time_s", 0, 600, false, kTracking,
+     [](const core::ClosedLoopScenario& s) { return s.supervisor.tracking.response_time_s; }},
+    {"phase_deg", "controller.tracking.phase_deg", -90, 90, false, kTracking,
+     [](const core::ClosedLoopScenario& s) { return s.supervisor.tracking.phase_rad / kDegree; }},
 };
 
 const VariableInfo& variable_info(const std::string& name) {
@@ -67,9 +94,14 @@ const char* const kRunMetrics[] = {
     "time_above_tension_limit_s", "brake_saturation_fraction", "mu_min", "mu_max", "mu_longest_excursion_s",
     "energy_harvested_j", "energy_harvested_rotor_1_j", "energy_harvested_rotor_2_j", "altitude_final_m",
     "failed_solver", "failed_non_finite", "failed_ground_strike", "failed_mu_out_of_range", "failed",
-    "estimator_non_concave_samples", "solver_rhs_evaluations", "solver_steps"};
-const char* const kLevelMetrics[] = {"mean_wind_m_s",    "e_zmax_end_m",    "pitch_at_max_estimate_end_deg",
-                                     "altitude_deficit_mean_m", "altitude_mean_m", "pitch_mean_deg"};
+    "estimator_non_concave_samples", "solver_rhs_evaluations", "solver_steps", "pitch_lost_longest_s",
+    "failed_pitch_control_lost", "settled_deficit_mean_m", "settled_constrained_deficit_mean_m",
+    "settled_time_above_tension_limit_s"};
+const char* const kLevelMetrics[] = {"mean_wind_m_s", "e_zmax_end_m", "pitch_at_max_estimate_end_deg",
+                                     "altitude_deficit_mean_m", "altitude_mean_m", "pitch_mean_deg", "pitch_error_mean_deg",
+                                     "settled_time_above_tension_limit_s", "beta_max_deg", "z_max_m",
+                                     "beta_constrained_deg", "z_constrained_m", "constrained_deficit_mean_m",
+                                     "constrained_pitch_error_mean_deg"};
 
 std::string number_text(double value) {
   char text[40];
@@ -170,9 +202,13 @@ DecisionVariable read_variable(TableReader& reader, const core::ClosedLoopScenar
     reader.refuse("initial", initial ? number_text(*initial) : number_text(variable.initial) + " (the scenario's value)",
                   "a start within [lower, upper] = [" + number_text(*lower) + ", " + number_text(*upper) + "]");
   }
-  if (info.adaptive && base.supervisor.mode != core::SupervisorMode::kAdaptive) {
+  if (info.needs == kAdaptive && base.supervisor.mode != core::SupervisorMode::kAdaptive) {
     reader.refuse("key", "\"" + name + "\"", "a variable the controller uses: " + name +
                                                  " needs [scenario.controller] mode = \"adaptive\"");
+  }
+  if (info.needs == kTracking && !core::is_tracking_mode(base.supervisor.mode)) {
+    reader.refuse("key", "\"" + name + "\"", "a variable the controller uses: " + name +
+                                                 " needs [scenario.controller] mode = \"map_schedule\", \"slope_seeking\" or \"extremum_seeking\"");
   }
   reader.finish();
   return variable;

@@ -16,7 +16,11 @@
 //   [scenario]   as a scenario file
 //   [[variable]] key = "k1" | "k2" | "k3" | "kp2" | "ki2" | "e_amax" | "e_bmax" |
 //                "min_pitch_reference_deg" | "max_pitch_reference_deg" | "estimator_period_s" |
-//                "pi_period_s"; lower, upper, initial (default: the scenario's value),
+//                "pi_period_s", or a tracking law's key (mode = "map_schedule" | "slope_seeking" |
+//                "extremum_seeking"): "wind_time_constant_s" | "max_reference_rate_deg_s" |
+//                "mu_margin" | "tension_margin_n" | "map_bias_deg" | "dither_amplitude_deg" |
+//                "dither_period_s" | "gain" | "window_s" | "response_time_s" | "phase_deg";
+//                lower, upper, initial (default: the scenario's value),
 //                scale = "linear" | "log" (log: bounds of one sign, not zero)
 //   [objective]  metric (a run metric, default "altitude_deficit_mean_m"), statistic = "mean" |
 //                "max" | "percentile" (with p in (0, 100]) | "p95" | "p99" | "cvar" (with alpha in

@@ -174,6 +174,27 @@ TEST(TuneSpec, TheExampleCampaignsParse) {
   EXPECT_EQ(seed.base.braking.proportional_nm_per_rad, flight.braking.proportional_nm_per_rad);
   EXPECT_EQ(seed.base.supervisor.hold_until_s, flight.supervisor.hold_until_s);
   EXPECT_EQ(seed.base.parameters.chord, flight.parameters.chord);
+  // A tracking law's keys tuned: the map schedule's margin and wind filter.
+  const CampaignSpec map = load_campaign_spec_file(AUTOGYRO_SOURCE_DIR "/examples/tuning-map-schedule.toml");
+  EXPECT_EQ(map.base.supervisor.mode, core::SupervisorMode::kMapSchedule);
+  ASSERT_EQ(map.variables.size(), 2u);
+  EXPECT_EQ(map.variables[0].scenario_key, "controller.tracking.mu_margin");
+  EXPECT_EQ(map.variables[1].initial, 20.0);
+}
+
+TEST(TuneSpec, TrackingKeysNeedATrackingMode) {
+  const std::string text = std::string(kValid);
+  try {
+    std::string edited = text;
+    const std::string from = "key = \"k1\"\nlower = -0.003\nupper = 0.001";
+    ASSERT_NE(edited.find(from), std::string::npos);
+    edited.replace(edited.find(from), from.size(), "key = \"mu_margin\"\nlower = 0.0\nupper = 0.01");
+    parse_campaign_spec(edited, "tracking.toml");
+    ADD_FAILURE() << "a tracking key was accepted for the adaptive mode";
+  } catch (const SpecError& error) {
+    EXPECT_NE(std::string(error.what()).find("mu_margin needs [scenario.controller] mode = \"map_schedule\""), std::string::npos)
+        << error.what();
+  }
 }
 
 TEST(TuneSpec, APointIsWrittenIntoTheScenarioAndValidated) {
