@@ -111,10 +111,18 @@ std::string number_text(double value) {
 
 std::string known_metrics_text(std::size_t level_count) {
   std::string text;
-  for (const char* name : kRunMetrics) text += (text.empty() ? "" : ", ") + std::string(name);
+  // Appended piece by piece: GCC 12 at -O3 warns (-Wrestrict, a false positive) on
+  // "literal" + std::string(...) here, and CI builds with -Werror.
+  for (const char* name : kRunMetrics) {
+    if (!text.empty()) text += ", ";
+    text += name;
+  }
   if (level_count > 0) {
     text += ", level_K_<";
-    for (std::size_t k = 0; k < std::size(kLevelMetrics); ++k) text += (k ? "|" : "") + std::string(kLevelMetrics[k]);
+    for (std::size_t k = 0; k < std::size(kLevelMetrics); ++k) {
+      if (k) text += "|";
+      text += kLevelMetrics[k];
+    }
     text += "> for K = 1.." + std::to_string(level_count);
   }
   return text;
