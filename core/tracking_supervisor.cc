@@ -42,6 +42,11 @@ void validate(const TrackingOptions& o, TrackingLaw law) {
   require(o.dither_period_s >= 5 && o.dither_period_s <= 3600, "dither_period_s", o.dither_period_s, "[5, 3600] s");
   require(o.gain_deg2_per_m_s > 0 && o.gain_deg2_per_m_s <= 10, "gain", o.gain_deg2_per_m_s, "(0, 10] (deg/s) per (m/deg)");
   require(o.warmup_s >= 0 && o.warmup_s <= 1e5, "warmup_s", o.warmup_s, "[0, 1e5] s");
+  require(o.max_correction_rad > 0 && o.max_correction_rad <= 10 * kDegree, "max_correction_deg",
+          o.max_correction_rad / kDegree, "(0, 10] deg");
+  require(o.max_correction_rate_rad_s > 0 && o.max_correction_rate_rad_s <= kDegree, "max_correction_rate_deg_s",
+          o.max_correction_rate_rad_s / kDegree, "(0, 1] deg/s");
+  require(o.wind_gate_m_s > 0 && o.wind_gate_m_s <= 10, "wind_gate_m_s", o.wind_gate_m_s, "(0, 10] m/s");
   require(o.window_s >= 10 && o.window_s <= 1e5, "window_s", o.window_s, "[10, 1e5] s");
   require(o.response_time_s >= 0 && o.response_time_s <= 600, "response_time_s", o.response_time_s, "[0, 600] s");
   require(o.max_step_rad > 0 && o.max_step_rad <= 10 * kDegree, "max_step_deg", o.max_step_rad / kDegree, "(0, 10] deg");
@@ -64,20 +69,23 @@ ExtremumGradient::ExtremumGradient(double amplitude_rad, double period_s, double
 
 double ExtremumGradient::dither(double time_s) const { return amplitude_ * std::sin(omega_ * time_s); }
 
-void ExtremumGradient::update(double time_s, double output) {
+void ExtremumGradient::update(double time_s, double output) { update(time_s, output, true); }
+
+void ExtremumGradient::update(double time_s, double output, bool learn) {
   if (!started_) {
     started_ = true;
     output_mean_ = output;
   }
   output_mean_ += dt_ / highpass_tau_ * (output - output_mean_);
   const double high_passed = output - output_mean_;
-  if (amplitude_ <= 0) return;
+  if (amplitude_ <= 0 || !learn) return;
   const double demodulated =
       high_passed * std::sin(omega_ * time_s - phase_ + highpass_lead_) * 2.0 / (amplitude_ * highpass_gain_);
   gradient_ += dt_ / lowpass_tau_ * (demodulated - gradient_);
 }
 
-ForgettingLeastSquares::ForgettingLeastSquares(double forgetting, double initial_covariance) : forgetting_(forgetting) {
+ForgettingLeastSquares::ForgettingLeastSquares(double forgetting, double initial_covariance)
+    : forgetting_(forgetting), maximum_trace_(3 * initial_covariance) {
   for (int i = 0; i < 3; ++i) covariance_[i][i] = initial_covariance;
 }
 
@@ -96,10 +104,9 @@ void ForgettingLeastSquares::update(const std::array<double, 3>& x, double targe
     for (int j = 0; j < 3; ++j) covariance_[i][j] = (covariance_[i][j] - px[i] * px[j] / denominator) / forgetting_;
     trace += covariance_[i][i];
   }
-  constexpr double kMaximumTrace = 1e6;
-  if (trace > kMaximumTrace) {
+  if (trace > maximum_trace_) {
     for (auto& row : covariance_)
-      for (double& p : row) p *= kMaximumTrace / trace;
+      for (double& p : row) p *= maximum_trace_ / trace;
   }
 }
 
@@ -110,10 +117,13 @@ TrackingSupervisor::TrackingSupervisor(TrackingLaw law, const TrackingOptions& o
       context_(context),
       update_every_(std::max(1L, std::lround(context.update_period_s / controller_period_s))),
       dt_(static_cast<double>(update_every_) * controller_period_s),
-      fit_(1.0 - std::min(0.5, dt_ / options.window_s), 1e4),
+      fit_(1.0 - std::min(0.5, dt_ / options.window_s), 100.0),
       gradient_(options.dither_amplitude_rad, options.dither_period_s, options.phase_rad, dt_) {
   validate(options_, law_);
   if (!context_.map) throw std::invalid_argument("tracking supervisor: no equilibrium map");
+  if (law_ != TrackingLaw::kMapSchedule) {
+    wind_history_.assign(static_cast<std::size_t>(std::max(1L, std::lround(options_.dither_period_s / dt_))), 0.0);
+  }
   reference_ = centre_ = context_.hold_pitch_rad;
   authority_high_ = context_.max_reference_rad;
   authority_low_ = context_.min_reference_rad;
@@ -140,6 +150,25 @@ void TrackingSupervisor::update(double time_s, const double* state) {
   }
   const double measured_wind = map.wind_from_rotor(pitch, free_rotor_speed, context_.rotor_radius_m, wind_estimate_);
   if (std::isfinite(measured_wind)) wind_estimate_ += dt_ / options_.wind_time_constant_s * (measured_wind - wind_estimate_);
+  if (!wind_history_.empty()) {
+    // The moving sum is recomputed once per pass through the buffer, so rounding cannot accumulate.
+    wind_history_sum_ += wind_estimate_ - wind_history_[wind_history_next_];
+    wind_history_[wind_history_next_] = wind_estimate_;
+    wind_history_next_ = (wind_history_next_ + 1) % wind_history_.size();
+    wind_history_count_ = std::min(wind_history_count_ + 1, wind_history_.size());
+    if (wind_history_next_ == 0) {
+      wind_history_sum_ = 0;
+      for (double v : wind_history_) wind_history_sum_ += v;
+    }
+    wind_period_mean_ = wind_history_sum_ / static_cast<double>(wind_history_count_);
+    if (std::abs(wind_estimate_ - wind_period_mean_) > options_.wind_gate_m_s) {
+      gate_hold_s_ = options_.dither_period_s;
+      gate_closed_now_ = true;
+    } else {
+      gate_hold_s_ = std::max(0.0, gate_hold_s_ - dt_);
+      gate_closed_now_ = false;
+    }
+  }
   lagged_pitch_ += options_.response_time_s > 0 ? std::min(1.0, dt_ / options_.response_time_s) * (pitch - lagged_pitch_)
                                                 : pitch - lagged_pitch_;
   brake_difference_ += dt_ / options_.authority_time_constant_s * (last_brake_difference_sample_ - brake_difference_);
@@ -159,43 +188,67 @@ void TrackingSupervisor::update(double time_s, const double* state) {
   } else {
     authority_low_ = std::max(context_.min_reference_rad, authority_low_ - 0.2 * rate_step);
   }
-  const double constraint = map.constraint_pitch(wind_estimate_, options_.mu_margin, options_.tension_margin_n);
+  // The seeking laws judge the constraint at the one-period mean wind (V_hat swings with their dither).
+  const double constraint_wind = law_ == TrackingLaw::kMapSchedule ? wind_estimate_ : wind_period_mean_;
+  const double constraint = map.constraint_pitch(constraint_wind, options_.mu_margin, options_.tension_margin_n);
   double high = std::min({context_.max_reference_rad, authority_high_, constraint});
   double low = std::max(context_.min_reference_rad, authority_low_);
   if (low > high) low = high;
 
+  // A seeking law's centre may rise one dither amplitude above the bound: its reference is clipped at
+  // the bound (below), so at an active constraint the reference sits on it instead of a clipped
+  // sinusoid's mean A / pi below it.
+  const double centre_high = high + options_.dither_amplitude_rad;
   double dither = 0.0;
   switch (law_) {
     case TrackingLaw::kMapSchedule:
       if (loop_closed) centre_ = map.constrained_pitch(wind_estimate_) + options_.map_bias_rad;
       break;
-    case TrackingLaw::kSlopeSeeking: {
-      fit_.update({1.0, (lagged_pitch_ - pitch_origin_) / kDegree, wind_estimate_ - wind_origin_}, altitude);
-      dither = options_.dither_amplitude_rad * std::sin(2 * std::numbers::pi * time_s / options_.dither_period_s);
-      if (loop_closed && time_s >= context_.hold_until_s + options_.warmup_s) {
-        const double slope_m_per_deg = fit_.coefficients()[1];
-        const double rate = std::clamp(options_.gain_deg2_per_m_s * slope_m_per_deg * kDegree,
-                                       -options_.max_reference_rate_rad_s, options_.max_reference_rate_rad_s);
-        centre_ += rate * dt_;
-        centre_ = std::clamp(centre_, lagged_pitch_ - options_.max_step_rad, lagged_pitch_ + options_.max_step_rad);
-      }
-      break;
-    }
+    case TrackingLaw::kSlopeSeeking:
     case TrackingLaw::kExtremumSeeking: {
-      gradient_.update(time_s, altitude);
-      dither = gradient_.dither(time_s);
-      if (loop_closed && time_s >= context_.hold_until_s + options_.warmup_s) {
-        const double rate = std::clamp(options_.gain_deg2_per_m_s * gradient_.gradient() * kDegree * kDegree,
-                                       -options_.max_reference_rate_rad_s, options_.max_reference_rate_rad_s);
+      const bool learning = loop_closed && time_s >= context_.hold_until_s + options_.warmup_s && gate_hold_s_ <= 0;
+      double slope_m_per_rad = 0;
+      if (law_ == TrackingLaw::kSlopeSeeking) {
+        fit_.update({1.0, (lagged_pitch_ - pitch_origin_) / kDegree, wind_period_mean_ - wind_origin_}, altitude);
+        slope_m_per_rad = fit_.coefficients()[1] / kDegree;
+        dither = options_.dither_amplitude_rad * std::sin(2 * std::numbers::pi * time_s / options_.dither_period_s);
+      } else {
+        if (gate_closed_now_) gradient_.reset_gradient();
+        gradient_.update(time_s, altitude, gate_hold_s_ <= 0);
+        slope_m_per_rad = gradient_.gradient();
+        dither = gradient_.dither(time_s);
+      }
+      // With the map's feed-forward the law only corrects the map, slowly: time-scale separation from
+      // the altitude's response to the dither (docs/controllers.md).
+      const double rate_bound = options_.feedforward == SeekingFeedforward::kMap ? options_.max_correction_rate_rad_s
+                                                                                 : options_.max_reference_rate_rad_s;
+      const double rate =
+          learning ? std::clamp(options_.gain_deg2_per_m_s * slope_m_per_rad * kDegree * kDegree, -rate_bound, rate_bound)
+                   : 0.0;
+      if (options_.feedforward == SeekingFeedforward::kMap) {
+        correction_ = std::clamp(correction_ + rate * dt_, -options_.max_correction_rad, options_.max_correction_rad);
+        if (loop_closed) {
+          // The one-period mean wind: V_hat itself swings with the dither (the rotor speed lags beta).
+          const double base = map.constrained_pitch(wind_period_mean_) + options_.map_bias_rad;
+          // Anti-windup: the correction is what survives the bounds, measured back from the centre.
+          centre_ = std::clamp(base + correction_, low, centre_high);
+          correction_ = centre_ - base;
+        }
+      } else if (learning) {
         centre_ += rate * dt_;
+        if (law_ == TrackingLaw::kSlopeSeeking) {
+          centre_ = std::clamp(centre_, lagged_pitch_ - options_.max_step_rad, lagged_pitch_ + options_.max_step_rad);
+        }
       }
       break;
     }
   }
   if (!loop_closed) centre_ = context_.hold_pitch_rad;
-  centre_ = std::clamp(centre_, low, high);
+  centre_ = std::clamp(centre_, low, law_ == TrackingLaw::kMapSchedule ? high : centre_high);
   // The reference: the centre plus the dither, rate-limited (the dither's own rate counts too).
-  const double target = loop_closed ? std::clamp(centre_ + dither, context_.min_reference_rad, context_.max_reference_rad)
+  // Once the loop is closed the dither is clipped at the upper bound too, so that the constraint
+  // (mu, tension, brake authority) holds for the reference itself, not only for its centre.
+  const double target = loop_closed ? std::clamp(centre_ + dither, context_.min_reference_rad, high)
                                     : context_.hold_pitch_rad + dither;
   const double dither_rate = options_.dither_amplitude_rad * 2 * std::numbers::pi / options_.dither_period_s * dt_;
   const double limit = rate_step + (law_ == TrackingLaw::kMapSchedule ? 0.0 : dither_rate);

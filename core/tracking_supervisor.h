@@ -28,7 +28,9 @@
 #pragma once
 
 #include <array>
+#include <cstddef>
 #include <memory>
+#include <vector>
 
 #include "core/simulation.h"
 #include "core/tracking_map.h"
@@ -36,6 +38,11 @@
 namespace autogyro::core {
 
 enum class TrackingLaw { kMapSchedule, kSlopeSeeking, kExtremumSeeking };
+
+// What the seeking laws add their correction to: kMap, the map's constrained maximum at the wind
+// estimate (feed-forward: the model-free part only corrects the map's error); kNone, nothing (the
+// law is model-free and starts from the hold pitch).
+enum class SeekingFeedforward { kMap, kNone };
 
 struct TrackingOptions {
   // Shared
@@ -52,13 +59,19 @@ struct TrackingOptions {
   double dither_period_s = 300.0;             // well beyond the altitude's ~60 s time constant
   double gain_deg2_per_m_s = 0.01;            // reference rate [deg/s] per slope [m/deg]
   double warmup_s = 0.0;                      // after hold_until_s before the centre moves
+  SeekingFeedforward feedforward = SeekingFeedforward::kMap;
+  double max_correction_rad = 0.05235987755982988;  // 3 deg: |correction| bound (feedforward map)
+  double max_correction_rate_rad_s = 3.490658503988659e-05;  // 0.002 deg/s (feedforward map)
+  double wind_gate_m_s = 0.3;                 // learning pauses while |V_hat - its one-period mean|
+                                              // exceeds this, and for one dither period after
   // slope_seeking
   double window_s = 300.0;                    // RLS forgetting time
-  double response_time_s = 50.0;              // lag of the pitch regressor (altitude's response)
+  double response_time_s = 25.0;              // lag of the pitch regressor (measured best, calm)
   double max_step_rad = 0.03490658503988659;  // 2 deg: |centre - lagged pitch| bound
   // extremum_seeking
-  double phase_rad = 0.8726646259971648;      // 50 deg: the plant's lag from beta_r to z at the dither
-                                              // period (the high-pass filter's lead is undone inside)
+  double phase_rad = 0.5235987755982988;      // 30 deg: the demodulation lag at the dither period (the
+                                              // high-pass filter's lead is undone inside); measured
+                                              // best in calm flights (docs/controllers.md)
 };
 
 // @throws std::invalid_argument naming the key (as written in scenario files) and the range.
@@ -74,6 +87,9 @@ class ExtremumGradient {
   // One update with the output measured at time t.
   void update(double time_s, double output);
   double gradient() const { return gradient_; }
+  // Forget the gradient (the high-pass state stays); updates with learn = false keep it frozen.
+  void reset_gradient() { gradient_ = 0; }
+  void update(double time_s, double output, bool learn);
 
  private:
   double amplitude_, omega_, phase_, dt_;
@@ -92,6 +108,7 @@ class ForgettingLeastSquares {
 
  private:
   double forgetting_;
+  double maximum_trace_;   // the covariance's trace is held below this (no wind-up of unexcited directions)
   std::array<double, 3> theta_{};
   std::array<std::array<double, 3>, 3> covariance_{};
 };
@@ -135,6 +152,15 @@ class TrackingSupervisor final : public PitchReferenceSource {
   double last_brake_difference_sample_ = 0;
   double authority_high_ = 0, authority_low_ = 0;
   double pitch_origin_ = 0, wind_origin_ = 0;
+  // One dither period's moving average of V_hat: the slope fit's wind regressor (it holds no
+  // dither-frequency part, so the fit cannot trade the slope for a wind coefficient) and the
+  // reference of the learning gate. Sized once at construction.
+  std::vector<double> wind_history_;
+  std::size_t wind_history_next_ = 0, wind_history_count_ = 0;
+  double wind_history_sum_ = 0, wind_period_mean_ = 0;
+  double correction_ = 0;         // the seeking laws' integrated correction (feedforward map)
+  double gate_hold_s_ = 0;        // learning resumes when this reaches 0
+  bool gate_closed_now_ = false;
   ForgettingLeastSquares fit_;
   ExtremumGradient gradient_;
 };

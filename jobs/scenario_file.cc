@@ -197,6 +197,12 @@ void read_controller(TableReader& root, core::ClosedLoopScenario& scenario) {
     t.dither_period_s = tracking->real("dither_period_s", t.dither_period_s, 5.0, 3600.0);
     t.gain_deg2_per_m_s = tracking->real("gain", t.gain_deg2_per_m_s, 0.0, 10.0, true);
     t.warmup_s = tracking->real("warmup_s", t.warmup_s, 0.0, 1e5);
+    t.feedforward = tracking->choice("feedforward", "map", {"map", "none"}) == "none" ? core::SeekingFeedforward::kNone
+                                                                                    : core::SeekingFeedforward::kMap;
+    t.max_correction_rad = tracking->real("max_correction_deg", t.max_correction_rad / kDegree, 0.0, 10.0, true) * kDegree;
+    t.max_correction_rate_rad_s =
+        tracking->real("max_correction_rate_deg_s", t.max_correction_rate_rad_s / kDegree, 0.0, 1.0, true) * kDegree;
+    t.wind_gate_m_s = tracking->real("wind_gate_m_s", t.wind_gate_m_s, 0.0, 10.0, true);
     t.window_s = tracking->real("window_s", t.window_s, 10.0, 1e5);
     t.response_time_s = tracking->real("response_time_s", t.response_time_s, 0.0, 600.0);
     t.max_step_rad = tracking->real("max_step_deg", t.max_step_rad / kDegree, 0.0, 10.0, true) * kDegree;

@@ -38,5 +38,29 @@ TEST(TrackingLong, MapScheduleReachesTheConstrainedMaximumAtEveryLevel) {
   expect_settled_deficits_below(run_closed_loop(calm_seed_schedule(SupervisorMode::kMapSchedule)), 1.0);
 }
 
+TEST(TrackingLong, SlopeSeekingReachesTheConstrainedMaximumAtEveryLevel) {
+  expect_settled_deficits_below(run_closed_loop(calm_seed_schedule(SupervisorMode::kSlopeSeeking)), 1.0);
+}
+
+TEST(TrackingLong, ExtremumSeekingReachesTheConstrainedMaximumAtEveryLevel) {
+  expect_settled_deficits_below(run_closed_loop(calm_seed_schedule(SupervisorMode::kExtremumSeeking)), 1.5);
+}
+
+TEST(TrackingLong, ModelFreeSlopeSeekingClimbsFromTheHoldPitchWithoutLosingTheVehicle) {
+  // Without the map's feed-forward the law starts from the hold pitch (8.5 deg) and must find the
+  // maxima itself; docs/controllers.md gives its (larger) deficits. Here: it completes, keeps pitch
+  // control and ends each level nearer the maximum than the hold pitch is.
+  ClosedLoopScenario scenario = calm_seed_schedule(SupervisorMode::kSlopeSeeking);
+  scenario.supervisor.tracking.feedforward = SeekingFeedforward::kNone;
+  const ClosedLoopRun run = run_closed_loop(scenario);
+  ASSERT_EQ(run.simulation.status, RunStatus::kCompleted) << run.simulation.reason;
+  EXPECT_EQ(run.metrics.values.at("failed_pitch_control_lost"), 0.0);
+  for (int level = 1; level <= 3; ++level) {
+    const double deficit = run.metrics.values.at("level_" + std::to_string(level) + "_constrained_deficit_mean_m");
+    std::printf("model-free slope seeking, level %d: settled deficit %.3f m\n", level, deficit);
+    EXPECT_LT(deficit, 10.0) << "level " << level;
+  }
+}
+
 }  // namespace
 }  // namespace autogyro::core

@@ -140,6 +140,46 @@ TEST(TrackingOptions, OutOfRangeValuesAreRefusedNamingTheKey) {
   o = {};
   o.window_s = 1;
   EXPECT_NE(message(o, TrackingLaw::kSlopeSeeking).find("window_s"), std::string::npos);
+  o = {};
+  o.max_correction_rad = 0;
+  EXPECT_NE(message(o, TrackingLaw::kSlopeSeeking).find("max_correction_deg = 0"), std::string::npos);
+  EXPECT_EQ(message(o, TrackingLaw::kMapSchedule), "");
+  o = {};
+  o.max_correction_rate_rad_s = 2 * kDegree;
+  EXPECT_NE(message(o, TrackingLaw::kExtremumSeeking).find("max_correction_rate_deg_s = 2"), std::string::npos);
+  o = {};
+  o.wind_gate_m_s = -1;
+  EXPECT_NE(message(o, TrackingLaw::kExtremumSeeking).find("wind_gate_m_s = -1"), std::string::npos);
+}
+
+TEST(TrackingSupervisor, SeekingLawsWithTheMapFeedForwardStartFromTheMapAndStayInsideTheirBounds) {
+  // At a held equilibrium (10 m/s, 9 deg) the altitude does not answer the dither, so neither the
+  // slope nor the gradient moves the correction: the centre is the map's beta_c at the one-period
+  // mean wind, and the reference stays within the dither of it, rate-limited, never above the bound.
+  const auto map = small_map();
+  for (TrackingLaw law : {TrackingLaw::kSlopeSeeking, TrackingLaw::kExtremumSeeking}) {
+    TrackingContext context;
+    context.map = map;
+    context.hold_until_s = 10.0;
+    TrackingOptions options;
+    options.mu_margin = 0.0;
+    TrackingSupervisor supervisor(law, options, context, 0.01);
+    const TrimPoint point = solve_trim(model(), 10.0, 9.0 * kDegree);
+    std::array<double, kStateCount> state = initial_state_from_trim(point);
+    double last = context.hold_pitch_rad;
+    const double dither_rate = options.dither_amplitude_rad * 2 * std::numbers::pi / options.dither_period_s;
+    for (int k = 0; k < 60000; ++k) {  // 600 s
+      const double reference = supervisor.pitch_reference(k * 0.01, state.data());
+      EXPECT_LE(std::abs(reference - last), (options.max_reference_rate_rad_s + dither_rate) * 0.1 + 1e-12);
+      last = reference;
+      if (k * 0.01 > 400) {
+        EXPECT_NEAR(reference, map->constrained_pitch(10.0), options.dither_amplitude_rad + 0.002) << k;
+      }
+    }
+    TimeSample sample{};
+    supervisor.annotate(sample);
+    EXPECT_NEAR(sample.pitch_at_max_rad, map->constrained_pitch(supervisor.wind_estimate_m_s()), 0.2 * kDegree);
+  }
 }
 
 TEST(RunMetrics, PitchControlLostIsAFailureWithItsReason) {

@@ -52,7 +52,8 @@ TEST(ScenarioFile, TrackingExamplesParseToTheirModes) {
             core::SupervisorMode::kSlopeSeeking);
   const core::ClosedLoopScenario extremum = load_scenario_file(AUTOGYRO_SOURCE_DIR "/examples/tracking-extremum.toml");
   EXPECT_EQ(extremum.supervisor.mode, core::SupervisorMode::kExtremumSeeking);
-  EXPECT_NEAR(extremum.supervisor.tracking.dither_amplitude_rad, 0.5 * std::numbers::pi / 180, 1e-15);
+  EXPECT_NEAR(extremum.supervisor.tracking.dither_amplitude_rad, 0.3 * std::numbers::pi / 180, 1e-15);
+  EXPECT_EQ(extremum.supervisor.tracking.feedforward, core::SeekingFeedforward::kMap);
 }
 
 TEST(ScenarioFile, DefaultsAreTheSeedScenario) {
@@ -95,6 +96,11 @@ TEST(ScenarioFile, BadScenariosNameTheKeyTheValueAndWhatIsAllowed) {
       {"[controller]\nmode = \"extremum_seeking\"\n[controller.tracking]\ndither_amplitude_deg = 0", "dither_amplitude_deg = 0"},
       {"[controller]\nmode = \"extremum_seeking\"\n[controller.tracking]\ngain = 0", "controller.tracking.gain = 0"},
       {"[controller]\nmode = \"map_schedule\"\n[controller.tracking]\nmax_reference_rate_deg_s = 2", "max_reference_rate_deg_s = 2"},
+      {"[controller]\nmode = \"slope_seeking\"\n[controller.tracking]\nfeedforward = \"table\"", "controller.tracking.feedforward"},
+      {"[controller]\nmode = \"slope_seeking\"\n[controller.tracking]\nmax_correction_deg = 0", "controller.tracking.max_correction_deg = 0"},
+      {"[controller]\nmode = \"extremum_seeking\"\n[controller.tracking]\nmax_correction_rate_deg_s = 3",
+       "controller.tracking.max_correction_rate_deg_s = 3"},
+      {"[controller]\nmode = \"extremum_seeking\"\n[controller.tracking]\nwind_gate_m_s = 0", "controller.tracking.wind_gate_m_s = 0"},
       {"[controller.tracking]\nwobble = 1", "unknown key"},
       {"[controller]\nmin_pitch_reference_deg = 10\nmax_pitch_reference_deg = 5", "above min_pitch_reference_deg"},
       {"[controller.pi]\ntorque_max_nm = 1", "controller.pi.torque_max_nm = 1"},
