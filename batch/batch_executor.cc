@@ -103,6 +103,11 @@ storage::RunResultRecord run_item(const WorkFunction& work, const storage::Claim
 
 }  // namespace
 
+int max_thread_count() {
+  const unsigned hardware = std::thread::hardware_concurrency();
+  return std::max(256, 4 * static_cast<int>(std::min(hardware, 1u << 20)));
+}
+
 int resolve_thread_count(int requested) {
   if (requested < 0) throw std::invalid_argument("threads = " + std::to_string(requested) + ": expected >= 0 (0: all)");
   return requested > 0 ? requested : std::max(1, omp_get_max_threads());

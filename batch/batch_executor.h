@@ -44,7 +44,7 @@
 
 namespace autogyro::batch {
 
-// Computes the result of one claimed run. Should not throw (jobs::execute_run never does); if it
+// Computes the result of one claimed run. Should not throw (batch::execute_run never does); if it
 // does, the executor records the item as failed. The executor addresses the returned record to
 // its claim (job_id, run_index, worker_id and attempt are overwritten from the item).
 using WorkFunction = std::function<storage::RunResultRecord(const storage::ClaimedRun&)>;
@@ -97,5 +97,9 @@ BatchSummary execute_batch(const std::vector<storage::ClaimedRun>& items, const 
 
 // The thread count used for `requested` (0: omp_get_max_threads()), at least 1.
 int resolve_thread_count(int requested);
+
+// The largest thread count any command accepts (--threads, WorkerOptions::threads):
+// max(256, 4 x the hardware threads). 0 means one thread per core (OpenMP's default).
+int max_thread_count();
 
 }  // namespace autogyro::batch

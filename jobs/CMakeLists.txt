@@ -4,8 +4,6 @@ add_library(autogyro_jobs
   cli_checks.cc
   output_files.cc
   job_spec.cc
-  run_execution.cc
-  progress.cc
   toml_reader.cc
   scenario_file.cc
   simulate_command.cc
@@ -16,17 +14,11 @@ add_library(autogyro_jobs
   report_command.cc
   equilibrium_command.cc
   provenance.cc
-  worker.cc
-  worker_support.cc
-  mpi_worker.cc
-  wire_format.cc
   service_commands.cc
   campaign_spec.cc
   tune_campaign.cc
   tune_command.cc
   campaign_report.cc
-  flight_runner.cc
-  mpi_flight_runner.cc
   ${AUTOGYRO_GENERATED_DIR}/build_info.cc
 )
 add_dependencies(autogyro_jobs autogyro_build_info)

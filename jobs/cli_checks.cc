@@ -7,7 +7,8 @@
 #include <cctype>
 #include <charconv>
 #include <limits>
-#include <thread>
+
+#include "batch/batch_executor.h"
 
 namespace autogyro::jobs {
 namespace {
@@ -23,11 +24,6 @@ std::string shown(const std::string& text) {
 }
 
 }  // namespace
-
-int max_thread_count() {
-  const unsigned hardware = std::thread::hardware_concurrency();
-  return std::max(256, 4 * static_cast<int>(std::min(hardware, 1u << 20)));
-}
 
 std::string whole_number_problem(const std::string& text, const std::string& what, std::int64_t lowest,
                                  std::int64_t highest) {
@@ -45,7 +41,7 @@ std::string whole_number_problem(const std::string& text, const std::string& wha
 }
 
 CLI::Validator thread_count_check() {
-  const int highest = max_thread_count();
+  const int highest = batch::max_thread_count();
   return CLI::Validator(
       [highest](std::string& text) {
         return whole_number_problem(text, fmt::format("a thread count (0: one per core)"), 0, highest);

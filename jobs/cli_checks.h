@@ -12,11 +12,8 @@ class Validator;
 
 namespace autogyro::jobs {
 
-// The largest --threads any command accepts: max(256, 4 x the hardware threads). 0 means one
-// thread per core (OpenMP's default), as before.
-int max_thread_count();
-
-// --threads: a whole number 0..max_thread_count().
+// --threads: a whole number 0..batch::max_thread_count() (batch/batch_executor.h: max(256, 4 x
+// the hardware threads); 0 means one thread per core).
 CLI::Validator thread_count_check();
 
 // A whole number lowest..INT64_MAX; `what` names it in the message ("a job id", "a run index").

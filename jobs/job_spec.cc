@@ -1,11 +1,13 @@
 #include "jobs/job_spec.h"
 
+#include <fmt/format.h>
 #include <openssl/evp.h>
 
 #include <algorithm>
 #include <cmath>
 #include <fstream>
 #include <limits>
+#include <memory>
 #include <nlohmann/json.hpp>
 #include <numeric>
 #include <sstream>
@@ -323,6 +325,23 @@ core::ClosedLoopScenario scenario_for_run(const JobSpec& spec, std::uint64_t see
   core::ClosedLoopScenario scenario = read_scenario_table(table, spec.source);
   if (spec.vary_wind_seed) scenario.wind.turbulence.seed = batch::derive_stream_seed(seed, kWindStream);
   return scenario;
+}
+
+batch::PreparedJob prepared_job(const JobSpec& spec) {
+  batch::PreparedJob job;
+  auto shared = std::make_shared<const JobSpec>(spec);
+  job.scenario_for_run = [shared](std::uint64_t seed, const std::string& parameters_json) {
+    return scenario_for_run(*shared, seed, parameters_json);
+  };
+  job.series_period_s = spec.series_period_s;
+  job.flagged_series_period_s = spec.flagged_series_period_s;
+  return job;
+}
+
+batch::JobPreparer job_spec_preparer() {
+  return [](std::int64_t job_id, const std::string& spec_text) {
+    return prepared_job(parse_job_spec(spec_text, fmt::format("job {} spec", job_id)));
+  };
 }
 
 }  // namespace autogyro::jobs

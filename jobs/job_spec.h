@@ -32,6 +32,7 @@
 #include <variant>
 #include <vector>
 
+#include "batch/run_execution.h"
 #include "core/closed_loop.h"
 #include "jobs/toml_reader.h"
 
@@ -93,6 +94,14 @@ std::vector<RunDesign> design_runs(const JobSpec& spec);
 // @throws SpecError if a sampled value makes the scenario invalid (the run is then recorded as
 // failed with that message by execute_run).
 core::ClosedLoopScenario scenario_for_run(const JobSpec& spec, std::uint64_t seed, const std::string& parameters_json);
+
+// The job as the batch runner executes it (batch/run_execution.h): each run's scenario from
+// scenario_for_run() and the spec's series periods. The factory holds its own copy of the spec.
+batch::PreparedJob prepared_job(const JobSpec& spec);
+
+// The worker's JobPreparer (batch/worker.h): parses a stored spec text (source "job <id> spec")
+// into prepared_job(). The preparer throws SpecError for a text that does not parse.
+batch::JobPreparer job_spec_preparer();
 
 // SHA-256 of a text, as 64 hex digits.
 std::string sha256_hex(const std::string& text);

@@ -18,19 +18,19 @@
 #include <stdexcept>
 
 #include "batch/batch_executor.h"
+#include "batch/progress.h"
+#include "batch/run_execution.h"
+#include "batch/worker.h"
 #include "core/parameters.h"
 #include "core/trim.h"
 #include "jobs/build_info.h"
 #include "jobs/cli_checks.h"
 #include "jobs/output_files.h"
 #include "jobs/job_spec.h"
-#include "jobs/progress.h"
 #include "jobs/provenance.h"
 #include "jobs/regress_compare.h"
 #include "jobs/regress_suite.h"
-#include "jobs/run_execution.h"
 #include "jobs/scenario_file.h"
-#include "jobs/worker.h"
 #include "reports/regression_report.h"
 #include "storage/regression_store.h"
 #include "storage/results_store.h"
@@ -172,6 +172,7 @@ RunOutcome outcome_of(const storage::RunResultRecord& record) {
 struct PreparedCase {
   std::size_t index = 0;  // in the suite
   JobSpec spec;
+  batch::PreparedJob execution;  // prepared_job(spec)
   std::int64_t job_id = 0;
   std::vector<RunOutcome> outcomes;
 };
@@ -256,7 +257,7 @@ std::vector<storage::CaseSnapshot> run_suite(const Suite& suite, const RegressAr
     snapshots[k].message = message;
     done[k] = true;
   };
-  const std::string worker_id = make_worker_id();
+  const std::string worker_id = batch::make_worker_id();
 
   // Flights: every run of every scenario and job case in one batch on the threads.
   std::vector<PreparedCase> prepared;
@@ -270,6 +271,7 @@ std::vector<storage::CaseSnapshot> run_suite(const Suite& suite, const RegressAr
       entry.index = k;
       const std::string text = case_job_text(suite_case, assignments);
       entry.spec = parse_job_spec(text, suite_case.path);
+      entry.execution = prepared_job(entry.spec);
       storage::JobRecord job;
       job.kind = suite_case.kind == CaseKind::kJob ? storage::JobKind::kBatch : storage::JobKind::kSimulation;
       job.name = fmt::format("regress {}/{}", suite.name, suite_case.name);
@@ -290,7 +292,7 @@ std::vector<storage::CaseSnapshot> run_suite(const Suite& suite, const RegressAr
     }
   }
   if (!claims.empty()) {
-    ProgressReporter progress(err, "regress " + suite.name, static_cast<double>(claims.size()), "runs");
+    batch::ProgressReporter progress(err, "regress " + suite.name, static_cast<double>(claims.size()), "runs");
     batch::BatchCallbacks callbacks;
     callbacks.sink = [&](std::vector<storage::RunResultRecord>& results) {
       for (const storage::RunResultRecord& record : results) {
@@ -305,7 +307,7 @@ std::vector<storage::CaseSnapshot> run_suite(const Suite& suite, const RegressAr
     options.threads = threads;
     const batch::WorkFunction work = [&](const storage::ClaimedRun& claim) {
       const PreparedCase& entry = prepared[by_job.at(claim.job_id)];
-      return execute_run(entry.spec, claim.run_index, claim.seed, claim.parameters_json);
+      return batch::execute_run(entry.execution, claim.run_index, claim.seed, claim.parameters_json);
     };
     const batch::BatchSummary summary = batch::execute_batch(claims, work, callbacks, options);
     progress.finish(fmt::format("{} runs, {} failed, on {} threads", summary.finished, summary.failed, summary.threads));

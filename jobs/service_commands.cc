@@ -15,14 +15,14 @@
 #include <set>
 #include <stdexcept>
 
+#include "batch/worker.h"
+#include "batch/worker_support.h"
 #include "jobs/build_info.h"
 #include "jobs/cli_checks.h"
 #include "jobs/job_spec.h"
 #include "jobs/output_files.h"
 #include "jobs/provenance.h"
 #include "jobs/scenario_file.h"
-#include "jobs/worker.h"
-#include "jobs/worker_support.h"
 #include "storage/results_store.h"
 
 namespace autogyro::jobs {
@@ -208,7 +208,7 @@ int run_submit(const SubmitArguments& arguments, std::ostream& out, std::ostream
 }
 
 int run_worker_command(const WorkerArguments& arguments, std::ostream& out, std::ostream& err) {
-  WorkerOptions options;
+  batch::WorkerOptions options;
   options.database_path = arguments.database_path;
   options.threads = arguments.threads;
   options.once = arguments.once;
@@ -216,11 +216,11 @@ int run_worker_command(const WorkerArguments& arguments, std::ostream& out, std:
   options.mpi = arguments.mpi;
   options.lease_seconds = arguments.lease_seconds;
   if (!options.mpi && options.job_id) {
-    detail::require_existing_database(options.database_path);
+    batch::detail::require_existing_database(options.database_path);
     storage::ResultsReader reader(options.database_path);
     require_job(reader, *options.job_id, options.database_path);
   }
-  const WorkerSummary summary = run_worker(options, out, err);
+  const batch::WorkerSummary summary = batch::run_worker(options, job_spec_preparer(), out, err);
   if (summary.failed > 0 && !arguments.accept_failures) {
     err << fmt::format("autogyro worker: {} run{} failed: exit 1 (--accept-failures exits 0; see autogyro status)\n",
                        summary.failed, summary.failed == 1 ? "" : "s");
@@ -230,7 +230,7 @@ int run_worker_command(const WorkerArguments& arguments, std::ostream& out, std:
 }
 
 int run_status(const StatusArguments& arguments, std::ostream& out, std::ostream&) {
-  detail::require_existing_database(arguments.database_path);
+  batch::detail::require_existing_database(arguments.database_path);
   storage::ResultsReader reader(arguments.database_path);
   std::vector<storage::JobSummary> jobs;
   if (arguments.job > 0) {
@@ -259,7 +259,7 @@ int run_status(const StatusArguments& arguments, std::ostream& out, std::ostream
 }
 
 int run_cancel(const JobArguments& arguments, std::ostream& out, std::ostream&) {
-  detail::require_existing_database(arguments.database_path);
+  batch::detail::require_existing_database(arguments.database_path);
   {
     storage::ResultsReader reader(arguments.database_path);
     require_job(reader, arguments.job, arguments.database_path);
@@ -272,7 +272,7 @@ int run_cancel(const JobArguments& arguments, std::ostream& out, std::ostream&) 
 }
 
 int run_resume(const JobArguments& arguments, std::ostream& out, std::ostream&) {
-  detail::require_existing_database(arguments.database_path);
+  batch::detail::require_existing_database(arguments.database_path);
   {
     storage::ResultsReader reader(arguments.database_path);
     require_job(reader, arguments.job, arguments.database_path);
@@ -287,13 +287,13 @@ int run_resume(const JobArguments& arguments, std::ostream& out, std::ostream&) 
 int run_run(const RunArguments& arguments, std::ostream& out, std::ostream& err) {
   const std::int64_t id = submit_job_file(arguments.spec_path, arguments.database_path);
   out << "submitted job " << id << " to '" << arguments.database_path << "'\n";
-  WorkerOptions options;
+  batch::WorkerOptions options;
   options.database_path = arguments.database_path;
   options.threads = arguments.threads;
   options.once = true;
   options.job_id = id;
   options.lease_seconds = arguments.lease_seconds;
-  const WorkerSummary summary = run_worker(options, out, err);
+  const batch::WorkerSummary summary = batch::run_worker(options, job_spec_preparer(), out, err);
 
   storage::ResultsReader reader(arguments.database_path);
   const storage::JobSummary job = require_job(reader, id, arguments.database_path);
@@ -315,7 +315,7 @@ int run_run(const RunArguments& arguments, std::ostream& out, std::ostream& err)
 }
 
 int run_export(const ExportArguments& arguments, std::ostream& out, std::ostream&) {
-  detail::require_existing_database(arguments.database_path);
+  batch::detail::require_existing_database(arguments.database_path);
   refuse_database_output("--csv", arguments.csv_path, arguments.database_path);
   storage::ResultsReader reader(arguments.database_path);
   require_job(reader, arguments.job, arguments.database_path);

@@ -2,7 +2,7 @@
 //
 //   autogyro submit SPEC.toml [--db FILE]                 store a job and its run designs, print its id
 //   autogyro worker [--db FILE] [--threads N] [--once] [--job ID] [--mpi]
-//                                                         claim and execute pending runs (jobs/worker.h)
+//                                                         claim and execute pending runs (batch/worker.h)
 //   autogyro status [JOB] [--db FILE] [--json]            run counts per job
 //   autogyro cancel JOB [--db FILE]                       pending runs -> cancelled
 //   autogyro resume JOB [--db FILE]                       cancelled and failed runs -> pending

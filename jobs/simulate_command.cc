@@ -11,7 +11,7 @@
 #include <numbers>
 #include <ostream>
 
-#include "jobs/progress.h"
+#include "batch/progress.h"
 #include "jobs/provenance.h"
 #include "jobs/scenario_file.h"
 
@@ -114,7 +114,7 @@ int run_simulate(const SimulateArguments& arguments, std::ostream& out, std::ost
   std::filesystem::create_directories(arguments.out_dir, error);
   if (error) throw std::invalid_argument("--out: cannot create '" + arguments.out_dir + "': " + error.message());
 
-  ProgressReporter progress(err, "simulate " + scenario.name, scenario.duration_s, "s simulated");
+  batch::ProgressReporter progress(err, "simulate " + scenario.name, scenario.duration_s, "s simulated");
   const core::ClosedLoopRun run = core::run_closed_loop(scenario, [&](double time_s) { progress.update(time_s); });
   progress.update(run.simulation.end_time_s);
   progress.finish(fmt::format("{:.0f} simulated s per wall s",

@@ -15,9 +15,9 @@
 
 #include "batch/seeds.h"
 #include "core/turbulent_wind.h"
+#include "batch/flight_runner.h"
+#include "batch/progress.h"
 #include "jobs/build_info.h"
-#include "jobs/flight_runner.h"
-#include "jobs/progress.h"
 #include "jobs/provenance.h"
 #include "optimize/nlopt_bridge.h"
 
@@ -41,15 +41,15 @@ struct WatchdogExpired : std::runtime_error {
 
 std::string seed_set_name(const char* set, std::size_t count) { return fmt::format("{}[0:{}]", set, count); }
 
-std::string metrics_json(const FlightOutcome& flight) {
+std::string metrics_json(const batch::FlightOutcome& flight) {
   nlohmann::json values = nlohmann::json::object();
   for (const auto& [name, value] : flight.metrics) values[name] = std::isfinite(value) ? nlohmann::json(value) : nlohmann::json();
   values[kCompletedMetric] = flight.completed ? 1 : 0;
   return values.dump();
 }
 
-FlightOutcome flight_from_record(const storage::CampaignRunRecord& run) {
-  FlightOutcome flight;
+batch::FlightOutcome flight_from_record(const storage::CampaignRunRecord& run) {
+  batch::FlightOutcome flight;
   flight.failed = run.failed;
   flight.failure_reason = run.failure_reason;
   flight.wall_time_s = run.wall_time_s;
@@ -98,19 +98,19 @@ void score_constraints(const CampaignSpec& spec, PointEvaluation& evaluation) {
 // Statistics of a point from its flights (in seed order).
 PointEvaluation summarise(const CampaignSpec& spec, const std::vector<double>& point, std::int64_t stage,
                           const std::string& seed_set, const std::vector<std::uint64_t>& seeds,
-                          const std::vector<FlightOutcome>& flights) {
+                          const std::vector<batch::FlightOutcome>& flights) {
   PointEvaluation evaluation;
   evaluation.point = point;
   evaluation.stage = stage;
   evaluation.seed_set = seed_set;
   evaluation.seeds = seeds;
-  auto value_of = [](const FlightOutcome& flight, const std::string& metric, double failure_value) {
+  auto value_of = [](const batch::FlightOutcome& flight, const std::string& metric, double failure_value) {
     if (!flight.completed) return failure_value;
     const auto found = flight.metrics.find(metric);
     return found != flight.metrics.end() && std::isfinite(found->second) ? found->second : failure_value;
   };
   evaluation.constraint_samples.resize(spec.constraints.size());
-  for (const FlightOutcome& flight : flights) {
+  for (const batch::FlightOutcome& flight : flights) {
     if (flight.failed) ++evaluation.failures;
     evaluation.objective_samples.push_back(value_of(flight, spec.objective.metric, spec.objective.failure_value));
     for (std::size_t c = 0; c < spec.constraints.size(); ++c) {
@@ -125,7 +125,7 @@ PointEvaluation summarise(const CampaignSpec& spec, const std::vector<double>& p
   }
   score_constraints(spec, evaluation);
   evaluation.status = evaluation.failures > 0 ? "failures" : "ok";
-  for (const FlightOutcome& flight : flights) {
+  for (const batch::FlightOutcome& flight : flights) {
     if (flight.failed) {
       evaluation.message = flight.failure_reason;
       break;
@@ -165,7 +165,7 @@ class Campaign {
     if (options.runner != nullptr) {
       runner_ = options.runner;
     } else {
-      own_runner_ = std::make_unique<OpenMpFlightRunner>(options.threads, options.simulator);
+      own_runner_ = std::make_unique<batch::OpenMpFlightRunner>(options.threads, options.simulator);
       runner_ = own_runner_.get();
     }
     if (spec.max_time_s > 0) deadline_ = start_ + std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(spec.max_time_s));
@@ -179,7 +179,7 @@ class Campaign {
         total += static_cast<double>(spec_.max_evaluations[s] * (s == 0 ? spec_.starts : 1));
       }
       total += 1 + (spec_.validation_seeds > 0 ? 2 : 0);
-      progress_ = std::make_unique<ProgressReporter>(*options_.progress, "tune " + spec_.name, total, "evaluations");
+      progress_ = std::make_unique<batch::ProgressReporter>(*options_.progress, "tune " + spec_.name, total, "evaluations");
     }
     try {
       optimise();
@@ -227,7 +227,7 @@ class Campaign {
   // ---- One evaluation ------------------------------------------------------------------------------
 
   // Checks a simulated flight for the metrics the campaign needs.
-  void check_metrics(FlightOutcome& flight) const {
+  void check_metrics(batch::FlightOutcome& flight) const {
     std::vector<std::string> needed = {spec_.objective.metric};
     for (const ConstraintSpec& constraint : spec_.constraints) {
       if (!constraint.failure_rate()) needed.push_back(constraint.metric);
@@ -271,7 +271,7 @@ class Campaign {
     check_stop(optimising);
     const auto began = Clock::now();
 
-    std::vector<FlightOutcome> flights(seeds.size());
+    std::vector<batch::FlightOutcome> flights(seeds.size());
     std::vector<core::ClosedLoopScenario> scenarios;
     std::string invalid;
     try {
@@ -337,9 +337,9 @@ class Campaign {
   // flights not started yet and interrupts the campaign (nothing of the point stored).
   void simulate(const std::vector<double>& point, const std::vector<std::uint64_t>& seeds,
                 const std::vector<core::ClosedLoopScenario>& scenarios, const std::vector<std::size_t>& todo,
-                std::vector<FlightOutcome>& flights) {
+                std::vector<batch::FlightOutcome>& flights) {
     if (todo.empty()) return;
-    const FlightBatch batch{&spec_, &point, &seeds, &scenarios, todo};
+    const batch::FlightBatch batch{&point, &seeds, &scenarios, todo};
     if (!runner_->fly(batch, flights, options_.cancel)) {
       throw Interrupted("interrupted (cancelled during an evaluation; it was not stored)");
     }
@@ -501,11 +501,11 @@ class Campaign {
   const CampaignSpec& spec_;
   storage::ResultsStore& store_;
   const CampaignOptions& options_;
-  std::unique_ptr<FlightBatchRunner> own_runner_;
-  FlightBatchRunner* runner_ = nullptr;
+  std::unique_ptr<batch::FlightBatchRunner> own_runner_;
+  batch::FlightBatchRunner* runner_ = nullptr;
   Clock::time_point start_;
   std::optional<Clock::time_point> deadline_;
-  std::unique_ptr<ProgressReporter> progress_;
+  std::unique_ptr<batch::ProgressReporter> progress_;
   std::optional<PointEvaluation> stage_best_;
   std::optional<StageRun> last_stage_;
   CampaignResult result_;
@@ -518,24 +518,10 @@ std::string interval_text(const optimize::ConfidenceInterval& interval) {
 
 }  // namespace
 
-FlightOutcome simulate_flight(const core::ClosedLoopScenario& scenario) {
-  const core::ClosedLoopRun run = core::run_closed_loop(scenario);
-  FlightOutcome flight;
-  flight.completed = run.simulation.status == core::RunStatus::kCompleted;
-  flight.metrics = run.metrics.values;
-  flight.failed = run.metrics.failed() || !flight.completed;
-  for (const std::string& reason : run.metrics.failure_reasons) {
-    flight.failure_reason += (flight.failure_reason.empty() ? "" : "; ") + reason;
-  }
-  if (!flight.completed && flight.failure_reason.empty()) flight.failure_reason = run.simulation.reason;
-  flight.wall_time_s = run.simulation.wall_time_s;
-  return flight;
-}
-
 bool better_evaluation(const PointEvaluation& candidate, const PointEvaluation& incumbent) { return better(candidate, incumbent); }
 
 PointEvaluation evaluation_from_record(const CampaignSpec& spec, const storage::CampaignEvaluationRecord& record) {
-  std::vector<FlightOutcome> flights;
+  std::vector<batch::FlightOutcome> flights;
   std::vector<std::uint64_t> seeds;
   for (const storage::CampaignRunRecord& run : record.runs) {
     flights.push_back(flight_from_record(run));
@@ -570,7 +556,7 @@ void print_campaign_report(std::ostream& out, const CampaignSpec& spec, const Ca
                      variables, stages, spec.starts, spec.starts == 1 ? "" : "s");
   out << fmt::format("  {} evaluations ({} simulated, {} from the store), {} flights simulated ({} reused), {}\n",
                      result.evaluations_asked, result.evaluations_computed, result.evaluations_reused, result.flights_computed,
-                     result.flights_reused, format_duration(result.wall_time_s));
+                     result.flights_reused, batch::format_duration(result.wall_time_s));
   for (std::size_t s = 0; s < result.stages.size(); ++s) {
     const StageSummary& stage = result.stages[s];
     std::string terminations;

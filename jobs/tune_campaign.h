@@ -5,7 +5,7 @@
 //   - the seed set of stage s is fixed (training_seeds: the first stages[s] seeds of the
 //     campaign), so the objective is a deterministic function of the gains;
 //   - the flights of one evaluation run in parallel over the seeds (a FlightBatchRunner: OpenMP
-//     threads, schedule(dynamic), or MPI ranks with `autogyro tune --mpi`, jobs/flight_runner.h);
+//     threads, schedule(dynamic), or MPI ranks with `autogyro tune --mpi`, batch/flight_runner.h);
 //     each flight's result goes to its seed's slot and the statistics are reduced serially in
 //     seed order, so the objective is bit-identical whatever the thread count;
 //   - a flight that throws, does not complete (ground strike, solver failure, non-finite state) or
@@ -50,36 +50,20 @@
 #include <string>
 #include <vector>
 
+#include "batch/flight_runner.h"
 #include "jobs/campaign_spec.h"
 #include "optimize/sample_statistics.h"
 #include "storage/results_store.h"
 
 namespace autogyro::jobs {
 
-// One flight as the campaign sees it.
-struct FlightOutcome {
-  bool completed = false;         // the flight ran to its end (simulation status 'completed')
-  bool failed = false;            // not completed, or the run's metrics flag a failure
-  std::string failure_reason;
-  std::map<std::string, double> metrics;
-  double wall_time_s = 0.0;
-};
-
-// Flies one scenario. Must be thread-safe; may throw (the campaign records the failure).
-using FlightSimulator = std::function<FlightOutcome(const core::ClosedLoopScenario&)>;
-
-// The default simulator: core::run_closed_loop.
-FlightOutcome simulate_flight(const core::ClosedLoopScenario& scenario);
-
-class FlightBatchRunner;  // jobs/flight_runner.h
-
 struct CampaignOptions {
   int threads = 0;                          // OpenMP threads per evaluation; 0: omp_get_max_threads()
-  FlightSimulator simulator;                // empty: simulate_flight
-  // How the flights of an evaluation are flown (jobs/flight_runner.h); nullptr: this process's
+  batch::FlightSimulator simulator;                // empty: batch::simulate_flight
+  // How the flights of an evaluation are flown (batch/flight_runner.h); nullptr: this process's
   // OpenMP threads (an OpenMpFlightRunner of `threads` and `simulator`, which it then ignores
   // otherwise). Not owned; must outlive run_campaign().
-  FlightBatchRunner* runner = nullptr;
+  batch::FlightBatchRunner* runner = nullptr;
   const std::atomic<bool>* cancel = nullptr;  // set (e.g. by SIGINT) to interrupt
   // Test hook: interrupt (as a cancel would) before the (K+1)-th evaluation this call would
   // compute; -1: never. Simulates a kill after K stored evaluations.

@@ -10,9 +10,9 @@
 
 #include <unistd.h>
 
+#include "batch/mpi_flight_runner.h"
 #include "jobs/campaign_spec.h"
 #include "jobs/cli_checks.h"
-#include "jobs/mpi_flight_runner.h"
 #include "jobs/tune_campaign.h"
 #include "storage/results_store.h"
 
@@ -85,7 +85,7 @@ int run_tune(const TuneArguments& arguments, std::ostream& out, std::ostream& er
     store.emplace(arguments.database_path);
     signals.emplace();
   };
-  const auto campaign = [&](FlightBatchRunner* runner) {
+  const auto campaign = [&](batch::FlightBatchRunner* runner) {
     CampaignOptions options;
     options.threads = arguments.threads;
     options.runner = runner;
@@ -97,7 +97,11 @@ int run_tune(const TuneArguments& arguments, std::ostream& out, std::ostream& er
     return result.feasible_found ? 0 : 1;
   };
   if (arguments.mpi) {
-    return run_mpi_campaign(spec, arguments.threads, open_store, [&](FlightBatchRunner& runner) { return campaign(&runner); }, err);
+    const batch::PointScenarioFactory scenario = [&spec](const std::vector<double>& point, std::uint64_t seed) {
+      return scenario_for_point(spec, point, seed);
+    };
+    return batch::run_mpi_campaign(scenario, arguments.threads, open_store,
+                                   [&](batch::FlightBatchRunner& runner) { return campaign(&runner); }, err);
   }
   open_store();
   return campaign(nullptr);

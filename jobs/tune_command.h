@@ -23,7 +23,7 @@ struct TuneArguments {
   std::string campaign_path;
   std::string database_path = "autogyro.db";
   int threads = 0;  // flights of one evaluation in parallel; 0: one per core (with --mpi: per rank, rank 0 one)
-  bool mpi = false; // --mpi: under mpirun, spread each evaluation's flights over the ranks (jobs/mpi_flight_runner.h)
+  bool mpi = false; // --mpi: under mpirun, spread each evaluation's flights over the ranks (batch/mpi_flight_runner.h)
 };
 
 void add_tune_options(CLI::App& command, TuneArguments& arguments);

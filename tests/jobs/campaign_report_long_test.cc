@@ -21,6 +21,8 @@
 namespace autogyro::jobs {
 namespace {
 
+using batch::FlightOutcome;
+
 namespace fs = std::filesystem;
 
 constexpr const char* kChromium = "/usr/bin/chromium";

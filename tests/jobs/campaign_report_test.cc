@@ -20,6 +20,8 @@
 namespace autogyro::jobs {
 namespace {
 
+using batch::FlightOutcome;
+
 namespace fs = std::filesystem;
 
 // k1 in [-0.003, 0.001], k2 in [-0.01, 0], k3 in [0.005, 0.05] (log); the deficit is a bowl with

@@ -7,10 +7,12 @@
 #include <csignal>
 #include <thread>
 
+#include "batch/batch_executor.h"
+#include "batch/worker.h"
+#include "batch/worker_support.h"
 #include "jobs/cli_checks.h"
+#include "jobs/job_spec.h"
 #include "jobs/scenario_file.h"
-#include "jobs/worker.h"
-#include "jobs/worker_support.h"
 #include "storage/database.h"
 #include "worker_test_support.h"
 
@@ -104,8 +106,8 @@ TEST(Reliability, ThreadCountsBeyondTheLimitAreRefusedByEveryCommand) {
   const std::string dir = fresh_directory("threads");
   const std::string spec = dir + "/tiny.toml";
   write_text(spec, tiny_spec(1, 20.0));
-  const std::string limit = std::to_string(max_thread_count());
-  EXPECT_GE(max_thread_count(), 256);
+  const std::string limit = std::to_string(batch::max_thread_count());
+  EXPECT_GE(batch::max_thread_count(), 256);
   for (const std::vector<std::string>& arguments :
        {std::vector<std::string>{"equilibrium", "--method", "timemarch", "--threads", "100000"},
         {"regress", spec, "--baseline", "b", "--db", dir + "/R.db", "--threads", "100000"},
@@ -121,10 +123,10 @@ TEST(Reliability, ThreadCountsBeyondTheLimitAreRefusedByEveryCommand) {
     EXPECT_NE(outcome.err.find(arguments.back()), std::string::npos) << "the value typed: " << outcome.err;
   }
   EXPECT_FALSE(std::filesystem::exists(dir + "/R.db"));
-  WorkerOptions options;
+  batch::WorkerOptions options;
   options.threads = 100000;
   std::ostringstream out, err;
-  EXPECT_THROW(run_worker(options, out, err), std::invalid_argument);
+  EXPECT_THROW(batch::run_worker(options, job_spec_preparer(), out, err), std::invalid_argument);
 }
 
 // ---- item 4: an output that is the database ---------------------------------------------------
@@ -341,7 +343,7 @@ TEST(Reliability, AWorkerWaitsOutALockLongerThanItsBusyTimeout) {
     std::this_thread::sleep_for(std::chrono::milliseconds(900));
     sqlite3_exec(other, "ROLLBACK", nullptr, nullptr, nullptr);
   });
-  WorkerOptions options;
+  batch::WorkerOptions options;
   options.database_path = db;
   options.once = true;
   options.threads = 1;
@@ -349,8 +351,8 @@ TEST(Reliability, AWorkerWaitsOutALockLongerThanItsBusyTimeout) {
   options.busy_timeout_ms = 300;  // 3 tries of 300 ms outlast the 0.9 s lock
   options.busy_retries = 4;
   std::ostringstream out, err;
-  WorkerSummary summary;
-  EXPECT_NO_THROW(summary = run_worker(options, out, err)) << err.str();
+  batch::WorkerSummary summary;
+  EXPECT_NO_THROW(summary = batch::run_worker(options, job_spec_preparer(), out, err)) << err.str();
   holder.join();
   sqlite3_close(other);
   EXPECT_EQ(summary.done, 1) << err.str();
@@ -364,12 +366,12 @@ TEST(Reliability, TheLeasesOfADeadWorkerOnThisHostAreRequeuedAtOnce) {
   if (child == 0) _exit(0);
   ASSERT_GT(child, 0);
   wait_for(child);  // reaped: no process has this pid now
-  const std::string live = make_worker_id();
+  const std::string live = batch::make_worker_id();
   const std::string dead = live.substr(0, live.find(':')) + ":" + std::to_string(child) + ":deadbeef";
-  EXPECT_TRUE(detail::lease_owner_is_gone(dead));
-  EXPECT_FALSE(detail::lease_owner_is_gone(live)) << "this process";
-  EXPECT_FALSE(detail::lease_owner_is_gone("elsewhere:" + std::to_string(child) + ":deadbeef")) << "another host";
-  EXPECT_FALSE(detail::lease_owner_is_gone("test"));
+  EXPECT_TRUE(batch::detail::lease_owner_is_gone(dead));
+  EXPECT_FALSE(batch::detail::lease_owner_is_gone(live)) << "this process";
+  EXPECT_FALSE(batch::detail::lease_owner_is_gone("elsewhere:" + std::to_string(child) + ":deadbeef")) << "another host";
+  EXPECT_FALSE(batch::detail::lease_owner_is_gone("test"));
   {
     storage::ResultsStore store(db);
     ASSERT_EQ(store.claim_runs(dead, 3600, 2).size(), 2u);

@@ -6,8 +6,8 @@
 #include <filesystem>
 #include <sstream>
 
+#include "batch/run_execution.h"
 #include "jobs/job_spec.h"
-#include "jobs/run_execution.h"
 #include "storage/results_store.h"
 
 namespace autogyro::jobs {
@@ -36,7 +36,7 @@ std::string stored_job(const std::string& name) {
   const std::int64_t id = store.create_job(job, spec.run_count, seeds);
   EXPECT_EQ(id, 1);
   for (const storage::ClaimedRun& claim : store.claim_runs("test", 60, 10)) {
-    storage::RunResultRecord record = execute_run(spec, claim.run_index, claim.seed, claim.parameters_json);
+    storage::RunResultRecord record = batch::execute_run(prepared_job(spec), claim.run_index, claim.seed, claim.parameters_json);
     storage::RunResultRecord owned = storage::result_for(claim);
     record.job_id = owned.job_id;
     record.worker_id = owned.worker_id;

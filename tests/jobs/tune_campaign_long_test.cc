@@ -90,7 +90,7 @@ limit = 0.5
   std::atomic<int> flights{0};
   options.simulator = [&](const core::ClosedLoopScenario& scenario) {
     ++flights;
-    return simulate_flight(scenario);
+    return batch::simulate_flight(scenario);
   };
   const CampaignResult result = run_campaign(spec, store, options);  // a resume: all stored
   EXPECT_EQ(flights.load(), 0);

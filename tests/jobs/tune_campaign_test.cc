@@ -24,6 +24,9 @@
 namespace autogyro::jobs {
 namespace {
 
+using batch::FlightOutcome;
+using batch::FlightSimulator;
+
 namespace fs = std::filesystem;
 
 // k1 in [-0.003, 0.001], k2 in [-0.01, 0], k3 in [0.005, 0.05] (log). The deficit's unconstrained

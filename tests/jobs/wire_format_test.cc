@@ -1,4 +1,4 @@
-#include "jobs/wire_format.h"
+#include "batch/wire_format.h"
 
 #include <gtest/gtest.h>
 
@@ -8,7 +8,7 @@
 #include <limits>
 #include <stdexcept>
 
-namespace autogyro::jobs::wire {
+namespace autogyro::batch::wire {
 namespace {
 
 std::uint64_t bits(double value) { return std::bit_cast<std::uint64_t>(value); }
@@ -154,4 +154,4 @@ TEST(WireFormat, CampaignFlightsRoundTripBitForBit) {
 }
 
 }  // namespace
-}  // namespace autogyro::jobs::wire
+}  // namespace autogyro::batch::wire

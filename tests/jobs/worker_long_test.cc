@@ -8,7 +8,7 @@
 #include <csignal>
 #include <nlohmann/json.hpp>
 
-#include "jobs/worker.h"
+#include "batch/worker.h"
 #include "tests/jobs/worker_test_support.h"
 #include "tests/support/csv.h"
 
@@ -292,7 +292,7 @@ TEST(WorkerService, ALockedDatabaseIsReportedAfterTheBusyTimeout) {
 }
 
 TEST(WorkerService, WorkerIdsAreHostPidAndRandom) {
-  const std::string a = make_worker_id(), b = make_worker_id();
+  const std::string a = batch::make_worker_id(), b = batch::make_worker_id();
   EXPECT_NE(a, b);
   EXPECT_NE(a.find(fmt::format(":{}:", getpid())), std::string::npos) << a;
 }

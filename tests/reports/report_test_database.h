@@ -4,7 +4,7 @@
 // A batch job of N runs samples two parameters that vary (wind.turbulence.intensity,
 // controller.adaptive.k1) and one that does not (model.tether_length_m); runs 5 and 9 fail (when
 // N > 9) with partial metrics; e_zmax_rms_m of failed runs is not finite (stored NULL). Every run
-// stores the 20 series channels of jobs/run_execution.cc over a 2400 s flight with three wind levels
+// stores the 20 series channels of batch/run_execution.cc over a 2400 s flight with three wind levels
 // (8, 10, 12 m/s). What was stored is returned so tests can recompute every statistic.
 #pragma once
 

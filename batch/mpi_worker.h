@@ -7,15 +7,17 @@
 //                 runs in flight on every rank (heartbeat). Claims carry rank 0's worker id.
 //   ranks 1..N-1  compute: ask for `threads` runs, execute them with the batch executor on
 //                 `threads` OpenMP threads, send each result as it finishes, ask again. They keep
-//                 each job's parsed spec (sent with the first run of a job a rank sees).
+//                 each job's prepared spec (the text is sent with the first run of a job a rank
+//                 sees and prepared there with the JobPreparer every rank was given).
 //
 // Start N = compute ranks + 1 (rank 0 mostly sleeps: it polls with MPI_Iprobe and a 1 ms sleep
 // instead of a busy-waiting receive), e.g. on a 2-core machine `mpirun --oversubscribe -np 3`.
-// Messages are jobs/wire_format.h (bit-exact doubles); ranks must share the byte order (they do
+// Messages are batch/wire_format.h (bit-exact doubles); ranks must share the byte order (they do
 // on any x86-64 or ARM64 cluster).
 //
-// MPI is initialised with MPI_Init_thread(MPI_THREAD_FUNNELED): only each rank's main thread calls
-// MPI (the executor's OpenMP threads never do). The binary calls MPI_Init only for --mpi.
+// MPI is initialised with MPI_Init_thread(MPI_THREAD_FUNNELED) (batch/mpi_session.h): only each
+// rank's main thread calls MPI (the executor's OpenMP threads never do). The binary calls MPI_Init
+// only for --mpi.
 //
 // Ending: --once: a rank asking for work when nothing is pending is told to stop; rank 0 ends
 // when every rank has stopped (every result received and stored). Without --once idle ranks wait
@@ -33,12 +35,12 @@
 
 #include <iosfwd>
 
-#include "jobs/worker.h"
+#include "batch/worker.h"
 
-namespace autogyro::jobs {
+namespace autogyro::batch {
 
 // Called by run_worker() when options.mpi is set. Initialises and finalises MPI.
 // The summary is rank 0's (its counts cover every rank); other ranks return theirs.
-WorkerSummary run_mpi_worker(const WorkerOptions& options, std::ostream& out, std::ostream& err);
+WorkerSummary run_mpi_worker(const WorkerOptions& options, const JobPreparer& prepare, std::ostream& out, std::ostream& err);
 
-}  // namespace autogyro::jobs
+}  // namespace autogyro::batch

@@ -1,10 +1,10 @@
-#include "jobs/wire_format.h"
+#include "batch/wire_format.h"
 
 #include <bit>
 #include <cstdint>
 #include <stdexcept>
 
-namespace autogyro::jobs::wire {
+namespace autogyro::batch::wire {
 namespace {
 
 constexpr unsigned char kVersion = 1;
@@ -249,4 +249,4 @@ FlightReport decode_flight_report(std::string_view bytes) {
   return report;
 }
 
-}  // namespace autogyro::jobs::wire
+}  // namespace autogyro::batch::wire

@@ -1,5 +1,5 @@
-// Pieces shared by the local worker (jobs/worker.cc) and the MPI worker (jobs/mpi_worker.cc).
-// Internal to jobs/; not a public interface.
+// Pieces shared by the local worker (batch/worker.cc) and the MPI worker (batch/mpi_worker.cc).
+// Internal to batch/ (the jobs subcommands use require_existing_database()); not a public interface.
 #pragma once
 
 #include <atomic>
@@ -16,12 +16,12 @@
 #include <thread>
 
 #include "batch/batch_executor.h"
-#include "jobs/job_spec.h"
-#include "jobs/progress.h"
-#include "jobs/worker.h"
+#include "batch/progress.h"
+#include "batch/run_execution.h"
+#include "batch/worker.h"
 #include "storage/results_store.h"
 
-namespace autogyro::jobs::detail {
+namespace autogyro::batch::detail {
 
 // The process-wide stop flag set by the SIGINT/SIGTERM handler (lock-free, so signal-safe).
 std::atomic<bool>& stop_flag();
@@ -71,29 +71,31 @@ auto retry_when_busy(int retries, std::ostream& err, const char* what, Call&& ca
   }
 }
 
-// Parsed job specs by job id: each job's spec text is parsed once. A spec that does not parse is
-// kept as its error message, and its runs fail with it.
+// Prepared jobs by job id: each job's spec text is prepared (parsed, with the JobPreparer) once. A
+// spec that does not parse is kept as its error message, and its runs fail with it.
 // Thread safety: prepare() on one thread; find() may then be called concurrently (read-only).
 class SpecCache {
  public:
   struct Entry {
-    std::shared_ptr<const JobSpec> spec;  // null when the text did not parse (or the job is gone)
+    std::shared_ptr<const PreparedJob> job;  // null when the text did not parse (or the job is gone)
     std::string error;
   };
-  // Parses the job's spec unless cached. `load_text` returns the spec text (nullopt: no such job).
+  explicit SpecCache(JobPreparer prepare) : prepare_(std::move(prepare)) {}
+  // Prepares the job unless cached. `load_text` returns the spec text (nullopt: no such job).
   void prepare(std::int64_t job_id, const std::function<std::optional<std::string>()>& load_text);
   bool contains(std::int64_t job_id) const { return entries_.count(job_id) != 0; }
   const Entry& find(std::int64_t job_id) const;  // prepared before
 
  private:
+  JobPreparer prepare_;
   std::map<std::int64_t, Entry> entries_;
 };
 
-// The work function of every worker: execute_run() with the claim's spec, or a failed record
-// naming why the spec is not usable. Never throws.
+// The work function of every worker: execute_run() with the claim's prepared job, or a failed
+// record naming why the spec is not usable. Never throws.
 storage::RunResultRecord execute_claim(const SpecCache& specs, const storage::ClaimedRun& claim) noexcept;
 // execute_claim() as the batch executor's work function (holds `specs` by reference).
-batch::WorkFunction execute_claim_function(const SpecCache& specs);
+WorkFunction execute_claim_function(const SpecCache& specs);
 
 // Progress of a worker over its life: runs finished (done and failed) out of the runs left in its
 // scope. A new ProgressReporter (bar, rate, ETA) starts when more work than expected appears.
@@ -126,4 +128,4 @@ double heartbeat_period_s(const WorkerOptions& options);
 // Seconds since `start` on the steady clock.
 double seconds_since(std::chrono::steady_clock::time_point start);
 
-}  // namespace autogyro::jobs::detail
+}  // namespace autogyro::batch::detail

@@ -1,11 +1,11 @@
-#include "jobs/run_execution.h"
+#include "batch/run_execution.h"
 
 #include <chrono>
 #include <cmath>
 #include <nlohmann/json.hpp>
 #include <numbers>
 
-namespace autogyro::jobs {
+namespace autogyro::batch {
 namespace {
 
 constexpr double kDegree = std::numbers::pi / 180.0;
@@ -57,17 +57,17 @@ const std::vector<std::pair<std::string, std::string>>& series_channels() {
   return channels;
 }
 
-core::ClosedLoopRun execute_flight(const JobSpec& spec, std::uint64_t seed, const std::string& parameters_json) {
-  return core::run_closed_loop(scenario_for_run(spec, seed, parameters_json));
+core::ClosedLoopRun execute_flight(const PreparedJob& job, std::uint64_t seed, const std::string& parameters_json) {
+  return core::run_closed_loop(job.scenario_for_run(seed, parameters_json));
 }
 
-storage::RunResultRecord execute_run(const JobSpec& spec, std::int64_t run_index, std::uint64_t seed,
+storage::RunResultRecord execute_run(const PreparedJob& job, std::int64_t run_index, std::uint64_t seed,
                                      const std::string& parameters_json) noexcept {
   storage::RunResultRecord record;
   record.run_index = run_index;
   const auto start = std::chrono::steady_clock::now();
   try {
-    const core::ClosedLoopScenario scenario = scenario_for_run(spec, seed, parameters_json);
+    const core::ClosedLoopScenario scenario = job.scenario_for_run(seed, parameters_json);
     const core::ClosedLoopRun run = core::run_closed_loop(scenario);
     for (const auto& [name, value] : run.metrics.values) record.metrics.push_back({name, value});
     record.failed = run.metrics.failed();
@@ -76,7 +76,7 @@ storage::RunResultRecord execute_run(const JobSpec& spec, std::int64_t run_index
     }
     // Decimated series: every n-th recorded sample (finer for a failed run).
     const double recorded = scenario.record_period_s;
-    const double wanted = record.failed && spec.flagged_series_period_s > 0 ? spec.flagged_series_period_s : spec.series_period_s;
+    const double wanted = record.failed && job.flagged_series_period_s > 0 ? job.flagged_series_period_s : job.series_period_s;
     if (wanted > 0 && recorded > 0 && !run.simulation.samples.empty()) {
       const std::size_t every = std::max<std::size_t>(1, static_cast<std::size_t>(std::llround(wanted / recorded)));
       for (const Channel& channel : kChannels) {
@@ -116,4 +116,4 @@ storage::RunResultRecord execute_run(const JobSpec& spec, std::int64_t run_index
   return record;
 }
 
-}  // namespace autogyro::jobs
+}  // namespace autogyro::batch

@@ -4,8 +4,8 @@
 //
 //   open the store (the process's single read-write connection; ONE thread uses it: this one)
 //   loop: claim up to claim_batch runs (requeues expired leases of dead workers first)
-//         parse each new job's spec once (cached by job id; a spec that no longer parses fails
-//           its runs with the parse error as reason)
+//         prepare each new job once from its spec text with the JobPreparer from jobs (cached by
+//           job id; a spec that no longer parses fails its runs with the parse error as reason)
 //         execute_batch(claims, execute_run): results stored in one transaction per up to
 //           store_batch results or store_period; leases renewed (heartbeat) every heartbeat period
 //         nothing pending: --once returns; otherwise poll every poll_period
@@ -42,14 +42,16 @@
 #include <optional>
 #include <string>
 
-namespace autogyro::jobs {
+#include "batch/run_execution.h"
+
+namespace autogyro::batch {
 
 struct WorkerOptions {
   std::string database_path = "autogyro.db";
   int threads = 0;                        // OpenMP threads; 0: omp_get_max_threads() (1 per rank with mpi)
   bool once = false;                      // return when nothing is pending (else poll until stopped)
   std::optional<std::int64_t> job_id;     // work on this job only
-  bool mpi = false;                       // rank 0 writes, other ranks compute (jobs/mpi_worker.h)
+  bool mpi = false;                       // rank 0 writes, other ranks compute (batch/mpi_worker.h)
   double lease_seconds = 60.0;            // lease of a claimed run [s] (> 0)
   double heartbeat_seconds = 0.0;         // lease renewal period [s]; 0: min(10, lease / 3)
   double poll_seconds = 1.0;              // wait between claims when nothing is pending [s]
@@ -81,10 +83,11 @@ struct WorkerSummary {
   double run_time_s = 0;                  // sum of the runs' own compute times [s]
 };
 
-// Runs the service loop. Progress (runs done, failed, rate, ETA) goes to `err` through
-// ProgressReporter; the final summary line to `out`.
+// Runs the service loop. `prepare` turns each claimed job's stored spec text into a PreparedJob
+// (jobs: job_spec_preparer()); it is called on this thread, once per job. Progress (runs done,
+// failed, rate, ETA) goes to `err` through ProgressReporter; the final summary line to `out`.
 // @throws as listed under Errors above.
-WorkerSummary run_worker(const WorkerOptions& options, std::ostream& out, std::ostream& err);
+WorkerSummary run_worker(const WorkerOptions& options, const JobPreparer& prepare, std::ostream& out, std::ostream& err);
 
 // "host:pid:8 hex digits".
 std::string make_worker_id();
@@ -96,4 +99,4 @@ std::string describe(const WorkerSummary& summary);
 // True from the first SIGINT/SIGTERM received during run_worker() until the next run_worker().
 bool stop_signal_received();
 
-}  // namespace autogyro::jobs
+}  // namespace autogyro::batch

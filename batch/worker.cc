@@ -1,4 +1,4 @@
-#include "jobs/worker.h"
+#include "batch/worker.h"
 
 #include <fmt/format.h>
 #include <unistd.h>
@@ -10,10 +10,10 @@
 #include <thread>
 
 #include "batch/batch_executor.h"
-#include "jobs/mpi_worker.h"
-#include "jobs/worker_support.h"
+#include "batch/mpi_worker.h"
+#include "batch/worker_support.h"
 
-namespace autogyro::jobs {
+namespace autogyro::batch {
 namespace {
 
 using SteadyClock = std::chrono::steady_clock;
@@ -68,9 +68,9 @@ std::string describe(const WorkerSummary& summary) {
   return text;
 }
 
-WorkerSummary run_worker(const WorkerOptions& options, std::ostream& out, std::ostream& err) {
+WorkerSummary run_worker(const WorkerOptions& options, const JobPreparer& prepare, std::ostream& out, std::ostream& err) {
   detail::validate_worker_options(options);
-  if (options.mpi) return run_mpi_worker(options, out, err);
+  if (options.mpi) return run_mpi_worker(options, prepare, out, err);
   detail::require_existing_database(options.database_path);
 
   const auto start = SteadyClock::now();
@@ -88,7 +88,7 @@ WorkerSummary run_worker(const WorkerOptions& options, std::ostream& out, std::o
     return stop.load();
   };
 
-  summary.threads = batch::resolve_thread_count(options.threads);
+  summary.threads = resolve_thread_count(options.threads);
   const std::int64_t claim_batch = options.claim_batch > 0 ? options.claim_batch : 2 * std::int64_t{summary.threads};
   const double heartbeat_s = detail::heartbeat_period_s(options);
 
@@ -98,10 +98,10 @@ WorkerSummary run_worker(const WorkerOptions& options, std::ostream& out, std::o
   storage::ResultsStore store(options.database_path, store_options);
   storage::ResultsReader reader(options.database_path, options.busy_timeout_ms);
   const auto retried = [&](const char* what, auto&& call) { return detail::retry_when_busy(options.busy_retries, err, what, call); };
-  detail::SpecCache specs;
+  detail::SpecCache specs(prepare);
   detail::WorkerProgress progress(err, options.job_id ? fmt::format("worker (job {})", *options.job_id) : "worker");
 
-  batch::ExecutorOptions executor;
+  ExecutorOptions executor;
   executor.threads = summary.threads;
   executor.sink_batch_size = options.store_batch;
   executor.sink_delay = std::chrono::milliseconds(static_cast<long long>(options.store_period_s * 1000));
@@ -141,7 +141,7 @@ WorkerSummary run_worker(const WorkerOptions& options, std::ostream& out, std::o
       progress.set_remaining(detail::remaining_runs(reader, options.job_id));
       last_heartbeat = SteadyClock::now();
 
-      batch::BatchCallbacks callbacks;
+      BatchCallbacks callbacks;
       callbacks.sink = [&](std::vector<storage::RunResultRecord>& results) {
         const bool after_stop = stop.load();
         const std::vector<storage::ResultOutcome> outcomes =
@@ -159,7 +159,7 @@ WorkerSummary run_worker(const WorkerOptions& options, std::ostream& out, std::o
           }
         }
       };
-      callbacks.progress = [&](const batch::BatchProgress& batch_progress) {
+      callbacks.progress = [&](const BatchProgress& batch_progress) {
         progress.update(finished_before + batch_progress.finished, failed_before + batch_progress.failed);
       };
       callbacks.tick = [&] {
@@ -171,8 +171,8 @@ WorkerSummary run_worker(const WorkerOptions& options, std::ostream& out, std::o
           last_heartbeat = SteadyClock::now();
         }
       };
-      const batch::BatchSummary batch_summary =
-          batch::execute_batch(claims, detail::execute_claim_function(specs), callbacks, executor, &stop);
+      const BatchSummary batch_summary =
+          execute_batch(claims, detail::execute_claim_function(specs), callbacks, executor, &stop);
       finished_before += batch_summary.finished;
       failed_before += batch_summary.failed;
       summary.compute_wall_time_s += seconds_since(claimed_at);
@@ -197,4 +197,4 @@ WorkerSummary run_worker(const WorkerOptions& options, std::ostream& out, std::o
   return summary;
 }
 
-}  // namespace autogyro::jobs
+}  // namespace autogyro::batch

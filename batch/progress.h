@@ -10,7 +10,7 @@
 #include <ostream>
 #include <string>
 
-namespace autogyro::jobs {
+namespace autogyro::batch {
 
 class ProgressReporter {
  public:
@@ -37,4 +37,4 @@ class ProgressReporter {
 // "1h02m", "3m05s", "42s"
 std::string format_duration(double seconds);
 
-}  // namespace autogyro::jobs
+}  // namespace autogyro::batch

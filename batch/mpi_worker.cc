@@ -1,4 +1,4 @@
-#include "jobs/mpi_worker.h"
+#include "batch/mpi_worker.h"
 
 #include <fmt/format.h>
 #include <mpi.h>
@@ -6,7 +6,6 @@
 
 #include <chrono>
 #include <exception>
-#include <limits>
 #include <map>
 #include <ostream>
 #include <set>
@@ -14,52 +13,26 @@
 #include <thread>
 
 #include "batch/batch_executor.h"
-#include "jobs/wire_format.h"
-#include "jobs/worker_support.h"
+#include "batch/mpi_session.h"
+#include "batch/wire_format.h"
+#include "batch/worker_support.h"
 
-namespace autogyro::jobs {
+namespace autogyro::batch {
 namespace {
 
 using SteadyClock = std::chrono::steady_clock;
 using detail::seconds_since;
-
-// Message tags. Requests carry one int64 (how many runs the rank takes); stop carries nothing.
-constexpr int kRequestTag = 1;
-constexpr int kWorkTag = 2;
-constexpr int kResultTag = 3;
-constexpr int kStopTag = 4;
-
-constexpr auto kIdleSleep = std::chrono::milliseconds(1);
-
-// Waits (Iprobe + short sleeps, not a busy-waiting receive) for the next message from `source`.
-MPI_Status wait_for_message(int source) {
-  for (;;) {
-    int flag = 0;
-    MPI_Status status;
-    MPI_Iprobe(source, MPI_ANY_TAG, MPI_COMM_WORLD, &flag, &status);
-    if (flag != 0) return status;
-    std::this_thread::sleep_for(kIdleSleep);
-  }
-}
-
-std::string receive_bytes(const MPI_Status& status) {
-  int size = 0;
-  MPI_Get_count(&status, MPI_BYTE, &size);
-  std::string bytes(static_cast<std::size_t>(size), '\0');
-  MPI_Recv(bytes.data(), size, MPI_BYTE, status.MPI_SOURCE, status.MPI_TAG, MPI_COMM_WORLD, MPI_STATUS_IGNORE);
-  return bytes;
-}
-
-void send_bytes(const std::string& bytes, int destination, int tag) {
-  if (bytes.size() > static_cast<std::size_t>(std::numeric_limits<int>::max())) {
-    throw std::runtime_error(fmt::format("MPI message of {} bytes is too large", bytes.size()));
-  }
-  MPI_Send(bytes.data(), static_cast<int>(bytes.size()), MPI_BYTE, destination, tag, MPI_COMM_WORLD);
-}
+using mpi::kRequestTag;
+using mpi::kResultTag;
+using mpi::kStopTag;
+using mpi::kWorkTag;
+using mpi::kIdleSleep;
+using mpi::receive_bytes;
+using mpi::send_bytes;
 
 // ---- computing ranks -----------------------------------------------------------------------------
 
-WorkerSummary compute_rank(const WorkerOptions& options, int rank) {
+WorkerSummary compute_rank(const WorkerOptions& options, const JobPreparer& prepare, int rank) {
   // The first signal is ignored: rank 0 decides when every rank stops.
   detail::SignalGuard signals(options.handle_signals,
                               fmt::format("autogyro worker --mpi: rank {} goes on until rank 0 tells it to stop", rank));
@@ -69,12 +42,12 @@ WorkerSummary compute_rank(const WorkerOptions& options, int rank) {
   const std::int64_t capacity = summary.threads;
   const auto start = SteadyClock::now();
 
-  detail::SpecCache specs;
-  batch::ExecutorOptions executor;
+  detail::SpecCache specs(prepare);
+  ExecutorOptions executor;
   executor.threads = summary.threads;
   executor.sink_batch_size = 1;
   executor.sink_delay = std::chrono::milliseconds(0);
-  batch::BatchCallbacks callbacks;
+  BatchCallbacks callbacks;
   callbacks.sink = [&](std::vector<storage::RunResultRecord>& results) {
     for (const storage::RunResultRecord& record : results) {
       send_bytes(wire::encode_result(record), 0, kResultTag);
@@ -85,7 +58,7 @@ WorkerSummary compute_rank(const WorkerOptions& options, int rank) {
 
   for (;;) {
     MPI_Send(&capacity, 1, MPI_INT64_T, 0, kRequestTag, MPI_COMM_WORLD);
-    const MPI_Status status = wait_for_message(0);
+    const MPI_Status status = *mpi::next_message(0, true);
     const std::string bytes = receive_bytes(status);
     if (status.MPI_TAG == kStopTag) break;
     if (status.MPI_TAG != kWorkTag) throw std::runtime_error(fmt::format("rank {}: unexpected message tag {}", rank, status.MPI_TAG));
@@ -100,7 +73,7 @@ WorkerSummary compute_rank(const WorkerOptions& options, int rank) {
     }
     ++summary.batches;
     const auto batch_start = SteadyClock::now();
-    batch::execute_batch(claims, detail::execute_claim_function(specs), callbacks, executor);
+    execute_batch(claims, detail::execute_claim_function(specs), callbacks, executor);
     summary.compute_wall_time_s += seconds_since(batch_start);
   }
   summary.wall_time_s = seconds_since(start);
@@ -306,31 +279,15 @@ class Coordinator {
 
 }  // namespace
 
-WorkerSummary run_mpi_worker(const WorkerOptions& options, std::ostream& out, std::ostream& err) {
-  int initialized = 0;
-  MPI_Initialized(&initialized);
-  if (initialized != 0) throw std::logic_error("run_mpi_worker: MPI is already initialised");
-  int provided = 0;
-  if (MPI_Init_thread(nullptr, nullptr, MPI_THREAD_FUNNELED, &provided) != MPI_SUCCESS) {
-    throw std::runtime_error("--mpi: MPI_Init_thread failed");
-  }
-  struct Finalize {
-    ~Finalize() {
-      int finalized = 0;
-      MPI_Finalized(&finalized);
-      if (finalized == 0) MPI_Finalize();
-    }
-  } finalize;
-  if (provided < MPI_THREAD_FUNNELED) throw std::runtime_error("--mpi: this MPI library does not provide MPI_THREAD_FUNNELED");
-  int rank = 0, size = 1;
-  MPI_Comm_rank(MPI_COMM_WORLD, &rank);
-  MPI_Comm_size(MPI_COMM_WORLD, &size);
+WorkerSummary run_mpi_worker(const WorkerOptions& options, const JobPreparer& prepare, std::ostream& out, std::ostream& err) {
+  const mpi::MpiSession session("run_mpi_worker");
+  const int rank = session.rank(), size = session.size();
 
   if (size == 1) {
     err << "autogyro worker --mpi: a single rank: working alone (start at least 2 ranks to distribute)\n";
     WorkerOptions alone = options;
     alone.mpi = false;
-    return run_worker(alone, out, err);
+    return run_worker(alone, prepare, out, err);
   }
 
   // Rank 0 opens the database; every rank learns whether it could, before any work.
@@ -353,16 +310,11 @@ WorkerSummary run_mpi_worker(const WorkerOptions& options, std::ostream& out, st
       startup_error = std::current_exception();
     }
   }
-  int ready = startup_error ? 0 : 1;
-  MPI_Bcast(&ready, 1, MPI_INT, 0, MPI_COMM_WORLD);
-  if (ready == 0) {
-    if (rank == 0) std::rethrow_exception(startup_error);
-    throw std::runtime_error(fmt::format("rank {}: stopping because rank 0 could not open the database", rank));
-  }
+  mpi::share_startup(startup_error, fmt::format("rank {}: stopping because rank 0 could not open the database", rank));
 
   if (rank != 0) {
     try {
-      return compute_rank(options, rank);
+      return compute_rank(options, prepare, rank);
     } catch (const std::exception& error) {
       err << "autogyro worker --mpi: rank " << rank << ": " << error.what() << "; aborting every rank\n" << std::flush;
       MPI_Abort(MPI_COMM_WORLD, 3);
@@ -375,4 +327,4 @@ WorkerSummary run_mpi_worker(const WorkerOptions& options, std::ostream& out, st
   return summary;
 }
 
-}  // namespace autogyro::jobs
+}  // namespace autogyro::batch

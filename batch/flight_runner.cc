@@ -1,4 +1,4 @@
-#include "jobs/flight_runner.h"
+#include "batch/flight_runner.h"
 
 #include <omp.h>
 
@@ -7,7 +7,21 @@
 #include <stdexcept>
 #include <string>
 
-namespace autogyro::jobs {
+namespace autogyro::batch {
+
+FlightOutcome simulate_flight(const core::ClosedLoopScenario& scenario) {
+  const core::ClosedLoopRun run = core::run_closed_loop(scenario);
+  FlightOutcome flight;
+  flight.completed = run.simulation.status == core::RunStatus::kCompleted;
+  flight.metrics = run.metrics.values;
+  flight.failed = run.metrics.failed() || !flight.completed;
+  for (const std::string& reason : run.metrics.failure_reasons) {
+    flight.failure_reason += (flight.failure_reason.empty() ? "" : "; ") + reason;
+  }
+  if (!flight.completed && flight.failure_reason.empty()) flight.failure_reason = run.simulation.reason;
+  flight.wall_time_s = run.simulation.wall_time_s;
+  return flight;
+}
 
 FlightOutcome fly_one(const FlightSimulator& simulator, const core::ClosedLoopScenario& scenario) {
   const auto began = std::chrono::steady_clock::now();
@@ -51,4 +65,4 @@ bool OpenMpFlightRunner::fly(const FlightBatch& batch, std::vector<FlightOutcome
   return std::none_of(skipped.begin(), skipped.end(), [](char skip) { return skip != 0; });
 }
 
-}  // namespace autogyro::jobs
+}  // namespace autogyro::batch

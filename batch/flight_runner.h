@@ -1,11 +1,11 @@
-// Flight batch runners: how a campaign flies the flights of one evaluation (jobs/tune_campaign.h).
+// Flight batch runners: how a campaign (jobs/tune_campaign.h) flies the flights of one evaluation.
 // An evaluation is a point (the gains) flown on a seed set; a flight is the point and one seed,
 // identified by its slot (position in the seed set). A runner flies the slots it is given, in any
 // order and on any threads or processes, and writes each flight's outcome to its slot; the
 // campaign then reduces the slots in seed order, so the result does not depend on the runner.
 //
 //   OpenMpFlightRunner   this process: an OpenMP loop over the slots (schedule(dynamic)).
-//   MpiFlightRunner      MPI ranks (jobs/mpi_flight_runner.h).
+//   MpiFlightRunner      MPI ranks (batch/mpi_flight_runner.h).
 //
 // A flight that throws is a failed flight (fly_one()); no exception leaves a runner's threads. A
 // cancel (the campaign's cancel flag) stops starting flights; the flights in flight finish and
@@ -17,19 +17,35 @@
 
 #include <atomic>
 #include <cstdint>
+#include <functional>
+#include <map>
+#include <string>
 #include <vector>
 
-#include "jobs/campaign_spec.h"
-#include "jobs/tune_campaign.h"
+#include "core/closed_loop.h"
 
-namespace autogyro::jobs {
+namespace autogyro::batch {
+
+// One flight as the campaign sees it.
+struct FlightOutcome {
+  bool completed = false;         // the flight ran to its end (simulation status 'completed')
+  bool failed = false;            // not completed, or the run's metrics flag a failure
+  std::string failure_reason;
+  std::map<std::string, double> metrics;
+  double wall_time_s = 0.0;
+};
+
+// Flies one scenario. Must be thread-safe; may throw (the campaign records the failure).
+using FlightSimulator = std::function<FlightOutcome(const core::ClosedLoopScenario&)>;
+
+// The default simulator: core::run_closed_loop.
+FlightOutcome simulate_flight(const core::ClosedLoopScenario& scenario);
 
 // The flights of one evaluation still to be flown.
 struct FlightBatch {
-  const CampaignSpec* spec = nullptr;
   const std::vector<double>* point = nullptr;                          // natural units
   const std::vector<std::uint64_t>* seeds = nullptr;                   // the evaluation's seed set
-  const std::vector<core::ClosedLoopScenario>* scenarios = nullptr;    // scenario_for_point(spec, point, seeds[i])
+  const std::vector<core::ClosedLoopScenario>* scenarios = nullptr;    // the scenario of (point, seeds[i])
   std::vector<std::size_t> slots;                                      // which of them to fly
 };
 
@@ -57,4 +73,4 @@ class OpenMpFlightRunner : public FlightBatchRunner {
   FlightSimulator simulator_;
 };
 
-}  // namespace autogyro::jobs
+}  // namespace autogyro::batch

@@ -1,4 +1,4 @@
-#include "jobs/mpi_flight_runner.h"
+#include "batch/mpi_flight_runner.h"
 
 #include <fmt/format.h>
 #include <mpi.h>
@@ -9,52 +9,26 @@
 #include <chrono>
 #include <deque>
 #include <exception>
-#include <limits>
 #include <mutex>
 #include <optional>
 #include <ostream>
 #include <stdexcept>
 #include <thread>
 
-#include "jobs/wire_format.h"
-#include "jobs/worker_support.h"
+#include "batch/mpi_session.h"
+#include "batch/wire_format.h"
+#include "batch/worker_support.h"
 
-namespace autogyro::jobs {
+namespace autogyro::batch {
 namespace {
 
-// Message tags: a report (outcomes + capacity) from a rank, flights for it, stop.
-constexpr int kReportTag = 21;
-constexpr int kFlightsTag = 22;
-constexpr int kStopTag = 23;
-constexpr auto kIdleSleep = std::chrono::milliseconds(1);
-
-std::string receive_bytes(const MPI_Status& status) {
-  int size = 0;
-  MPI_Get_count(&status, MPI_BYTE, &size);
-  std::string bytes(static_cast<std::size_t>(size), '\0');
-  MPI_Recv(bytes.data(), size, MPI_BYTE, status.MPI_SOURCE, status.MPI_TAG, MPI_COMM_WORLD, MPI_STATUS_IGNORE);
-  return bytes;
-}
-
-void send_bytes(const std::string& bytes, int destination, int tag) {
-  if (bytes.size() > static_cast<std::size_t>(std::numeric_limits<int>::max())) {
-    throw std::runtime_error(fmt::format("MPI message of {} bytes is too large", bytes.size()));
-  }
-  MPI_Send(bytes.data(), static_cast<int>(bytes.size()), MPI_BYTE, destination, tag, MPI_COMM_WORLD);
-}
-
-// The next message from `source` (Iprobe and short sleeps), or nullopt when none is waiting and
-// `wait` is false.
-std::optional<MPI_Status> next_message(int source, bool wait) {
-  for (;;) {
-    int flag = 0;
-    MPI_Status status;
-    MPI_Iprobe(source, MPI_ANY_TAG, MPI_COMM_WORLD, &flag, &status);
-    if (flag != 0) return status;
-    if (!wait) return std::nullopt;
-    std::this_thread::sleep_for(kIdleSleep);
-  }
-}
+using mpi::kFlightReportTag;
+using mpi::kFlightsTag;
+using mpi::kFlightStopTag;
+using mpi::kIdleSleep;
+using mpi::next_message;
+using mpi::receive_bytes;
+using mpi::send_bytes;
 
 int world_size() {
   int size = 1;
@@ -164,7 +138,7 @@ bool MpiFlightRunner::fly(const FlightBatch& batch, std::vector<FlightOutcome>& 
         continue;
       }
       const int rank = status->MPI_SOURCE;
-      if (status->MPI_TAG != kReportTag) throw std::runtime_error(fmt::format("unexpected MPI message tag {} from rank {}", status->MPI_TAG, rank));
+      if (status->MPI_TAG != kFlightReportTag) throw std::runtime_error(fmt::format("unexpected MPI message tag {} from rank {}", status->MPI_TAG, rank));
       const wire::FlightReport report = wire::decode_flight_report(receive_bytes(*status));
       if (!report.results.empty() && report.batch != s.batch) {
         throw std::runtime_error(fmt::format("rank {} reported flights of evaluation {} during evaluation {}", rank, report.batch, s.batch));
@@ -196,7 +170,7 @@ void MpiFlightRunner::stop_ranks() {
   int left = 0;
   for (int rank = 1; rank < s.size; ++rank) {
     if (s.idle_capacity[static_cast<std::size_t>(rank)] > 0) {
-      send_bytes(std::string(), rank, kStopTag);
+      send_bytes(std::string(), rank, kFlightStopTag);
       s.stopped[static_cast<std::size_t>(rank)] = 1;
     } else {
       ++left;
@@ -208,7 +182,7 @@ void MpiFlightRunner::stop_ranks() {
     receive_bytes(status);
     const auto rank = static_cast<std::size_t>(status.MPI_SOURCE);
     if (s.stopped[rank] == 0) {
-      send_bytes(std::string(), status.MPI_SOURCE, kStopTag);
+      send_bytes(std::string(), status.MPI_SOURCE, kFlightStopTag);
       s.stopped[rank] = 1;
       --left;
     }
@@ -217,17 +191,17 @@ void MpiFlightRunner::stop_ranks() {
 
 // ---- ranks 1..N-1 --------------------------------------------------------------------------------
 
-void serve_campaign_flights(const CampaignSpec& spec, int threads, const FlightSimulator& simulator) {
+void serve_campaign_flights(const PointScenarioFactory& scenario_for_point, int threads, const FlightSimulator& simulator) {
   if (threads < 0) throw std::invalid_argument("threads must be >= 0, got " + std::to_string(threads));
   const int team = threads > 0 ? threads : std::max(1, omp_get_max_threads());
   const FlightSimulator fly = simulator ? simulator : FlightSimulator(simulate_flight);
   wire::FlightReport report;
   report.capacity = team;
   for (;;) {
-    send_bytes(wire::encode_flight_report(report), 0, kReportTag);
+    send_bytes(wire::encode_flight_report(report), 0, kFlightReportTag);
     const MPI_Status status = *next_message(0, true);
     const std::string bytes = receive_bytes(status);
-    if (status.MPI_TAG == kStopTag) return;
+    if (status.MPI_TAG == kFlightStopTag) return;
     if (status.MPI_TAG != kFlightsTag) throw std::runtime_error(fmt::format("unexpected MPI message tag {} from rank 0", status.MPI_TAG));
     const wire::FlightWork work = wire::decode_flight_work(bytes);
     report.batch = work.batch;
@@ -238,7 +212,7 @@ void serve_campaign_flights(const CampaignSpec& spec, int threads, const FlightS
       const auto [slot, seed] = work.flights[static_cast<std::size_t>(k)];
       FlightOutcome outcome;
       try {
-        outcome = fly_one(fly, scenario_for_point(spec, work.point, seed));
+        outcome = fly_one(fly, scenario_for_point(work.point, seed));
       } catch (const std::exception& error) {  // the scenario: rank 0 sends valid points only
         outcome.failed = true;
         outcome.failure_reason = std::string("invalid point: ") + error.what();
@@ -250,26 +224,11 @@ void serve_campaign_flights(const CampaignSpec& spec, int threads, const FlightS
 
 // ---- the program ---------------------------------------------------------------------------------
 
-int run_mpi_campaign(const CampaignSpec& spec, int threads, const std::function<void()>& startup,
+int run_mpi_campaign(const PointScenarioFactory& scenario_for_point, int threads, const std::function<void()>& startup,
                      const std::function<int(FlightBatchRunner&)>& campaign, std::ostream& err) {
-  int initialized = 0;
-  MPI_Initialized(&initialized);
-  if (initialized != 0) throw std::logic_error("run_mpi_campaign: MPI is already initialised");
-  int provided = 0;
-  if (MPI_Init_thread(nullptr, nullptr, MPI_THREAD_FUNNELED, &provided) != MPI_SUCCESS) {
-    throw std::runtime_error("--mpi: MPI_Init_thread failed");
-  }
-  struct Finalize {
-    ~Finalize() {
-      int finalized = 0;
-      MPI_Finalized(&finalized);
-      if (finalized == 0) MPI_Finalize();
-    }
-  } finalize;
-  if (provided < MPI_THREAD_FUNNELED) throw std::runtime_error("--mpi: this MPI library does not provide MPI_THREAD_FUNNELED");
-  int rank = 0;
-  MPI_Comm_rank(MPI_COMM_WORLD, &rank);
-  const int size = world_size();
+  const mpi::MpiSession session("run_mpi_campaign");
+  const int rank = session.rank();
+  const int size = session.size();
 
   std::exception_ptr startup_error;
   if (rank == 0) {
@@ -279,18 +238,13 @@ int run_mpi_campaign(const CampaignSpec& spec, int threads, const std::function<
       startup_error = std::current_exception();
     }
   }
-  int ready = startup_error ? 0 : 1;
-  MPI_Bcast(&ready, 1, MPI_INT, 0, MPI_COMM_WORLD);
-  if (ready == 0) {
-    if (rank == 0) std::rethrow_exception(startup_error);
-    throw std::runtime_error(fmt::format("rank {}: stopping because rank 0 could not start the campaign", rank));
-  }
+  mpi::share_startup(startup_error, fmt::format("rank {}: stopping because rank 0 could not start the campaign", rank));
 
   if (rank != 0) {
     // The first SIGINT/SIGTERM is ignored: rank 0 decides when every rank stops.
     const detail::SignalGuard signals(true, fmt::format("autogyro tune --mpi: rank {} finishes its flights until rank 0 tells it to stop", rank));
     try {
-      serve_campaign_flights(spec, threads, FlightSimulator{});
+      serve_campaign_flights(scenario_for_point, threads, FlightSimulator{});
     } catch (const std::exception& error) {
       err << "autogyro tune --mpi: rank " << rank << ": " << error.what() << "; aborting every rank\n" << std::flush;
       MPI_Abort(MPI_COMM_WORLD, 3);
@@ -317,4 +271,4 @@ int run_mpi_campaign(const CampaignSpec& spec, int threads, const std::function<
   }
 }
 
-}  // namespace autogyro::jobs
+}  // namespace autogyro::batch

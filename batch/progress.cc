@@ -1,4 +1,4 @@
-#include "jobs/progress.h"
+#include "batch/progress.h"
 
 #include <unistd.h>
 
@@ -6,7 +6,7 @@
 #include <cstdio>
 #include <iostream>
 
-namespace autogyro::jobs {
+namespace autogyro::batch {
 
 std::string format_duration(double seconds) {
   if (!std::isfinite(seconds) || seconds < 0) return "?";
@@ -61,4 +61,4 @@ void ProgressReporter::finish(const std::string& detail) {
           << (detail.empty() ? "" : ", " + detail) << "\n" << std::flush;
 }
 
-}  // namespace autogyro::jobs
+}  // namespace autogyro::batch

@@ -1,4 +1,4 @@
-// The messages between MPI ranks (jobs/mpi_worker.h, jobs/mpi_flight_runner.h): work items from
+// The messages between MPI ranks (batch/mpi_worker.h, batch/mpi_flight_runner.h): work items from
 // rank 0 to the computing ranks, results back. A compact binary encoding: integers as little-endian 64-bit words, doubles
 // as the little-endian bytes of their IEEE-754 bit pattern (so every value, NaN payloads and
 // signed zeros included, arrives bit for bit), strings and arrays as a 64-bit length and their
@@ -14,13 +14,13 @@
 #include <string_view>
 #include <vector>
 
-#include "jobs/tune_campaign.h"
+#include "batch/flight_runner.h"
 #include "storage/results_store.h"
 
-namespace autogyro::jobs::wire {
+namespace autogyro::batch::wire {
 
 // A claimed run for another rank. spec_text is the job's spec (TOML) the first time a rank is
-// sent a run of that job, "" afterwards (the rank keeps the parsed spec by job id).
+// sent a run of that job, "" afterwards (the rank keeps the prepared job by job id).
 struct WorkItem {
   storage::ClaimedRun claim;
   std::string spec_text;
@@ -32,7 +32,7 @@ std::vector<WorkItem> decode_work(std::string_view bytes);
 std::string encode_result(const storage::RunResultRecord& record);
 storage::RunResultRecord decode_result(std::string_view bytes);
 
-// Campaign flights (`autogyro tune --mpi`, jobs/mpi_flight_runner.h). Every rank parsed the same
+// Campaign flights (`autogyro tune --mpi`, batch/mpi_flight_runner.h). Every rank parsed the same
 // campaign spec, so a flight is its point (the gains, bit for bit) and its seed; `slot` is the
 // seed's position in the evaluation's seed set and `batch` the evaluation's serial number.
 struct FlightWork {
@@ -53,4 +53,4 @@ FlightWork decode_flight_work(std::string_view bytes);
 std::string encode_flight_report(const FlightReport& report);
 FlightReport decode_flight_report(std::string_view bytes);
 
-}  // namespace autogyro::jobs::wire
+}  // namespace autogyro::batch::wire

@@ -1,4 +1,4 @@
-#include "jobs/worker_support.h"
+#include "batch/worker_support.h"
 
 #include <fmt/format.h>
 #include <unistd.h>
@@ -9,10 +9,7 @@
 #include <filesystem>
 #include <stdexcept>
 
-#include "jobs/cli_checks.h"
-#include "jobs/run_execution.h"
-
-namespace autogyro::jobs::detail {
+namespace autogyro::batch::detail {
 namespace {
 
 std::atomic<bool> g_stop{false};
@@ -109,7 +106,7 @@ void SpecCache::prepare(std::int64_t job_id, const std::function<std::optional<s
     entry.error = fmt::format("job {} is not in the database", job_id);
   } else {
     try {
-      entry.spec = std::make_shared<const JobSpec>(parse_job_spec(*text, fmt::format("job {} spec", job_id)));
+      entry.job = std::make_shared<const PreparedJob>(prepare_(job_id, *text));
     } catch (const std::exception& error) {
       entry.error = fmt::format("the spec of job {} no longer parses: {}", job_id, error.what());
     }
@@ -137,13 +134,13 @@ const SpecCache::Entry& SpecCache::find(std::int64_t job_id) const { return entr
 storage::RunResultRecord execute_claim(const SpecCache& specs, const storage::ClaimedRun& claim) noexcept {
   try {
     const SpecCache::Entry& entry = specs.find(claim.job_id);
-    if (!entry.spec) {
+    if (!entry.job) {
       storage::RunResultRecord record = storage::result_for(claim);
       record.failed = true;
       record.failure_reason = entry.error;
       return record;
     }
-    storage::RunResultRecord record = execute_run(*entry.spec, claim.run_index, claim.seed, claim.parameters_json);
+    storage::RunResultRecord record = execute_run(*entry.job, claim.run_index, claim.seed, claim.parameters_json);
     record.job_id = claim.job_id;
     record.worker_id = claim.worker_id;
     record.attempt = claim.attempt;
@@ -158,7 +155,7 @@ storage::RunResultRecord execute_claim(const SpecCache& specs, const storage::Cl
   }
 }
 
-batch::WorkFunction execute_claim_function(const SpecCache& specs) {
+WorkFunction execute_claim_function(const SpecCache& specs) {
   return [&specs](const storage::ClaimedRun& claim) { return execute_claim(specs, claim); };
 }
 
@@ -239,4 +236,4 @@ double seconds_since(std::chrono::steady_clock::time_point start) {
   return std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
 }
 
-}  // namespace autogyro::jobs::detail
+}  // namespace autogyro::batch::detail
