@@ -54,12 +54,14 @@ add_custom_target(autogyro_build_info
 # ---- Libraries: one per folder; dependency direction is explicit here ----------------------------
 #   core      -> (Eigen, SUNDIALS)          none of ours
 #   storage   -> (SQLite)                   none of ours
-#   batch     -> core, storage (OpenMP)
-#   optimize  -> batch (NLopt)
-#   reports   -> storage (gnuplot at run time)
+#   batch     -> core, storage (OpenMP, MPI)
+#   optimize  -> batch, core, storage (NLopt)
+#   reports   -> storage, core, optimize (gnuplot at run time)
 #   jobs      -> core, storage, batch, optimize, reports (toml++, CLI11, json, fmt, MPI)
 #   autogyro  -> jobs
-include_directories(${CMAKE_SOURCE_DIR})
+# Each library puts the repository root on its PUBLIC include path (headers are included as
+# "<folder>/<file>.h"); the arrows above are the target_link_libraries of each folder and the
+# dependency table of docs/architecture.md, which a quick-tier test checks every include against.
 add_subdirectory(core)
 add_subdirectory(storage)
 add_subdirectory(batch)

@@ -13,5 +13,6 @@ add_library(autogyro_batch
   flight_runner.cc
   mpi_flight_runner.cc
 )
+target_include_directories(autogyro_batch PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(autogyro_batch PUBLIC autogyro_core autogyro_storage OpenMP::OpenMP_CXX MPI::MPI_CXX
   PRIVATE fmt::fmt nlohmann_json::nlohmann_json)

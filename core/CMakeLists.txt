@@ -1,6 +1,25 @@
 # core: the plant, aerodynamics, tether, integrators and controllers. Depends on none of ours.
-# Every .cc in this folder is part of the library.
-file(GLOB core_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cc)
-add_library(autogyro_core ${core_sources})
+add_library(autogyro_core
+  adaptive_estimator.cc
+  altitude_maximum.cc
+  autogyro_model.cc
+  braking_controller.cc
+  closed_loop.cc
+  equilibrium.cc
+  integrator.cc
+  parameters.cc
+  pitch_supervisor.cc
+  plant.cc
+  reduced_order_model.cc
+  rotor_load_table.cc
+  run_metrics.cc
+  simulation.cc
+  tether.cc
+  tracking_map.cc
+  tracking_supervisor.cc
+  trim.cc
+  turbulent_wind.cc
+)
+target_include_directories(autogyro_core PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(autogyro_core PUBLIC Eigen3::Eigen
   SUNDIALS::arkode SUNDIALS::cvode SUNDIALS::nvecserial SUNDIALS::sunmatrixdense SUNDIALS::sunlinsoldense)

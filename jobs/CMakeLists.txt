@@ -21,6 +21,7 @@ add_library(autogyro_jobs
   campaign_report.cc
   ${AUTOGYRO_GENERATED_DIR}/build_info.cc
 )
+target_include_directories(autogyro_jobs PUBLIC ${PROJECT_SOURCE_DIR})
 add_dependencies(autogyro_jobs autogyro_build_info)
 set_source_files_properties(${AUTOGYRO_GENERATED_DIR}/build_info.cc PROPERTIES GENERATED TRUE)
 target_link_libraries(autogyro_jobs PUBLIC
