@@ -28,6 +28,18 @@ function(autogyro_add_module_tests module)
   endif()
 endfunction()
 
+# The include arrows: every #include "<folder>/..." of the library folders against the dependency
+# table of docs/architecture.md (cmake/check_includes.cmake reads the table from the document).
+add_test(NAME IncludeArrows.FollowTheDependencyTable
+         COMMAND ${CMAKE_COMMAND} -DSOURCE_DIR=${PROJECT_SOURCE_DIR} -P ${PROJECT_SOURCE_DIR}/cmake/check_includes.cmake)
+# ... and the check itself: a fixture tree whose core/bad.h includes a jobs header against its table.
+add_test(NAME IncludeArrows.AnArrowAgainstTheTableIsNamed
+         COMMAND ${CMAKE_COMMAND} -DSOURCE_DIR=${CMAKE_CURRENT_SOURCE_DIR}/support/include_rules
+                 -P ${PROJECT_SOURCE_DIR}/cmake/check_includes.cmake)
+set_tests_properties(IncludeArrows.FollowTheDependencyTable IncludeArrows.AnArrowAgainstTheTableIsNamed PROPERTIES LABELS quick)
+set_tests_properties(IncludeArrows.AnArrowAgainstTheTableIsNamed PROPERTIES
+  PASS_REGULAR_EXPRESSION "core/bad\\.h: #include \"jobs/cli\\.h\": the arrow core -> jobs is not in the dependency table")
+
 autogyro_add_module_tests(core autogyro_core)
 autogyro_add_module_tests(storage autogyro_storage)
 autogyro_add_module_tests(batch autogyro_batch)

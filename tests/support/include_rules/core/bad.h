@@ -1,0 +1,3 @@
+// Fixture: an arrow against the table (core -> jobs).
+#pragma once
+#include "jobs/cli.h"

@@ -1,0 +1,3 @@
+// Fixture: an arrow the table allows (jobs -> core).
+#pragma once
+#include "core/bad.h"
