@@ -42,8 +42,11 @@ set_tests_properties(IncludeArrows.AnArrowAgainstTheTableIsNamed PROPERTIES
 
 autogyro_add_module_tests(core autogyro_core)
 autogyro_add_module_tests(storage autogyro_storage)
-autogyro_add_module_tests(batch autogyro_batch)
+# The worker, MPI and wire tests drive the runner end to end through the autogyro CLI (jobs) and
+# mpirun of the binary, so batch's test executables also link jobs and need the binary.
+autogyro_add_module_tests(batch autogyro_batch autogyro_jobs)
 autogyro_add_module_tests(optimize autogyro_optimize)
 autogyro_add_module_tests(reports autogyro_reports)
 autogyro_add_module_tests(jobs autogyro_jobs)
 add_dependencies(jobs_tests autogyro)
+add_dependencies(batch_long_tests autogyro)

@@ -14,7 +14,7 @@
 #include "jobs/job_spec.h"
 #include "jobs/scenario_file.h"
 #include "storage/database.h"
-#include "worker_test_support.h"
+#include "tests/support/worker_test_support.h"
 
 namespace autogyro::jobs {
 namespace {

@@ -10,7 +10,7 @@
 #include <sstream>
 #include <thread>
 
-#include "tests/jobs/worker_test_support.h"
+#include "tests/support/worker_test_support.h"
 
 namespace autogyro::jobs {
 namespace {

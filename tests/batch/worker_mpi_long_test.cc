@@ -6,7 +6,7 @@
 #include <cstdlib>
 #include <sstream>
 
-#include "tests/jobs/worker_test_support.h"
+#include "tests/support/worker_test_support.h"
 
 namespace autogyro::jobs {
 namespace {

@@ -9,7 +9,7 @@
 #include <nlohmann/json.hpp>
 
 #include "batch/worker.h"
-#include "tests/jobs/worker_test_support.h"
+#include "tests/support/worker_test_support.h"
 #include "tests/support/csv.h"
 
 namespace autogyro::jobs {
