@@ -6,17 +6,22 @@
 //   map_schedule      beta_r = beta_c(V_hat) + map_bias from the equilibrium map of the parameters
 //                     flown (core/tracking_map.h); V_hat from the free rotor's speed and beta,
 //                     V = mu(beta) Omega R / cos(beta), low-pass filtered.
-//   slope_seeking     model-free: a recursive least-squares fit, with forgetting, of the altitude on
-//                     the lagged pitch and the estimated wind, z ~ c0 + g beta_f + h V_hat, whose
-//                     slope g = dz/dbeta drives the reference's centre up the slope; a small dither
-//                     keeps the fit excited. Without the wind term a wind step reads as a slope.
-//   extremum_seeking  perturbation-based: beta_r = beta_hat + A sin(w t), the altitude high-pass
+//   slope_seeking     a recursive least-squares fit, with forgetting, of the altitude on the lagged
+//                     pitch and the one-period mean wind, z ~ c0 + g beta_f + h V_mean, whose slope
+//                     g = dz/dbeta drives a correction up the slope; a small dither keeps the fit
+//                     excited. Without the wind term a wind step reads as a slope.
+//   extremum_seeking  perturbation-based: a dither A sin(w t) on beta_r, the altitude high-pass
 //                     filtered, demodulated by sin(w t - phase), low-pass filtered to a gradient,
-//                     integrated into beta_hat.
+//                     integrated into the correction.
+// The seeking laws' correction is added to the map's beta_c(V_mean) (feedforward = kMap, default:
+// bounded by max_correction, at most max_correction_rate) or, model-free (kNone), to the hold pitch
+// at the reference's rate limit. V_mean is V_hat's moving average over one dither period (V_hat
+// swings with the dither); learning pauses while |V_hat - V_mean| > wind_gate and one period after.
+// Measured reasons and figures: docs/controllers.md.
 //
 // Protections for every tracking law: a rate limit on beta_r (no jump when the loop closes); the
-// map's constraint pitch at V_hat (mu_min + mu_margin, tension_limit - tension_margin) as an upper
-// bound on the centre; a brake-authority bound learned in flight (when the low-passed differential
+// map's constraint pitch (mu_min + mu_margin, tension_limit - tension_margin) at V_hat (map
+// schedule) or V_mean (seeking laws, whose reference, dither included, is clipped at it); a brake-authority bound learned in flight (when the low-passed differential
 // brake torque stays within authority_margin of the torque range, the reference may not move further
 // in the direction that needs more of it, and is walked back); the safe range [min, max]_reference.
 // Before hold_until_s the reference is the hold pitch (plus the dither for the seeking laws, so
