@@ -20,7 +20,6 @@ namespace {
 
 constexpr double kDegree = std::numbers::pi / 180.0;
 constexpr std::uint64_t kWindStream = 1;        // as job specs: the wind seed of a run seed
-constexpr std::uint64_t kValidationStream = 2;  // the validation seeds' stream of the campaign seed
 constexpr double kBig = 1e15;
 
 struct VariableInfo {
@@ -265,38 +264,6 @@ ConstraintSpec read_constraint(TableReader& reader, std::size_t level_count) {
 
 }  // namespace
 
-double DecisionVariable::to_unit(double value) const {
-  if (scale == VariableScale::kLinear) return (value - lower) / (upper - lower);
-  return (std::log(std::abs(value)) - std::log(std::abs(lower))) / (std::log(std::abs(upper)) - std::log(std::abs(lower)));
-}
-
-double DecisionVariable::from_unit(double unit) const {
-  if (unit <= 0.0) return lower;
-  if (unit >= 1.0) return upper;
-  double value = 0.0;
-  if (scale == VariableScale::kLinear) {
-    value = lower + unit * (upper - lower);
-  } else {
-    const double a = std::log(std::abs(lower)), b = std::log(std::abs(upper));
-    value = std::copysign(std::exp(a + unit * (b - a)), lower);
-  }
-  return std::clamp(value, lower, upper);
-}
-
-std::string ObjectiveSpec::describe() const { return statistic.describe() + " of " + metric; }
-
-std::string ConstraintSpec::name() const { return failure_rate() ? metric : metric + " " + statistic.describe(); }
-
-double ConstraintSpec::effective_limit(bool in_sample) const {
-  if (!in_sample) return limit;
-  return limit - in_sample_margin * (limit == 0.0 ? 1.0 : std::abs(limit));
-}
-
-double ConstraintSpec::scaled(double value, bool in_sample) const {
-  const double excess = value - effective_limit(in_sample);
-  return limit == 0.0 ? excess : excess / std::abs(limit);
-}
-
 const std::vector<std::pair<std::string, std::string>>& tunable_variables() {
   static const std::vector<std::pair<std::string, std::string>> list = [] {
     std::vector<std::pair<std::string, std::string>> names;
@@ -496,19 +463,6 @@ core::ClosedLoopScenario scenario_for_point(const CampaignSpec& spec, const std:
     scenario.fidelity = validating ? core::ModelFidelity::kFull : core::ModelFidelity::kReduced;
   }
   return scenario;
-}
-
-std::vector<std::uint64_t> training_seeds(const CampaignSpec& spec, std::size_t count) {
-  std::vector<std::uint64_t> seeds;
-  for (std::size_t k = 0; k < count; ++k) seeds.push_back(batch::derive_run_seed(spec.seed, k));
-  return seeds;
-}
-
-std::vector<std::uint64_t> validation_seeds(const CampaignSpec& spec) {
-  const std::uint64_t stream = batch::derive_stream_seed(batch::mix64(spec.seed), kValidationStream);
-  std::vector<std::uint64_t> seeds;
-  for (std::int64_t k = 0; k < spec.validation_seeds; ++k) seeds.push_back(batch::derive_run_seed(stream, static_cast<std::uint64_t>(k)));
-  return seeds;
 }
 
 }  // namespace autogyro::jobs

@@ -47,81 +47,26 @@
 
 #include "core/closed_loop.h"
 #include "jobs/toml_reader.h"
-#include "optimize/sample_statistics.h"
+#include "optimize/tuning_options.h"
 
 namespace autogyro::jobs {
 
-constexpr std::int64_t kMaximumCampaignSeeds = 100000;
-constexpr std::int64_t kMaximumCampaignEvaluations = 1000000;
+using optimize::ConstraintSpec;
+using optimize::DecisionVariable;
+using optimize::kMaximumCampaignEvaluations;
+using optimize::kMaximumCampaignSeeds;
+using optimize::ObjectiveSpec;
+using optimize::ReferenceGains;
+using optimize::training_seeds;
+using optimize::validation_seeds;
+using optimize::VariableScale;
 
-enum class VariableScale { kLinear, kLog };
-
-struct DecisionVariable {
-  std::string name;          // "k1"
-  std::string scenario_key;  // "controller.adaptive.k1"
-  double lower = 0.0;
-  double upper = 0.0;
-  double initial = 0.0;
-  VariableScale scale = VariableScale::kLinear;
-
-  // The optimiser's coordinate in [0, 1] (linear, or linear in log|x| for kLog) and back.
-  double to_unit(double value) const;
-  double from_unit(double unit) const;
-};
-
-struct ObjectiveSpec {
-  std::string metric = "altitude_deficit_mean_m";
-  optimize::Statistic statistic;
-  double failure_value = 1000.0;
-  std::string describe() const;  // "mean of altitude_deficit_mean_m"
-};
-
-struct ConstraintSpec {
-  std::string metric;        // a run metric, or "failure_rate"
-  optimize::Statistic statistic;
-  double limit = 0.0;
-  double failure_value = 0.0;
-  // In sample (during the optimisation) the limit is tightened to limit - margin |limit| (margin
-  // for a limit of 0), so the winner keeps some room for the optimism of its own seeds (the
-  // winner's curse); out of sample the plain limit applies.
-  double in_sample_margin = 0.0;
-  bool failure_rate() const { return metric == "failure_rate"; }
-  std::string name() const;  // "tension_max_n p95", "failure_rate"
-  double effective_limit(bool in_sample) const;
-  // The scaled constraint for NLopt, <= 0 when met: (value - effective limit) / |limit|
-  // (value - effective limit for a limit of 0).
-  double scaled(double value, bool in_sample = true) const;
-};
-
-enum class ReferenceGains { kSeedPaper, kScenario };
-
-struct CampaignSpec {
-  std::string name;
+// The campaign as submitted: the typed options (optimize/tuning_options.h) and the [scenario]
+// they tune.
+struct CampaignSpec : optimize::TuningOptions {
   std::string source;   // file name, for messages
   std::string text;     // the spec as submitted
   std::string hash;     // SHA-256 of text: the same spec resumes the same campaign
-  std::uint64_t seed = 1;
-  std::string algorithm = "LN_COBYLA";
-  std::string local_algorithm;
-  std::vector<std::int64_t> max_evaluations;  // one per stage
-  std::int64_t local_max_evaluations = 0;     // 0: a quarter of the stage's (at least 2n + 2)
-  double max_time_s = 0.0;                    // 0: no limit
-  std::int64_t starts = 1;
-  std::vector<std::int64_t> stages = {8};     // seeds per stage
-  std::int64_t validation_seeds = 16;
-  double initial_step = 0.1;
-  double x_tolerance = 1e-3;
-  double f_tolerance = 0.0;
-  double penalty_weight = 1e4;
-  std::int64_t population = 0;
-  ReferenceGains reference = ReferenceGains::kSeedPaper;
-  // [campaign] fidelity: the model the optimiser's evaluations fly (core::ModelFidelity). With
-  // kReduced the training stages fly the reduced-order model and the validation seed set (the
-  // out-of-sample check of the best and the reference gains) flies the full model.
-  core::ModelFidelity fidelity = core::ModelFidelity::kFull;
-  std::vector<DecisionVariable> variables;
-  ObjectiveSpec objective;
-  std::vector<ConstraintSpec> constraints;
   toml::table scenario_table;       // [scenario] as written
   core::ClosedLoopScenario base;    // [scenario] parsed
 };
@@ -149,11 +94,5 @@ std::string point_json(const CampaignSpec& spec, const std::vector<double>& poin
 // @throws SpecError if the point makes the scenario invalid (the message says which key).
 core::ClosedLoopScenario scenario_for_point(const CampaignSpec& spec, const std::vector<double>& point,
                                             std::uint64_t run_seed);
-
-// The first `count` training seeds (stage k flies training_seeds(spec, stages[k]), so the stages'
-// seed sets are nested) and the validation seeds (a separate stream, disjoint from them). Pure
-// functions of the campaign seed.
-std::vector<std::uint64_t> training_seeds(const CampaignSpec& spec, std::size_t count);
-std::vector<std::uint64_t> validation_seeds(const CampaignSpec& spec);
 
 }  // namespace autogyro::jobs
