@@ -150,6 +150,7 @@ void TrackingSupervisor::update(double time_s, const double* state) {
   }
   const double measured_wind = map.wind_from_rotor(pitch, free_rotor_speed, context_.rotor_radius_m, wind_estimate_);
   if (std::isfinite(measured_wind)) wind_estimate_ += dt_ / options_.wind_time_constant_s * (measured_wind - wind_estimate_);
+  bool gate_closed_now = false;  // V_hat has left V_mean at this update
   if (!wind_history_.empty()) {
     // The moving sum is recomputed once per pass through the buffer, so rounding cannot accumulate.
     wind_history_sum_ += wind_estimate_ - wind_history_[wind_history_next_];
@@ -163,10 +164,9 @@ void TrackingSupervisor::update(double time_s, const double* state) {
     wind_period_mean_ = wind_history_sum_ / static_cast<double>(wind_history_count_);
     if (std::abs(wind_estimate_ - wind_period_mean_) > options_.wind_gate_m_s) {
       gate_hold_s_ = options_.dither_period_s;
-      gate_closed_now_ = true;
+      gate_closed_now = true;
     } else {
       gate_hold_s_ = std::max(0.0, gate_hold_s_ - dt_);
-      gate_closed_now_ = false;
     }
   }
   lagged_pitch_ += options_.response_time_s > 0 ? std::min(1.0, dt_ / options_.response_time_s) * (pitch - lagged_pitch_)
@@ -213,7 +213,7 @@ void TrackingSupervisor::update(double time_s, const double* state) {
         slope_m_per_rad = fit_.coefficients()[1] / kDegree;
         dither = options_.dither_amplitude_rad * std::sin(2 * std::numbers::pi * time_s / options_.dither_period_s);
       } else {
-        if (gate_closed_now_) gradient_.reset_gradient();
+        if (gate_closed_now) gradient_.reset_gradient();
         gradient_.update(time_s, altitude, gate_hold_s_ <= 0);
         slope_m_per_rad = gradient_.gradient();
         dither = gradient_.dither(time_s);

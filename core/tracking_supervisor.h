@@ -165,7 +165,6 @@ class TrackingSupervisor final : public PitchReferenceSource {
   double wind_history_sum_ = 0, wind_period_mean_ = 0;
   double correction_ = 0;         // the seeking laws' integrated correction (feedforward map)
   double gate_hold_s_ = 0;        // learning resumes when this reaches 0
-  bool gate_closed_now_ = false;
   ForgettingLeastSquares fit_;
   ExtremumGradient gradient_;
 };

@@ -17,18 +17,6 @@ namespace {
 
 using namespace testing_support;
 
-std::string find_mpirun() {
-  const char* path = std::getenv("PATH");
-  std::istringstream directories(path != nullptr ? path : "/usr/bin:/bin");
-  for (std::string directory; std::getline(directories, directory, ':');) {
-    const std::string candidate = directory + "/mpirun";
-    if (!directory.empty() && access(candidate.c_str(), X_OK) == 0) return candidate;
-  }
-  return "";
-}
-
-// OpenMPI refuses to run as root (CI) without these.
-const std::vector<std::string> kMpiEnvironment = {"OMPI_ALLOW_RUN_AS_ROOT=1", "OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1"};
 
 // k2 only, 3 training seeds, 2 validation seeds, flights of `duration_s` at 10 m/s (RK4 at 20 ms).
 std::string tiny_campaign(double duration_s, int evaluations) {

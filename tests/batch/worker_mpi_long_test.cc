@@ -13,19 +13,6 @@ namespace {
 
 using namespace testing_support;
 
-// mpirun from PATH, or "" if it is not installed.
-std::string find_mpirun() {
-  const char* path = std::getenv("PATH");
-  std::istringstream directories(path != nullptr ? path : "/usr/bin:/bin");
-  for (std::string directory; std::getline(directories, directory, ':');) {
-    const std::string candidate = directory + "/mpirun";
-    if (!directory.empty() && access(candidate.c_str(), X_OK) == 0) return candidate;
-  }
-  return "";
-}
-
-// OpenMPI refuses to run as root (CI) without these.
-const std::vector<std::string> kMpiEnvironment = {"OMPI_ALLOW_RUN_AS_ROOT=1", "OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1"};
 
 int run_mpi_worker(const std::string& mpirun, int ranks, const std::string& db, const std::string& dir,
                    const std::vector<std::string>& extra = {}) {

@@ -175,4 +175,18 @@ inline void expect_same_results(const std::string& path_a, const std::string& pa
   }
 }
 
+// mpirun from PATH, or "" if it is not installed.
+inline std::string find_mpirun() {
+  const char* path = std::getenv("PATH");
+  std::istringstream directories(path != nullptr ? path : "/usr/bin:/bin");
+  for (std::string directory; std::getline(directories, directory, ':');) {
+    const std::string candidate = directory + "/mpirun";
+    if (!directory.empty() && access(candidate.c_str(), X_OK) == 0) return candidate;
+  }
+  return "";
+}
+
+// OpenMPI refuses to run as root (CI) without these.
+inline const std::vector<std::string> kMpiEnvironment = {"OMPI_ALLOW_RUN_AS_ROOT=1", "OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1"};
+
 }  // namespace autogyro::jobs::testing_support
