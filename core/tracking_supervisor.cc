@@ -183,11 +183,15 @@ void TrackingSupervisor::update(double time_s, const double* state) {
   } else {
     authority_high_ = std::min(context_.max_reference_rad, authority_high_ + 0.2 * rate_step);
   }
+  // Rotor 1 saturated (lowering beta): the reference stops falling, but is not pushed up. Pushing it
+  // up would ratchet beta_r, and with it the tension, above the maximum whenever gusts saturate the
+  // brake (docs/controllers.md: seed 8 on the second rotor).
   if (loop_closed && brake_difference_ < -threshold) {
-    authority_low_ = std::max(authority_low_, reference_) + rate_step;
+    authority_low_ = std::max(authority_low_, reference_);
   } else {
     authority_low_ = std::max(context_.min_reference_rad, authority_low_ - 0.2 * rate_step);
   }
+
   // The seeking laws judge the constraint at the one-period mean wind (V_hat swings with their dither).
   const double constraint_wind = law_ == TrackingLaw::kMapSchedule ? wind_estimate_ : wind_period_mean_;
   const double constraint = map.constraint_pitch(constraint_wind, options_.mu_margin, options_.tension_margin_n);

@@ -23,7 +23,9 @@
 // map's constraint pitch (mu_min + mu_margin, tension_limit - tension_margin) at V_hat (map
 // schedule) or V_mean (seeking laws, whose reference, dither included, is clipped at it); a brake-authority bound learned in flight (when the low-passed differential
 // brake torque stays within authority_margin of the torque range, the reference may not move further
-// in the direction that needs more of it, and is walked back); the safe range [min, max]_reference.
+// in the direction that needs more of it; when that is rotor 2, raising beta, the reference is also
+// walked back down; when it is rotor 1, lowering beta, it only stops falling, since walking it up
+// would raise the tension); the safe range [min, max]_reference.
 // Before hold_until_s the reference is the hold pitch (plus the dither for the seeking laws, so
 // their estimates learn while the seed's timeline holds).
 //

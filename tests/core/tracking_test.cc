@@ -93,6 +93,32 @@ TEST(TrackingSupervisor, MapScheduleSettlesOnTheMapsConstrainedMaximumWithoutAJu
   EXPECT_NEAR(reference / kDegree, 9.82, 0.2);
 }
 
+TEST(TrackingSupervisor, ASaturatedLoweringBrakeStopsTheReferenceFallingWithoutRaisingIt) {
+  // Held at 12 deg in 10 m/s the map asks for 9.8 deg, but rotor 1 (which lowers beta) is saturated
+  // throughout: the reference may stop falling, and must never rise above where it started.
+  const auto map = small_map();
+  TrackingContext context;
+  context.map = map;
+  context.hold_until_s = 10.0;
+  context.hold_pitch_rad = 12.0 * kDegree;
+  TrackingOptions options;
+  TrackingSupervisor supervisor(TrackingLaw::kMapSchedule, options, context, 0.01);
+  const TrimPoint point = solve_trim(model(), 10.0, 12.0 * kDegree);
+  std::array<double, kStateCount> state = initial_state_from_trim(point);
+  double previous = context.hold_pitch_rad, lowest = previous;
+  for (int k = 0; k < 60000; ++k) {  // 600 s
+    supervisor.observe_brakes({context.torque_min_nm, 0.0});
+    const double reference = supervisor.pitch_reference(k * 0.01, state.data());
+    EXPECT_LE(reference, previous + 1e-12) << "t = " << k * 0.01 << " s";
+    previous = reference;
+    lowest = std::min(lowest, reference);
+  }
+  // It fell until the low-passed brake crossed the authority threshold (about 32 s at 0.05 deg/s),
+  // then held, well above the map's 9.8 deg.
+  EXPECT_LT(lowest, context.hold_pitch_rad - 0.5 * kDegree);
+  EXPECT_GT(lowest, map->constrained_pitch(10.0) + 0.5 * kDegree);
+}
+
 TEST(ExtremumGradient, DemodulatedGradientHasTheRightSignAndSize) {
   // A static map J(u) = 100 - 2000 (u - 0.2)^2 [m, rad]: dJ/du = -4000 (u - 0.2).
   for (double centre : {0.15, 0.25}) {
