@@ -101,7 +101,7 @@ TEST_F(ReportHtml, BatchPageHasEverySectionAndFigure) {
   EXPECT_EQ(files.html_path, out("report.html"));
   EXPECT_TRUE(files.warnings.empty()) << files.warnings.front();
   const std::string html = read_text(files.html_path);
-  for (const char* id : {"provenance", "kpi", "further-metrics", "failures", "inputs", "distributions", "sensitivity", "levels",
+  for (const char* id : {"laws", "provenance", "kpi", "further-metrics", "failures", "inputs", "distributions", "sensitivity", "levels",
                          "worst-runs", "overlays", "runs"}) {
     EXPECT_NE(html.find("<section id=\"" + std::string(id) + "\">"), std::string::npos) << id;
   }
