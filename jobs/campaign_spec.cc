@@ -28,13 +28,15 @@ struct VariableInfo {
   double minimum;  // the scenario key's own range (scenario_file.cc)
   double maximum;
   bool minimum_open;
-  // The controller modes that use it: any, "adaptive" only, or the tracking modes only.
-  enum class Needs { kAnyMode, kAdaptive, kTracking } needs;
+  // The controller modes that use it: any, "adaptive" only, the tracking modes only, or those that
+  // update at a period of their own (adaptive and tracking: estimator_period_s).
+  enum class Needs { kAnyMode, kAdaptive, kTracking, kAdaptiveOrTracking } needs;
   double (*read)(const core::ClosedLoopScenario&);
 };
 constexpr auto kAny = VariableInfo::Needs::kAnyMode;
 constexpr auto kAdaptive = VariableInfo::Needs::kAdaptive;
 constexpr auto kTracking = VariableInfo::Needs::kTracking;
+constexpr auto kAdaptiveOrTracking = VariableInfo::Needs::kAdaptiveOrTracking;
 
 const VariableInfo kVariables[] = {
     {"k1", "controller.adaptive.k1", -10, 10, false, kAdaptive, [](const core::ClosedLoopScenario& s) { return s.supervisor.adaptive.k1; }},
@@ -52,7 +54,7 @@ const VariableInfo kVariables[] = {
      [](const core::ClosedLoopScenario& s) { return s.supervisor.min_reference_rad / kDegree; }},
     {"max_pitch_reference_deg", "controller.max_pitch_reference_deg", 0.5, 40, false, kAny,
      [](const core::ClosedLoopScenario& s) { return s.supervisor.max_reference_rad / kDegree; }},
-    {"estimator_period_s", "controller.estimator_period_s", 0, 100, true, kAdaptive,
+    {"estimator_period_s", "controller.estimator_period_s", 0, 100, true, kAdaptiveOrTracking,
      [](const core::ClosedLoopScenario& s) { return s.supervisor.estimator_period_s; }},
     {"pi_period_s", "controller.pi_period_s", 0.001, 1, false, kAny, [](const core::ClosedLoopScenario& s) { return s.pi_period_s; }},
     // The tracking laws' keys (core/tracking_supervisor.h; ranges as in scenario_file.cc).
@@ -222,6 +224,12 @@ DecisionVariable read_variable(TableReader& reader, const core::ClosedLoopScenar
   if (info.needs == kTracking && !core::is_tracking_mode(base.supervisor.mode)) {
     reader.refuse("key", "\"" + name + "\"", "a variable the controller uses: " + name +
                                                  " needs [scenario.controller] mode = \"map_schedule\", \"slope_seeking\" or \"extremum_seeking\"");
+  }
+  if (info.needs == kAdaptiveOrTracking && base.supervisor.mode != core::SupervisorMode::kAdaptive &&
+      !core::is_tracking_mode(base.supervisor.mode)) {
+    reader.refuse("key", "\"" + name + "\"", "a variable the controller uses: " + name +
+                                                 " needs [scenario.controller] mode = \"adaptive\", \"map_schedule\", "
+                                                 "\"slope_seeking\" or \"extremum_seeking\"");
   }
   reader.finish();
   return variable;

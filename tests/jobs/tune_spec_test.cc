@@ -197,6 +197,31 @@ TEST(TuneSpec, TrackingKeysNeedATrackingMode) {
   }
 }
 
+TEST(TuneSpec, TheEstimatorPeriodIsAVariableOfTheAdaptiveAndTheTrackingModesOnly) {
+  // The tracking laws update at estimator_period_s too (core/closed_loop.cc), so a campaign over a
+  // tracking law may tune it; hold does not use it.
+  auto with_mode = [](const std::string& mode) {
+    std::string edited = kValid;
+    const std::string from = "key = \"k1\"\nlower = -0.003\nupper = 0.001";
+    edited.replace(edited.find(from), from.size(), "key = \"estimator_period_s\"\nlower = 0.1\nupper = 1.0");
+    const std::string k3 = "[[variable]]\nkey = \"k3\"";
+    const std::size_t at = edited.find(k3);
+    edited.erase(at, edited.find("[[variable]]", at + 1) - at);
+    edited.replace(edited.find("hold_until_s = 300.0"), 20, "hold_until_s = 300.0\nmode = \"" + mode + "\"");
+    return edited;
+  };
+  EXPECT_NO_THROW(parse_campaign_spec(with_mode("adaptive"), "adaptive.toml"));
+  EXPECT_NO_THROW(parse_campaign_spec(with_mode("map_schedule"), "map.toml"));
+  try {
+    parse_campaign_spec(with_mode("hold"), "hold.toml");
+    ADD_FAILURE() << "estimator_period_s was accepted for mode = hold";
+  } catch (const SpecError& error) {
+    EXPECT_NE(std::string(error.what()).find("estimator_period_s needs [scenario.controller] mode = \"adaptive\", \"map_schedule\""),
+              std::string::npos)
+        << error.what();
+  }
+}
+
 TEST(TuneSpec, APointIsWrittenIntoTheScenarioAndValidated) {
   const CampaignSpec spec = parse_campaign_spec(kValid, "good.toml");
   const std::vector<double> point = {-0.001, 0.05, 250.0, 14.5};
