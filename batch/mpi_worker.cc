@@ -249,17 +249,7 @@ class Coordinator {
     const auto start = SteadyClock::now();
     const std::vector<storage::ResultOutcome> outcomes = add_time(summary_.storage_time_s, [&] { return store_.store_results(pending_); });
     summary_.store_time_s += seconds_since(start);
-    for (std::size_t k = 0; k < pending_.size(); ++k) {
-      summary_.run_time_s += pending_[k].wall_time_s;
-      if (outcomes[k] == storage::ResultOutcome::kStored) {
-        ++(pending_[k].failed ? summary_.failed : summary_.done);
-        if (after_stop) ++summary_.stored_after_stop;
-      } else {
-        ++summary_.refused;
-        err_ << fmt::format("autogyro worker --mpi: result of job {} run {} not stored: {}\n", pending_[k].job_id,
-                            pending_[k].run_index, storage::to_string(outcomes[k]));
-      }
-    }
+    detail::tally_stored(pending_, outcomes, after_stop, "autogyro worker --mpi", err_, summary_);
     pending_.clear();
   }
 

@@ -147,17 +147,7 @@ WorkerSummary run_worker(const WorkerOptions& options, const JobPreparer& prepar
         const std::vector<storage::ResultOutcome> outcomes =
             timed(summary.storage_time_s, &summary.store_time_s,
                   [&] { return retried("storing results", [&] { return store.store_results(results); }); });
-        for (std::size_t k = 0; k < results.size(); ++k) {
-          summary.run_time_s += results[k].wall_time_s;
-          if (outcomes[k] == storage::ResultOutcome::kStored) {
-            ++(results[k].failed ? summary.failed : summary.done);
-            if (after_stop) ++summary.stored_after_stop;
-          } else {
-            ++summary.refused;
-            err << fmt::format("autogyro worker: result of job {} run {} not stored: {}\n", results[k].job_id,
-                               results[k].run_index, storage::to_string(outcomes[k]));
-          }
-        }
+        detail::tally_stored(results, outcomes, after_stop, "autogyro worker", err, summary);
       };
       callbacks.progress = [&](const BatchProgress& batch_progress) {
         progress.update(finished_before + batch_progress.finished, failed_before + batch_progress.failed);

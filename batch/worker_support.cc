@@ -185,6 +185,21 @@ void WorkerProgress::finish(const std::string& detail) {
   reporter_.reset();
 }
 
+void tally_stored(const std::vector<storage::RunResultRecord>& results, const std::vector<storage::ResultOutcome>& outcomes,
+                  bool after_stop, const char* who, std::ostream& err, WorkerSummary& summary) {
+  for (std::size_t k = 0; k < results.size(); ++k) {
+    summary.run_time_s += results[k].wall_time_s;
+    if (outcomes[k] == storage::ResultOutcome::kStored) {
+      ++(results[k].failed ? summary.failed : summary.done);
+      if (after_stop) ++summary.stored_after_stop;
+    } else {
+      ++summary.refused;
+      err << fmt::format("{}: result of job {} run {} not stored: {}\n", who, results[k].job_id, results[k].run_index,
+                         storage::to_string(outcomes[k]));
+    }
+  }
+}
+
 std::int64_t remaining_runs(storage::ResultsReader& reader, std::optional<std::int64_t> job_id) {
   std::int64_t remaining = 0;
   if (job_id) {

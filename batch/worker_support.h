@@ -14,6 +14,7 @@
 #include <ostream>
 #include <string>
 #include <thread>
+#include <vector>
 
 #include "batch/batch_executor.h"
 #include "batch/progress.h"
@@ -112,6 +113,12 @@ class WorkerProgress {
   std::unique_ptr<ProgressReporter> reporter_;
   std::int64_t total_ = 0, base_ = 0, finished_ = 0, failed_ = 0;  // base_: finished before this bar
 };
+
+// Tallies what store_results() answered for `results` into `summary`: run time, done or failed
+// when stored (and stored after a stop, when `after_stop`), refused otherwise, each refused result
+// named on `err` after `who` ("autogyro worker", "autogyro worker --mpi").
+void tally_stored(const std::vector<storage::RunResultRecord>& results, const std::vector<storage::ResultOutcome>& outcomes,
+                  bool after_stop, const char* who, std::ostream& err, WorkerSummary& summary);
 
 // Runs left (pending + running) in the worker's scope: one job or every active job.
 std::int64_t remaining_runs(storage::ResultsReader& reader, std::optional<std::int64_t> job_id);
