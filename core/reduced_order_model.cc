@@ -159,8 +159,10 @@ void ReducedOrderPlant::evaluate(double time_s, const double* state, double* der
   derivative[kCoordinateCount + kPitch] = acceleration(2);
 }
 
-TrimPoint solve_reduced_trim(const ReducedOrderModel& model, double wind_speed_m_s, double pitch_rad,
-                             const TrimOptions& options) {
+namespace {
+
+TrimPoint solve_reduced_trim_once(const ReducedOrderModel& model, double wind_speed_m_s, double pitch_rad,
+                                  const TrimOptions& options) {
   const AutogyroParameters& p = model.parameters();
   TrimPoint point;
   point.wind_speed_m_s = wind_speed_m_s;
@@ -211,6 +213,23 @@ TrimPoint solve_reduced_trim(const ReducedOrderModel& model, double wind_speed_m
 
   hang_from_tether(p, model.total_mass(), point);
   return point;
+}
+
+}  // namespace
+
+TrimPoint solve_reduced_trim(const ReducedOrderModel& model, double wind_speed_m_s, double pitch_rad,
+                             const TrimOptions& options) {
+  TrimPoint point = solve_reduced_trim_once(model, wind_speed_m_s, pitch_rad, options);
+  if (point.feasible || !(options.advance_ratio_guess > 0.0)) return point;
+  // A guess far from the root (one carried over from an infeasible neighbour of a sweep) can
+  // bracket a spurious root at large mu, or leave the warm-started inflow on another branch of
+  // Glauert's relation. Only a point the guess made infeasible is solved again, from scratch, so
+  // every feasible result stays what it was.
+  TrimOptions fresh = options;
+  fresh.advance_ratio_guess = 0.0;
+  TrimPoint retried = solve_reduced_trim_once(model, wind_speed_m_s, pitch_rad, fresh);
+  retried.torque_evaluations += point.torque_evaluations;
+  return retried.feasible ? retried : point;
 }
 
 std::array<double, kStateCount> reduced_initial_state(const TrimPoint& trim) {

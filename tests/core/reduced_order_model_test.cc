@@ -9,6 +9,7 @@
 #include <cstdio>
 #include <numbers>
 
+#include "core/altitude_maximum.h"
 #include "core/reduced_order_model.h"
 #include "core/simulation.h"
 
@@ -85,6 +86,33 @@ TEST(ReducedOrderModel, AutorotationAdvanceRatioFallsWithPitchAndIsTheSameAtEver
 
 // At the trim, at rest in the trim's wind, the reduced plant's rotor torques, inflow rates and
 // frame accelerations (other than the pitch moment the brakes balance) vanish.
+TEST(ReducedOrderModel, AGuessCarriedFromAnInfeasibleNeighbourDoesNotLoseTheEquilibrium) {
+  // A second rotor (chord 0.3048 m, blade pitch 3 deg): at 8 m/s the sweep of the maximum search
+  // starts at 2 deg, where the rotor cannot lift the vehicle (mu ~ 0.35), and carried that mu as
+  // the guess of the next pitch angles, where it bracketed a spurious root (mu = 1.23 at 4 deg) or
+  // none, so no true maximum was found and every deficit metric was NaN.
+  AutogyroParameters parameters;
+  parameters.chord = 0.3048;
+  parameters.blade_pitch = 3.0 * kDeg;
+  const ReducedOrderModel model(parameters);
+  const TrimPoint fresh = solve_reduced_trim(model, 8.0, 4.0 * kDeg);
+  ASSERT_TRUE(fresh.feasible) << fresh.reason;
+  TrimOptions guessed;
+  guessed.advance_ratio_guess = 0.358678;
+  const TrimPoint carried = solve_reduced_trim(model, 8.0, 4.0 * kDeg, guessed);
+  ASSERT_TRUE(carried.feasible) << carried.reason;
+  EXPECT_EQ(carried.advance_ratio, fresh.advance_ratio);
+  EXPECT_EQ(carried.z_m, fresh.z_m);
+  // The true maxima agree with the full model's (beta|zmax 9.53 / 6.76 / 5.21 deg, issue 11).
+  const double full[] = {9.53, 6.76, 5.21};
+  const double winds[] = {8.0, 10.0, 12.0};
+  for (int k = 0; k < 3; ++k) {
+    const AltitudeMaximum top = cached_reduced_altitude_maximum(model, winds[k]);
+    ASSERT_TRUE(top.found) << winds[k] << " m/s";
+    EXPECT_NEAR(top.pitch_rad / kDeg, full[k], 0.25) << winds[k] << " m/s";
+  }
+}
+
 TEST(ReducedOrderModel, TheTrimIsAnEquilibriumOfTheRightHandSide) {
   const TrimPoint trim = solve_reduced_trim(reduced(), 10.0, 10 * kDeg);
   ASSERT_TRUE(trim.feasible);
