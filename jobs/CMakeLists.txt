@@ -18,7 +18,6 @@ add_library(autogyro_jobs
   campaign_spec.cc
   tune_campaign.cc
   tune_command.cc
-  campaign_report.cc
   ${AUTOGYRO_GENERATED_DIR}/build_info.cc
 )
 target_include_directories(autogyro_jobs PUBLIC ${PROJECT_SOURCE_DIR})

@@ -6,7 +6,6 @@
 #include <fstream>
 #include <functional>
 #include <limits>
-#include <nlohmann/json.hpp>
 #include <numbers>
 #include <sstream>
 
@@ -437,20 +436,11 @@ std::vector<double> initial_point(const CampaignSpec& spec) {
   return point;
 }
 
-std::string point_key(const CampaignSpec& spec, const std::vector<double>& point) {
-  std::string key;
-  for (std::size_t k = 0; k < spec.variables.size() && k < point.size(); ++k) {
-    char text[48];
-    std::snprintf(text, sizeof text, "%a", point[k]);
-    key += (k ? ";" : "") + spec.variables[k].name + "=" + text;
-  }
-  return key;
-}
-
-std::string point_json(const CampaignSpec& spec, const std::vector<double>& point) {
-  nlohmann::json values = nlohmann::json::object();
-  for (std::size_t k = 0; k < spec.variables.size() && k < point.size(); ++k) values[spec.variables[k].name] = point[k];
-  return values.dump();
+reports::CampaignSpecReader campaign_definition_reader() {
+  return [](const std::string& text, const std::string& source) {
+    const CampaignSpec spec = parse_campaign_spec(text, source);
+    return reports::CampaignDefinition{spec, reference_point(spec)};
+  };
 }
 
 core::ClosedLoopScenario scenario_for_point(const CampaignSpec& spec, const std::vector<double>& point,

@@ -48,6 +48,7 @@
 #include "core/closed_loop.h"
 #include "jobs/toml_reader.h"
 #include "optimize/tuning_options.h"
+#include "reports/campaign_report.h"
 
 namespace autogyro::jobs {
 
@@ -56,6 +57,8 @@ using optimize::DecisionVariable;
 using optimize::kMaximumCampaignEvaluations;
 using optimize::kMaximumCampaignSeeds;
 using optimize::ObjectiveSpec;
+using optimize::point_json;
+using optimize::point_key;
 using optimize::ReferenceGains;
 using optimize::training_seeds;
 using optimize::validation_seeds;
@@ -84,10 +87,9 @@ bool is_run_metric(const std::string& name, std::size_t level_count);
 std::vector<double> reference_point(const CampaignSpec& spec);
 std::vector<double> initial_point(const CampaignSpec& spec);
 
-// The exact text key of a point (hexadecimal floats, one per variable), e.g.
-// "k1=-0x1.3a92a30553261p-12;k2=...", and its JSON object {"k1": -0.0003, ...}.
-std::string point_key(const CampaignSpec& spec, const std::vector<double>& point);
-std::string point_json(const CampaignSpec& spec, const std::vector<double>& point);
+// The reader reports/campaign_report.h needs: parse_campaign_spec() of a stored spec text, as the
+// typed options and reference_point().
+reports::CampaignSpecReader campaign_definition_reader();
 
 // The scenario of one flight: [scenario] with the point written at the variables' keys, read
 // again (validated), with the wind seed derived from run_seed as job specs do.

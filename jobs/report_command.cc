@@ -7,9 +7,10 @@
 #include <filesystem>
 #include <ostream>
 
-#include "jobs/campaign_report.h"
+#include "jobs/campaign_spec.h"
 #include "jobs/cli_checks.h"
 #include "jobs/output_files.h"
+#include "reports/campaign_report.h"
 #include "reports/gnuplot.h"
 #include "reports/html_report.h"
 #include "storage/database.h"
@@ -31,7 +32,7 @@ void add_report_options(CLI::App& command, ReportArguments& arguments) {
 
 namespace {
 
-// Whether the job is a tuning campaign (its page is jobs/campaign_report.h); false when the
+// Whether the job is a tuning campaign (its page is reports/campaign_report.h); false when the
 // database or the job is missing (the batch report then says so).
 bool is_campaign(const std::string& database_path, std::int64_t job_id) {
   if (!std::filesystem::exists(database_path)) return false;
@@ -56,9 +57,10 @@ int run_report(const ReportArguments& arguments, std::ostream& out, std::ostream
             << " is a tuning campaign, which has no runs to draw (its flights are in the evaluations table)\n";
         return 2;
       }
-      CampaignReportOptions campaign;
+      reports::CampaignReportOptions campaign;
       campaign.confidence = arguments.confidence;
-      files = write_campaign_report(arguments.database_path, arguments.job_id, arguments.out_html, campaign);
+      files = reports::write_campaign_report(arguments.database_path, arguments.job_id, arguments.out_html,
+                                            campaign_definition_reader(), campaign);
     } else {
       files = reports::write_job_report(arguments.database_path, arguments.job_id, arguments.out_html, options);
     }

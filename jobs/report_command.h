@@ -1,6 +1,6 @@
 // `autogyro report JOB [--db FILE] --out report.html [--run N] [--confidence C]`: writes the
 // self-contained HTML report of a stored job and its CSV tables beside it (reports/html_report.h;
-// for a tuning campaign, a job of kind 'campaign', the campaign page of jobs/campaign_report.h),
+// for a tuning campaign, a job of kind 'campaign', the campaign page of reports/campaign_report.h),
 // then prints the path of the page and of every CSV file. --run is refused for a campaign.
 //
 // Exit codes: 0 the report was written (figures gnuplot could not draw are listed on stderr and

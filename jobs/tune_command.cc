@@ -86,14 +86,14 @@ int run_tune(const TuneArguments& arguments, std::ostream& out, std::ostream& er
     signals.emplace();
   };
   const auto campaign = [&](batch::FlightBatchRunner* runner) {
-    CampaignOptions options;
+    optimize::CampaignOptions options;
     options.threads = arguments.threads;
     options.runner = runner;
     options.cancel = &g_stop;
     options.progress = &err;
-    const CampaignResult result = run_campaign(spec, *store, options);
-    print_campaign_report(out, spec, result);
-    if (result.status == CampaignStatus::kInterrupted) return 1;
+    const optimize::CampaignSummary result = run_campaign(spec, *store, options);
+    out << result.full_report();
+    if (result.status == optimize::CampaignStatus::kInterrupted) return 1;
     return result.feasible_found ? 0 : 1;
   };
   if (arguments.mpi) {

@@ -2,6 +2,11 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <map>
+#include <nlohmann/json.hpp>
+#include <stdexcept>
 
 #include "batch/seeds.h"
 
@@ -55,6 +60,44 @@ std::vector<std::uint64_t> validation_seeds(const TuningOptions& spec) {
   std::vector<std::uint64_t> seeds;
   for (std::int64_t k = 0; k < spec.validation_seeds; ++k) seeds.push_back(batch::derive_run_seed(stream, static_cast<std::uint64_t>(k)));
   return seeds;
+}
+
+std::string point_key(const TuningOptions& spec, const std::vector<double>& point) {
+  std::string key;
+  for (std::size_t k = 0; k < spec.variables.size() && k < point.size(); ++k) {
+    char text[48];
+    std::snprintf(text, sizeof text, "%a", point[k]);
+    key += (k ? ";" : "") + spec.variables[k].name + "=" + text;
+  }
+  return key;
+}
+
+std::string point_json(const TuningOptions& spec, const std::vector<double>& point) {
+  nlohmann::json values = nlohmann::json::object();
+  for (std::size_t k = 0; k < spec.variables.size() && k < point.size(); ++k) values[spec.variables[k].name] = point[k];
+  return values.dump();
+}
+
+std::vector<double> point_from_key(const TuningOptions& spec, const std::string& key) {
+  std::map<std::string, double> values;
+  std::size_t begin = 0;
+  while (begin < key.size()) {
+    std::size_t end = key.find(';', begin);
+    if (end == std::string::npos) end = key.size();
+    const std::string item = key.substr(begin, end - begin);
+    const std::size_t equals = item.find('=');
+    if (equals != std::string::npos) values[item.substr(0, equals)] = std::strtod(item.c_str() + equals + 1, nullptr);
+    begin = end + 1;
+  }
+  std::vector<double> point;
+  for (const DecisionVariable& variable : spec.variables) {
+    const auto found = values.find(variable.name);
+    if (found == values.end()) {
+      throw std::invalid_argument("stored point '" + key + "' has no value of the variable " + variable.name);
+    }
+    point.push_back(found->second);
+  }
+  return point;
 }
 
 }  // namespace autogyro::optimize

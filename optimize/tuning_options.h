@@ -91,4 +91,12 @@ struct TuningOptions {
 std::vector<std::uint64_t> training_seeds(const TuningOptions& spec, std::size_t count);
 std::vector<std::uint64_t> validation_seeds(const TuningOptions& spec);
 
+// The exact text key of a point (hexadecimal floats, one per variable, in the options' order),
+// e.g. "k1=-0x1.3a92a30553261p-12;k2=...", its JSON object {"k1": -0.0003, ...}, and the point
+// of a stored key (in the options' variable order).
+// @throws std::invalid_argument (point_from_key) if the key lacks one of the variables.
+std::string point_key(const TuningOptions& spec, const std::vector<double>& point);
+std::string point_json(const TuningOptions& spec, const std::vector<double>& point);
+std::vector<double> point_from_key(const TuningOptions& spec, const std::string& key);
+
 }  // namespace autogyro::optimize

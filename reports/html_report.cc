@@ -1552,7 +1552,7 @@ void ReportBuilder::runs_section() {
 void ReportBuilder::campaign_section() {
   begin_section("campaign", "Campaign");
   body_ += "<p class=\"warning\">This is a tuning campaign: its page (evaluations, best gains against the reference, "
-           "validation) is written by <code>autogyro report</code> (jobs/campaign_report.h); this page shows its provenance only.</p>\n";
+           "validation) is written by <code>autogyro report</code> (reports/campaign_report.h); this page shows its provenance only.</p>\n";
   end_section();
 }
 

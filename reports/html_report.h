@@ -49,7 +49,7 @@
 //                   (by altitude deficit) overlaid (3 figures).
 //   runs            one row per run: seed, status, attempts, wall time, failure reason.
 //   campaign        (kind campaign) a notice only: `autogyro report` writes a campaign's own page
-//                   (jobs/campaign_report.h, built on reports/report_page.h).
+//                   (reports/campaign_report.h, built on reports/report_page.h).
 //
 // Large jobs: the page lists the first 200 runs (the runs CSV has all), plots at most 4000 points
 // per curve (min/max per bucket for time series, so peaks survive; every k-th run in scatter plots,

@@ -1,5 +1,5 @@
 // The building blocks of a self-contained report page, for pages other than the job report of
-// reports/html_report.h (e.g. the tuning-campaign page, jobs/campaign_report.h): sections, tables
+// reports/html_report.h (e.g. the tuning-campaign page, reports/campaign_report.h): sections, tables
 // that are also written as CSV beside the page, and gnuplot figures inlined as SVG. The page looks
 // like the job report (the same style sheet) and, like it, has no script and no external resource.
 //

@@ -13,7 +13,7 @@
 #include <sstream>
 
 #include "core/turbulent_wind.h"
-#include "jobs/campaign_report.h"
+#include "reports/campaign_report.h"
 #include "jobs/campaign_spec.h"
 #include "jobs/tune_campaign.h"
 #include "storage/results_store.h"
@@ -120,14 +120,14 @@ in_sample_margin = 0.02
   std::int64_t id = 0;
   {
     storage::ResultsStore store(database);
-    CampaignOptions options;
+    optimize::CampaignOptions options;
     options.threads = 2;
     options.simulator = bowl_flight;
-    const CampaignResult result = run_campaign(spec, store, options);
-    ASSERT_EQ(result.status, CampaignStatus::kCompleted) << result.message;
+    const optimize::CampaignSummary result = run_campaign(spec, store, options);
+    ASSERT_EQ(result.status, optimize::CampaignStatus::kCompleted) << result.message;
     id = result.campaign_id;
   }
-  const reports::ReportFiles files = write_campaign_report(database, id, (work / "campaign.html").string());
+  const reports::ReportFiles files = reports::write_campaign_report(database, id, (work / "campaign.html").string(), campaign_definition_reader());
   ASSERT_TRUE(files.warnings.empty()) << files.warnings.front();
   EXPECT_EQ(files.figure_count, 4);  // objective, one constraint, variables, validation scatter
   EXPECT_EQ(files.csv_paths.size(), 5u);

@@ -11,7 +11,7 @@
 #include <sstream>
 
 #include "core/turbulent_wind.h"
-#include "jobs/campaign_report.h"
+#include "reports/campaign_report.h"
 #include "jobs/campaign_spec.h"
 #include "jobs/cli.h"
 #include "jobs/tune_campaign.h"
@@ -135,9 +135,9 @@ class CampaignReport : public ::testing::Test {
     if (!HasFailure()) fs::remove_all(directory_, ignored);
   }
 
-  CampaignResult fly(std::int64_t stop_after = -1) {
+  optimize::CampaignSummary fly(std::int64_t stop_after = -1) {
     storage::ResultsStore store(database_);
-    CampaignOptions options;
+    optimize::CampaignOptions options;
     options.threads = 2;
     options.simulator = bowl_flight;
     options.stop_after_new_evaluations = stop_after;
@@ -163,8 +163,8 @@ class CampaignReport : public ::testing::Test {
 };
 
 TEST_F(CampaignReport, TablesMatchTheDatabaseAndTheCampaignResult) {
-  const CampaignResult result = fly();
-  ASSERT_EQ(result.status, CampaignStatus::kCompleted) << result.message;
+  const optimize::CampaignSummary result = fly();
+  ASSERT_EQ(result.status, optimize::CampaignStatus::kCompleted) << result.message;
   ASSERT_TRUE(result.validated);
   ASSERT_TRUE(result.feasible_found) << result.message;
   const fs::path page = directory_ / "out" / "campaign.html";
@@ -224,7 +224,7 @@ TEST_F(CampaignReport, TablesMatchTheDatabaseAndTheCampaignResult) {
   const auto& out_objective = find("out of sample", "mean of altitude_deficit_mean_m");
   EXPECT_EQ(number(out_objective.at("best")), result.best_validation.objective);
   EXPECT_EQ(number(out_objective.at("reference")), result.reference_validation.objective);
-  const ValidationSummary& v = result.validation;
+  const optimize::ValidationSummary& v = result.validation;
   const auto& out_mean = find("out of sample", "mean altitude_deficit_mean_m");
   // tune's intervals use optimize::student_t_975, the page reports/statistics.h's quantile: the
   // two agree to about 1e-6 of the half width (checked independently below).
@@ -272,8 +272,8 @@ TEST_F(CampaignReport, TablesMatchTheDatabaseAndTheCampaignResult) {
 }
 
 TEST_F(CampaignReport, AnInterruptedCampaignShowsWhatIsStored) {
-  const CampaignResult result = fly(6);
-  ASSERT_EQ(result.status, CampaignStatus::kInterrupted);
+  const optimize::CampaignSummary result = fly(6);
+  ASSERT_EQ(result.status, optimize::CampaignStatus::kInterrupted);
   const fs::path page = directory_ / "interrupted.html";
   std::string err;
   ASSERT_EQ(report(result.campaign_id, page, &err), 0) << err;
@@ -285,7 +285,7 @@ TEST_F(CampaignReport, AnInterruptedCampaignShowsWhatIsStored) {
 }
 
 TEST_F(CampaignReport, RunOptionIsRefusedForACampaign) {
-  const CampaignResult result = fly(2);
+  const optimize::CampaignSummary result = fly(2);
   const fs::path page = directory_ / "run.html";
   std::string err;
   EXPECT_EQ(report(result.campaign_id, page, &err, {"--run", "0"}), 2);

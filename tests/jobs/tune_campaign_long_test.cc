@@ -85,14 +85,14 @@ limit = 0.5
   // The stored evaluations tell the same: the winner's validation beats the seed's on the same seeds.
   const CampaignSpec spec = load_campaign_spec_file(spec_path.string());
   storage::ResultsStore store(database);
-  CampaignOptions options;
+  optimize::CampaignOptions options;
   options.threads = 2;
   std::atomic<int> flights{0};
   options.simulator = [&](const core::ClosedLoopScenario& scenario) {
     ++flights;
     return batch::simulate_flight(scenario);
   };
-  const CampaignResult result = run_campaign(spec, store, options);  // a resume: all stored
+  const optimize::CampaignSummary result = run_campaign(spec, store, options);  // a resume: all stored
   EXPECT_EQ(flights.load(), 0);
   EXPECT_EQ(result.evaluations_computed, 0);
   EXPECT_TRUE(result.resumed);
@@ -130,10 +130,10 @@ limit = 2000.0
   std::vector<std::vector<double>> objectives;
   for (int threads : {1, 2}) {
     storage::ResultsStore store(":memory:");
-    CampaignOptions options;
+    optimize::CampaignOptions options;
     options.threads = threads;
-    const CampaignResult result = run_campaign(spec, store, options);
-    ASSERT_EQ(result.status, CampaignStatus::kCompleted);
+    const optimize::CampaignSummary result = run_campaign(spec, store, options);
+    ASSERT_EQ(result.status, optimize::CampaignStatus::kCompleted);
     std::vector<double> values;
     for (const auto& e : store.evaluations(result.campaign_id, true)) {
       values.push_back(e.objective);

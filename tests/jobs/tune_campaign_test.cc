@@ -123,14 +123,14 @@ struct CountingSimulator {
   }
 };
 
-CampaignOptions fake_options(int threads = 2) {
-  CampaignOptions options;
+optimize::CampaignOptions fake_options(int threads = 2) {
+  optimize::CampaignOptions options;
   options.threads = threads;
   options.simulator = fake_flight;
   return options;
 }
 
-void expect_same_evaluation(const PointEvaluation& a, const PointEvaluation& b) {
+void expect_same_evaluation(const optimize::PointEvaluation& a, const optimize::PointEvaluation& b) {
   EXPECT_EQ(a.point, b.point);
   EXPECT_EQ(a.objective, b.objective);
   EXPECT_EQ(a.constraint_values, b.constraint_values);
@@ -138,9 +138,9 @@ void expect_same_evaluation(const PointEvaluation& a, const PointEvaluation& b) 
   EXPECT_EQ(a.seeds, b.seeds);
 }
 
-void expect_same_result(const CampaignResult& a, const CampaignResult& b) {
-  ASSERT_EQ(a.status, CampaignStatus::kCompleted);
-  ASSERT_EQ(b.status, CampaignStatus::kCompleted);
+void expect_same_result(const optimize::CampaignSummary& a, const optimize::CampaignSummary& b) {
+  ASSERT_EQ(a.status, optimize::CampaignStatus::kCompleted);
+  ASSERT_EQ(b.status, optimize::CampaignStatus::kCompleted);
   expect_same_evaluation(a.best_in_sample, b.best_in_sample);
   expect_same_evaluation(a.reference_in_sample, b.reference_in_sample);
   expect_same_evaluation(a.best_validation, b.best_validation);
@@ -164,8 +164,8 @@ std::vector<std::tuple<std::int64_t, std::string, double>> stored_evaluations(co
 TEST(TuneCampaign, ImprovesOnTheSeedGainsWithTheConstraintsMetOutOfSample) {
   const CampaignSpec spec = FakeSpec{}.parse();
   storage::ResultsStore store(":memory:");
-  const CampaignResult result = run_campaign(spec, store, fake_options());
-  ASSERT_EQ(result.status, CampaignStatus::kCompleted) << result.message;
+  const optimize::CampaignSummary result = run_campaign(spec, store, fake_options());
+  ASSERT_EQ(result.status, optimize::CampaignStatus::kCompleted) << result.message;
   EXPECT_TRUE(result.feasible_found);
   EXPECT_LT(result.best_in_sample.objective, result.reference_in_sample.objective - 2.0);
   EXPECT_NEAR(result.best_in_sample.point[0], -0.001, 2e-4);
@@ -188,7 +188,7 @@ TEST(TuneCampaign, ImprovesOnTheSeedGainsWithTheConstraintsMetOutOfSample) {
     EXPECT_EQ(e.constraints.size(), 2u);
   }
   std::ostringstream report;
-  print_campaign_report(report, spec, result);
+  report << result.full_report();
   for (const char* expected : {"best gains:", "seed paper gains:", "in sample (training[0:6], 6 seeds)",
                                "out of sample (validation[0:6], 6 fresh seeds)", "[95% CI]", "tension_max_n p95 <= 1200",
                                "constraints met out of sample: yes"}) {
@@ -199,7 +199,7 @@ TEST(TuneCampaign, ImprovesOnTheSeedGainsWithTheConstraintsMetOutOfSample) {
 TEST(TuneCampaign, StagesWarmStartFromTheBestPointAndReuseItsFlights) {
   const CampaignSpec spec = FakeSpec{}.parse();
   storage::ResultsStore store(":memory:");
-  const CampaignResult result = run_campaign(spec, store, fake_options());
+  const optimize::CampaignSummary result = run_campaign(spec, store, fake_options());
   const auto stored = store.evaluations(result.campaign_id, true);
   const auto first_of_stage_2 = std::find_if(stored.begin(), stored.end(), [](const auto& e) { return e.stage == 1; });
   ASSERT_NE(first_of_stage_2, stored.end());
@@ -218,18 +218,18 @@ TEST(TuneCampaign, OneAndTwoThreadsGiveBitIdenticalResults) {
     return fake_flight(scenario);
   };
   TemporaryDatabase one("one-thread.db"), two("two-threads.db");
-  CampaignResult a, b;
+  optimize::CampaignSummary a, b;
   std::int64_t id_a = 0, id_b = 0;
   {
     storage::ResultsStore store(one.str());
-    CampaignOptions options = fake_options(1);
+    optimize::CampaignOptions options = fake_options(1);
     options.simulator = uneven;
     a = run_campaign(spec, store, options);
     id_a = a.campaign_id;
   }
   {
     storage::ResultsStore store(two.str());
-    CampaignOptions options = fake_options(2);
+    optimize::CampaignOptions options = fake_options(2);
     options.simulator = uneven;
     b = run_campaign(spec, store, options);
     id_b = b.campaign_id;
@@ -241,33 +241,33 @@ TEST(TuneCampaign, OneAndTwoThreadsGiveBitIdenticalResults) {
 TEST(TuneCampaign, AnInterruptedCampaignResumesWithoutRecomputingAndReachesTheSameResult) {
   const CampaignSpec spec = FakeSpec{}.parse();
   TemporaryDatabase whole("whole.db"), pieces("pieces.db");
-  CampaignResult uninterrupted;
+  optimize::CampaignSummary uninterrupted;
   {
     storage::ResultsStore store(whole.str());
     uninterrupted = run_campaign(spec, store, fake_options());
   }
-  ASSERT_EQ(uninterrupted.status, CampaignStatus::kCompleted);
+  ASSERT_EQ(uninterrupted.status, optimize::CampaignStatus::kCompleted);
   ASSERT_GT(uninterrupted.evaluations_computed, 20);
 
   CountingSimulator first, second;
   constexpr std::int64_t kStoredBeforeTheKill = 13;
   {
     storage::ResultsStore store(pieces.str());
-    CampaignOptions options = fake_options();
+    optimize::CampaignOptions options = fake_options();
     options.simulator = first.wrap(fake_flight);
     options.stop_after_new_evaluations = kStoredBeforeTheKill;
-    const CampaignResult interrupted = run_campaign(spec, store, options);
-    EXPECT_EQ(interrupted.status, CampaignStatus::kInterrupted);
+    const optimize::CampaignSummary interrupted = run_campaign(spec, store, options);
+    EXPECT_EQ(interrupted.status, optimize::CampaignStatus::kInterrupted);
     EXPECT_EQ(interrupted.evaluations_computed, kStoredBeforeTheKill);
     EXPECT_FALSE(interrupted.resumed);
     std::ostringstream report;
-    print_campaign_report(report, spec, interrupted);
+    report << interrupted.full_report();
     EXPECT_NE(report.str().find("INTERRUPTED"), std::string::npos) << report.str();
   }
-  CampaignResult resumed;
+  optimize::CampaignSummary resumed;
   {
     storage::ResultsStore store(pieces.str());  // a new process, as after a kill
-    CampaignOptions options = fake_options();
+    optimize::CampaignOptions options = fake_options();
     options.simulator = second.wrap(fake_flight);
     resumed = run_campaign(spec, store, options);
   }
@@ -285,9 +285,9 @@ TEST(TuneCampaign, AnInterruptedCampaignResumesWithoutRecomputingAndReachesTheSa
   // A finished campaign run again computes nothing and reports the same.
   CountingSimulator third;
   storage::ResultsStore store(pieces.str());
-  CampaignOptions options = fake_options();
+  optimize::CampaignOptions options = fake_options();
   options.simulator = third.wrap(fake_flight);
-  const CampaignResult again = run_campaign(spec, store, options);
+  const optimize::CampaignSummary again = run_campaign(spec, store, options);
   EXPECT_EQ(again.evaluations_computed, 0);
   EXPECT_TRUE(third.calls.empty());
   expect_same_result(uninterrupted, again);
@@ -299,14 +299,14 @@ TEST(TuneCampaign, ACancelStopsBeforeTheNextEvaluationAndKeepsWhatIsStored) {
   storage::ResultsStore store(":memory:");
   std::atomic<bool> cancel{false};
   std::atomic<int> flights{0};
-  CampaignOptions options = fake_options(1);  // one thread: the flights after the 10th are not started
+  optimize::CampaignOptions options = fake_options(1);  // one thread: the flights after the 10th are not started
   options.cancel = &cancel;
   options.simulator = [&](const core::ClosedLoopScenario& scenario) {
     if (++flights == 10) cancel.store(true);  // Ctrl-C during the 4th evaluation
     return fake_flight(scenario);
   };
-  const CampaignResult result = run_campaign(spec, store, options);
-  EXPECT_EQ(result.status, CampaignStatus::kInterrupted);
+  const optimize::CampaignSummary result = run_campaign(spec, store, options);
+  EXPECT_EQ(result.status, optimize::CampaignStatus::kInterrupted);
   EXPECT_NE(result.message.find("interrupted"), std::string::npos) << result.message;
   EXPECT_EQ(flights.load(), 10);
   EXPECT_EQ(store.evaluations(result.campaign_id).size(), 3u);  // the 4th was not stored
@@ -318,14 +318,14 @@ TEST(TuneCampaign, AnInfeasibleConstraintSetEndsWithAClearReport) {
   fake.tension_limit = "900.0";  // tension >= 1040 N everywhere in the box
   const CampaignSpec spec = fake.parse();
   storage::ResultsStore store(":memory:");
-  const CampaignResult result = run_campaign(spec, store, fake_options());
-  EXPECT_EQ(result.status, CampaignStatus::kCompleted);
+  const optimize::CampaignSummary result = run_campaign(spec, store, fake_options());
+  EXPECT_EQ(result.status, optimize::CampaignStatus::kCompleted);
   EXPECT_FALSE(result.feasible_found);
   EXPECT_NE(result.message.find("no feasible point found"), std::string::npos) << result.message;
   EXPECT_NE(result.message.find("tension_max_n p95"), std::string::npos) << result.message;
   EXPECT_NEAR(result.best_in_sample.point[2], 0.005, 1e-4);  // the least infeasible: the lowest k3
   std::ostringstream report;
-  print_campaign_report(report, spec, result);
+  report << result.full_report();
   EXPECT_NE(report.str().find("INFEASIBLE: no feasible point found"), std::string::npos) << report.str();
   EXPECT_NE(report.str().find("NOT MET"), std::string::npos) << report.str();
 }
@@ -338,10 +338,10 @@ TEST(TuneCampaign, ExceptionsAndFailedFlightsBecomeFinitePenaltiesAndRecordedFai
   fake.k2_initial = "-0.0008";
   const CampaignSpec spec = fake.parse();
   storage::ResultsStore store(":memory:");
-  CampaignOptions options = fake_options();
+  optimize::CampaignOptions options = fake_options();
   options.simulator = troubled_flight;
-  const CampaignResult result = run_campaign(spec, store, options);
-  ASSERT_EQ(result.status, CampaignStatus::kCompleted) << result.message;
+  const optimize::CampaignSummary result = run_campaign(spec, store, options);
+  ASSERT_EQ(result.status, optimize::CampaignStatus::kCompleted) << result.message;
   const auto stored = store.evaluations(result.campaign_id, true);
   ASSERT_FALSE(stored.empty());
   const auto& start = stored.front();
@@ -375,10 +375,10 @@ TEST(TuneCampaign, NonFiniteMetricsAreRecordedFailuresWithTheFailureValue) {
   fake.k3_initial = "0.048";  // the troubled simulator's NaN deficit
   const CampaignSpec spec = fake.parse();
   storage::ResultsStore store(":memory:");
-  CampaignOptions options = fake_options();
+  optimize::CampaignOptions options = fake_options();
   options.simulator = troubled_flight;
-  const CampaignResult result = run_campaign(spec, store, options);
-  ASSERT_EQ(result.status, CampaignStatus::kCompleted) << result.message;
+  const optimize::CampaignSummary result = run_campaign(spec, store, options);
+  ASSERT_EQ(result.status, optimize::CampaignStatus::kCompleted) << result.message;
   EXPECT_FALSE(result.validated);
   const auto stored = store.evaluations(result.campaign_id, true);
   ASSERT_GE(stored.size(), 1u);
@@ -389,7 +389,7 @@ TEST(TuneCampaign, NonFiniteMetricsAreRecordedFailuresWithTheFailureValue) {
     EXPECT_NE(run.metrics_json.find("\"altitude_deficit_mean_m\":null"), std::string::npos) << run.metrics_json;
   }
   std::ostringstream report;
-  print_campaign_report(report, spec, result);
+  report << result.full_report();
   EXPECT_NE(report.str().find("not validated"), std::string::npos) << report.str();
 }
 
@@ -406,10 +406,10 @@ TEST(TuneCampaign, AnInvalidPointIsAPenalisedEvaluationNotAnError) {
   EXPECT_THROW(scenario_for_point(spec, {-0.003, -0.01, 0.0005}, 1), SpecError);
   storage::ResultsStore store(":memory:");
   CountingSimulator counting;
-  CampaignOptions options = fake_options();
+  optimize::CampaignOptions options = fake_options();
   options.simulator = counting.wrap(fake_flight);
-  const CampaignResult result = run_campaign(spec, store, options);
-  ASSERT_EQ(result.status, CampaignStatus::kCompleted);
+  const optimize::CampaignSummary result = run_campaign(spec, store, options);
+  ASSERT_EQ(result.status, optimize::CampaignStatus::kCompleted);
   int invalid = 0;
   for (const auto& e : store.evaluations(result.campaign_id, true)) {
     if (e.status != "invalid") continue;
@@ -431,21 +431,21 @@ TEST(TuneCampaign, TheWatchdogEndsTheOptimisationAndStillValidates) {
   fake.extra = "max_time_s = 0.3\n";
   const CampaignSpec spec = fake.parse();
   storage::ResultsStore store(":memory:");
-  CampaignOptions options = fake_options();
+  optimize::CampaignOptions options = fake_options();
   options.simulator = [](const core::ClosedLoopScenario& scenario) {
     std::this_thread::sleep_for(std::chrono::milliseconds(20));
     return fake_flight(scenario);
   };
   const auto began = std::chrono::steady_clock::now();
-  const CampaignResult result = run_campaign(spec, store, options);
+  const optimize::CampaignSummary result = run_campaign(spec, store, options);
   const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - began).count();
-  EXPECT_EQ(result.status, CampaignStatus::kCompleted);
+  EXPECT_EQ(result.status, optimize::CampaignStatus::kCompleted);
   EXPECT_TRUE(result.watchdog_fired);
   EXPECT_LT(seconds, 3.0);
   EXPECT_TRUE(result.validated);
   EXPECT_LT(result.evaluations_asked, 30);
   std::ostringstream report;
-  print_campaign_report(report, spec, result);
+  report << result.full_report();
   EXPECT_NE(report.str().find("watchdog"), std::string::npos) << report.str();
 }
 
@@ -459,8 +459,8 @@ TEST(TuneCampaign, EveryAlgorithmRunsOnTheCampaign) {
     if (algorithm == "G_MLSL_LDS" || algorithm == "AUGLAG") fake.extra = "local_algorithm = \"LN_COBYLA\"\n";
     const CampaignSpec spec = fake.parse();
     storage::ResultsStore store(":memory:");
-    const CampaignResult result = run_campaign(spec, store, fake_options());
-    EXPECT_EQ(result.status, CampaignStatus::kCompleted) << algorithm;
+    const optimize::CampaignSummary result = run_campaign(spec, store, fake_options());
+    EXPECT_EQ(result.status, optimize::CampaignStatus::kCompleted) << algorithm;
     EXPECT_LE(result.stages[0].evaluations, 40) << algorithm;
     EXPECT_TRUE(result.feasible_found) << algorithm;
     if (algorithm != "GN_ISRES") {  // ISRES's population alone is 80 points: 40 are random
@@ -475,8 +475,8 @@ TEST(TuneCampaign, MultiStartRunsEveryStartOnStageOne) {
   const CampaignSpec spec = fake.parse();
   ASSERT_EQ(spec.starts, 3);
   storage::ResultsStore store(":memory:");
-  const CampaignResult result = run_campaign(spec, store, fake_options());
-  ASSERT_EQ(result.status, CampaignStatus::kCompleted);
+  const optimize::CampaignSummary result = run_campaign(spec, store, fake_options());
+  ASSERT_EQ(result.status, optimize::CampaignStatus::kCompleted);
   EXPECT_EQ(result.stages[0].terminations.size(), 3u);
   EXPECT_EQ(result.stages[1].terminations.size(), 1u);
   EXPECT_GT(result.stages[0].evaluations, 30);

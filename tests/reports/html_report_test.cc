@@ -345,7 +345,7 @@ TEST_F(ReportHtml, CampaignJobsGetANoticeInsteadOfStatistics) {
   const StoredJob job = make_job(4, storage::JobKind::kCampaign, "gain tuning", "[campaign]\n");
   const std::string html = read_text(write_job_report(database_, job.id, out("campaign.html")).html_path);
   EXPECT_NE(html.find("<section id=\"campaign\">"), std::string::npos);
-  EXPECT_NE(html.find("This is a tuning campaign: its page"), std::string::npos);  // written by jobs/campaign_report.h
+  EXPECT_NE(html.find("This is a tuning campaign: its page"), std::string::npos);  // written by reports/campaign_report.h
   EXPECT_NE(html.find("<section id=\"provenance\">"), std::string::npos);
   EXPECT_EQ(count_of(html, "<svg"), 0u);
 }

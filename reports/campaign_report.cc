@@ -1,4 +1,4 @@
-#include "jobs/campaign_report.h"
+#include "reports/campaign_report.h"
 
 #include <fmt/format.h>
 
@@ -10,29 +10,32 @@
 #include <optional>
 #include <stdexcept>
 
-#include "jobs/campaign_spec.h"
-#include "jobs/tune_campaign.h"
+#include "optimize/campaign.h"
 #include "reports/report_page.h"
 #include "reports/statistics.h"
 #include "storage/results_store.h"
 
-namespace autogyro::jobs {
+namespace autogyro::reports {
 namespace {
 
 namespace fs = std::filesystem;
-using reports::html_escape;
-using reports::page::csv_number;
-using reports::page::display;
-using reports::page::gnuplot_quote;
+using optimize::ConstraintSpec;
+using optimize::DecisionVariable;
+using optimize::ReferenceGains;
+using optimize::VariableScale;
+using page::csv_number;
+using page::display;
+using page::gnuplot_quote;
 
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 constexpr std::size_t kMaximumHtmlEvaluationRows = 500;
 
 struct CampaignData {
   storage::JobRecord job;
-  CampaignSpec spec;
+  optimize::TuningOptions spec;
+  std::vector<double> reference_gains;
   std::vector<storage::CampaignEvaluationRecord> records;  // by index
-  std::vector<PointEvaluation> evaluations;                // the same, as the campaign sees them
+  std::vector<optimize::PointEvaluation> evaluations;                // the same, as the campaign sees them
   std::string reference_key;
   std::int64_t last_stage = -1;                            // the last training stage evaluated
   std::optional<std::size_t> best_in_sample, reference_in_sample, best_validation, reference_validation;
@@ -43,29 +46,35 @@ struct CampaignData {
   }
 };
 
-CampaignData load_campaign(const std::string& db_path, std::int64_t job_id) {
+CampaignData load_campaign(const std::string& db_path, std::int64_t job_id, const CampaignSpecReader& read_spec) {
   storage::ResultsReader reader(db_path);
   CampaignData data;
   std::optional<storage::JobRecord> job = reader.job(job_id);
-  if (!job) throw reports::ReportError(fmt::format("job {} is not in {}", job_id, db_path));
+  if (!job) throw ReportError(fmt::format("job {} is not in {}", job_id, db_path));
   if (job->kind != storage::JobKind::kCampaign) {
-    throw reports::ReportError(fmt::format("job {} is a {} job, not a campaign", job_id, storage::to_string(job->kind)));
+    throw ReportError(fmt::format("job {} is a {} job, not a campaign", job_id, storage::to_string(job->kind)));
   }
   data.job = std::move(*job);
   try {
-    data.spec = parse_campaign_spec(data.job.spec_text, fmt::format("the stored spec of campaign {}", job_id));
+    CampaignDefinition definition = read_spec(data.job.spec_text, fmt::format("the stored spec of campaign {}", job_id));
+    if (definition.reference_gains.size() != definition.options.variables.size()) {
+      throw std::invalid_argument(fmt::format("{} reference gains for {} variables", definition.reference_gains.size(),
+                                              definition.options.variables.size()));
+    }
+    data.spec = std::move(definition.options);
+    data.reference_gains = std::move(definition.reference_gains);
   } catch (const std::exception& error) {
-    throw reports::ReportError(fmt::format("cannot read the stored spec of campaign {}: {}", job_id, error.what()));
+    throw ReportError(fmt::format("cannot read the stored spec of campaign {}: {}", job_id, error.what()));
   }
   data.records = reader.campaign_evaluations(job_id, true);
   for (const storage::CampaignEvaluationRecord& record : data.records) {
     try {
-      data.evaluations.push_back(evaluation_from_record(data.spec, record));
+      data.evaluations.push_back(optimize::evaluation_from_record(data.spec, record));
     } catch (const std::exception& error) {
-      throw reports::ReportError(fmt::format("campaign {}, evaluation {}: {}", job_id, record.evaluation_index, error.what()));
+      throw ReportError(fmt::format("campaign {}, evaluation {}: {}", job_id, record.evaluation_index, error.what()));
     }
   }
-  data.reference_key = point_key(data.spec, reference_point(data.spec));
+  data.reference_key = optimize::point_key(data.spec, data.reference_gains);
 
   // Which evaluations are the best and the reference (see the header).
   std::vector<std::size_t> last, validation;
@@ -93,7 +102,7 @@ CampaignData load_campaign(const std::string& db_path, std::int64_t job_id) {
     for (std::size_t k : last) {
       const bool added_reference = last.size() > 1 && k == last.back() && key_of(k) == data.reference_key;
       if (added_reference) continue;
-      if (!data.best_in_sample || better_evaluation(data.evaluations[k], data.evaluations[*data.best_in_sample])) data.best_in_sample = k;
+      if (!data.best_in_sample || optimize::better_evaluation(data.evaluations[k], data.evaluations[*data.best_in_sample])) data.best_in_sample = k;
     }
   }
   return data;
@@ -102,7 +111,7 @@ CampaignData load_campaign(const std::string& db_path, std::int64_t job_id) {
 std::string code(const std::string& text) { return "<code>" + html_escape(text) + "</code>"; }
 
 // "mean [lower, upper]" for people.
-std::string interval_html(double mean, const reports::Interval& interval) {
+std::string interval_html(double mean, const Interval& interval) {
   if (!std::isfinite(interval.lower)) return html_escape(display(mean));
   return html_escape(display(mean)) + "<span class=\"ci\">[" + html_escape(display(interval.lower)) + ", " +
          html_escape(display(interval.upper)) + "]</span>";
@@ -113,7 +122,7 @@ class CampaignPage {
   CampaignPage(const CampaignData& data, const std::string& db_path, const std::string& out_html, const CampaignReportOptions& options)
       : data_(data), db_path_(db_path), options_(options), page_(out_html, options.plot_threads) {}
 
-  reports::ReportFiles build() {
+  ReportFiles build() {
     provenance();
     progress();
     best();
@@ -122,17 +131,17 @@ class CampaignPage {
     return page_.write(fmt::format("Campaign {}: {}", job.id, job.name),
                        fmt::format("tuning campaign, {} evaluations, {}; spec {}; generated {}", data_.evaluations.size(),
                                    storage::to_string(job.status), job.spec_hash.substr(0, std::min<std::size_t>(job.spec_hash.size(), 16)),
-                                   reports::page::utc_time(storage::wall_clock_seconds())),
+                                   page::utc_time(storage::wall_clock_seconds())),
                        fmt::format("Written by autogyro report from {}. Self-contained: no script, no external resource.", db_path_));
   }
 
  private:
-  const CampaignSpec& spec() const { return data_.spec; }
+  const optimize::TuningOptions& spec() const { return data_.spec; }
 
   void provenance() {
     const storage::JobRecord& job = data_.job;
     page_.begin_section("provenance", "Provenance");
-    reports::page::Table table{"provenance", {"field", "value"}, {}};
+    page::Table table{"provenance", {"field", "value"}, {}};
     std::vector<std::vector<std::string>> html;
     auto row = [&](const std::string& field, const std::string& csv_value, const std::string& shown) {
       table.rows.push_back({field, csv_value});
@@ -158,7 +167,7 @@ class CampaignPage {
     text_row("job.status", std::string(storage::to_string(job.status)));
     text_row("job.spec_hash", job.spec_hash);
     text_row("job.seed", std::to_string(job.job_seed));
-    row("job.created_at", csv_number(job.created_at), reports::page::utc_time(job.created_at));
+    row("job.created_at", csv_number(job.created_at), page::utc_time(job.created_at));
     text_row("campaign.algorithm", spec().algorithm + (spec().local_algorithm.empty() ? "" : "/" + spec().local_algorithm));
     text_row("campaign.objective", spec().objective.describe());
     text_row("campaign.evaluations", std::to_string(data_.evaluations.size()));
@@ -166,12 +175,12 @@ class CampaignPage {
     seconds_row("wall_time.evaluations_s", evaluation_wall);
     seconds_row("wall_time.flights_total_s", flight_wall);
     seconds_row("wall_time.elapsed_s", data_.records.empty() ? kNaN : last_created - job.created_at);
-    const auto fields = reports::page::flatten_json_fields(job.provenance_json);
+    const auto fields = page::flatten_json_fields(job.provenance_json);
     for (const auto& [key, value] : fields) text_row("provenance." + key, value);
     if (fields.empty()) text_row("provenance", "(none stored)");
     text_row("report.database", db_path_);
-    text_row("report.generated_at", reports::page::utc_time(storage::wall_clock_seconds()));
-    text_row("report.gnuplot", reports::gnuplot_version());
+    text_row("report.generated_at", page::utc_time(storage::wall_clock_seconds()));
+    text_row("report.gnuplot", gnuplot_version());
     if (job.status != storage::JobStatus::kDone) {
       page_.warning("This campaign has not finished (interrupted, or still running): the page shows the evaluations stored so far; "
                     "running the same `autogyro tune` command again resumes it.");
@@ -185,18 +194,18 @@ class CampaignPage {
   }
 
   // Points per stage (feasible filled, infeasible open) of y(evaluation) against evaluation index.
-  void stage_points(reports::page::Plot& plot, std::string& commands, const std::string& prefix,
-                    const std::function<double(const PointEvaluation&)>& y) const {
+  void stage_points(page::Plot& plot, std::string& commands, const std::string& prefix,
+                    const std::function<double(const optimize::PointEvaluation&)>& y) const {
     const std::int64_t stages = data_.validation_stage() + 1;
     for (std::int64_t s = 0; s < stages; ++s) {
       for (const bool feasible : {true, false}) {
-        reports::Datablock block{fmt::format("{}s{}{}", prefix, s, feasible ? "f" : "i"), {}};
-        for (const PointEvaluation& e : data_.evaluations) {
+        Datablock block{fmt::format("{}s{}{}", prefix, s, feasible ? "f" : "i"), {}};
+        for (const optimize::PointEvaluation& e : data_.evaluations) {
           if (e.stage == s && e.feasible == feasible && std::isfinite(y(e))) block.rows.push_back({static_cast<double>(e.evaluation_index), y(e)});
         }
         if (block.rows.empty()) continue;
         commands += fmt::format("{}${} using 1:2 with points pt {} ps 0.8 lc rgb '{}' title {}", commands.empty() ? "" : ", \\\n     ",
-                                block.name, feasible ? 7 : 6, reports::page::colour(static_cast<std::size_t>(s)),
+                                block.name, feasible ? 7 : 6, page::colour(static_cast<std::size_t>(s)),
                                 gnuplot_quote(fmt::format("{} {}", data_.stage_name(s), feasible ? "feasible" : "infeasible")));
         plot.data.push_back(std::move(block));
       }
@@ -213,15 +222,15 @@ class CampaignPage {
     page_.begin_figures();
     const std::string x_axis = "set xlabel 'evaluation index'\n";
     {
-      reports::page::Plot plot;
+      page::Plot plot;
       std::string commands;
-      stage_points(plot, commands, "objective", [](const PointEvaluation& e) { return e.objective; });
+      stage_points(plot, commands, "objective", [](const optimize::PointEvaluation& e) { return e.objective; });
       // The best feasible objective so far within each training stage (stages fly different seeds).
-      reports::Datablock best{"bestsofar", {}};
+      Datablock best{"bestsofar", {}};
       for (std::int64_t s = 0; s < data_.validation_stage(); ++s) {
         double incumbent = kNaN;
         bool any = false;
-        for (const PointEvaluation& e : data_.evaluations) {
+        for (const optimize::PointEvaluation& e : data_.evaluations) {
           if (e.stage != s) continue;
           if (e.feasible && (std::isnan(incumbent) || e.objective < incumbent)) incumbent = e.objective;
           if (std::isfinite(incumbent)) {
@@ -237,13 +246,13 @@ class CampaignPage {
       }
       bool positive = true;
       double low = std::numeric_limits<double>::infinity(), high = 0;
-      for (const PointEvaluation& e : data_.evaluations) {
+      for (const optimize::PointEvaluation& e : data_.evaluations) {
         positive = positive && e.objective > 0;
         low = std::min(low, e.objective);
         high = std::max(high, e.objective);
       }
       const bool log_y = positive && high > 100 * low;
-      plot.commands = reports::page::plot_preamble() + x_axis + "set ylabel " + gnuplot_quote(spec().objective.describe()) + "\n" +
+      plot.commands = page::plot_preamble() + x_axis + "set ylabel " + gnuplot_quote(spec().objective.describe()) + "\n" +
                       (log_y ? "set logscale y\n" : "") + "plot " + commands + "\n";
       page_.figure(std::move(plot), fmt::format("The objective ({}) of every evaluation against its index{}: filled points are "
                                                 "feasible, open ones infeasible; the line is the best feasible objective so far "
@@ -252,9 +261,9 @@ class CampaignPage {
     }
     for (std::size_t c = 0; c < spec().constraints.size(); ++c) {
       const ConstraintSpec& constraint = spec().constraints[c];
-      reports::page::Plot plot;
+      page::Plot plot;
       std::string commands;
-      stage_points(plot, commands, fmt::format("c{}", c), [c](const PointEvaluation& e) { return e.constraint_values[c]; });
+      stage_points(plot, commands, fmt::format("c{}", c), [c](const optimize::PointEvaluation& e) { return e.constraint_values[c]; });
       const double first = static_cast<double>(data_.evaluations.front().evaluation_index);
       const double last = static_cast<double>(data_.evaluations.back().evaluation_index);
       plot.data.push_back({"limit", {{first, constraint.limit}, {last, constraint.limit}}});
@@ -263,28 +272,28 @@ class CampaignPage {
         plot.data.push_back({"insample", {{first, constraint.effective_limit(true)}, {last, constraint.effective_limit(true)}}});
         commands += ", \\\n     $insample using 1:2 with lines lw 1.5 dt 3 lc rgb '#e89a1c' title 'in-sample limit (margin)'";
       }
-      plot.commands = reports::page::plot_preamble() + x_axis + "set ylabel " + gnuplot_quote(constraint.name()) + "\n" +
+      plot.commands = page::plot_preamble() + x_axis + "set ylabel " + gnuplot_quote(constraint.name()) + "\n" +
                       (last == first ? fmt::format("set xrange [{}:{}]\n", first - 1, last + 1) : "") + "plot " + commands + "\n";
       page_.figure(std::move(plot), fmt::format("Constraint {} <= {:g} at every evaluation, with its limit{}.", constraint.name(),
                                                 constraint.limit,
                                                 constraint.effective_limit(true) != constraint.limit ? " and the tightened in-sample limit" : ""));
     }
     {
-      reports::page::Plot plot;
+      page::Plot plot;
       std::string commands;
       for (std::size_t k = 0; k < spec().variables.size(); ++k) {
         const DecisionVariable& variable = spec().variables[k];
-        reports::Datablock block{fmt::format("v{}", k), {}};
-        for (const PointEvaluation& e : data_.evaluations) {
+        Datablock block{fmt::format("v{}", k), {}};
+        for (const optimize::PointEvaluation& e : data_.evaluations) {
           block.rows.push_back({static_cast<double>(e.evaluation_index), variable.to_unit(e.point[k])});
         }
         commands += fmt::format("{}$v{} using 1:2 with linespoints lw 1.2 pt 7 ps 0.5 lc rgb '{}' title {}", k ? ", \\\n     " : "", k,
-                                reports::page::colour(k),
+                                page::colour(k),
                                 gnuplot_quote(fmt::format("{} [{:g}, {:g}]{}", variable.name, variable.lower, variable.upper,
                                                           variable.scale == VariableScale::kLog ? " log" : "")));
         plot.data.push_back(std::move(block));
       }
-      plot.commands = reports::page::plot_preamble() + x_axis + "set ylabel 'position within the bounds (0 = lower, 1 = upper)'\n" +
+      plot.commands = page::plot_preamble() + x_axis + "set ylabel 'position within the bounds (0 = lower, 1 = upper)'\n" +
                       "set yrange [-0.05:1.05]\nplot " + commands + "\n";
       page_.figure(std::move(plot), "The decision variables of every evaluation, normalised to their bounds (log-scaled variables "
                                     "linearly in log|x|): where the optimiser went.");
@@ -301,11 +310,12 @@ class CampaignPage {
       page_.end_section();
       return;
     }
-    const PointEvaluation& best = data_.evaluations[*data_.best_in_sample];
-    const std::vector<double> reference = reference_point(spec());
-    const std::vector<double> initial = initial_point(spec());
+    const optimize::PointEvaluation& best = data_.evaluations[*data_.best_in_sample];
+    const std::vector<double>& reference = data_.reference_gains;
+    std::vector<double> initial;
+    for (const DecisionVariable& variable : spec().variables) initial.push_back(variable.initial);
     {
-      reports::page::Table table{"best-gains", {"variable", "scenario_key", "scale", "lower", "upper", "initial", "reference", "best", "best_unit"}, {}};
+      page::Table table{"best-gains", {"variable", "scenario_key", "scale", "lower", "upper", "initial", "reference", "best", "best_unit"}, {}};
       std::vector<std::vector<std::string>> html;
       for (std::size_t k = 0; k < spec().variables.size(); ++k) {
         const DecisionVariable& v = spec().variables[k];
@@ -326,25 +336,25 @@ class CampaignPage {
     if (!best.feasible) {
       page_.warning("No feasible point was found: the best point shown is the least infeasible one (lowest sum of scaled violations).");
     }
-    reports::page::Table table{"comparison",
+    page::Table table{"comparison",
                                {"set", "seeds", "quantity", "best", "best_ci_lower", "best_ci_upper", "reference", "reference_ci_lower",
                                 "reference_ci_upper", "difference", "difference_ci_lower", "difference_ci_upper", "limit", "best_met",
                                 "reference_met", "confidence"},
                                {}};
     std::vector<std::vector<std::string>> html;
     const std::string confidence = csv_number(options_.confidence);
-    auto compare = [&](const std::string& set, const PointEvaluation& b, const PointEvaluation* r) {
+    auto compare = [&](const std::string& set, const optimize::PointEvaluation& b, const optimize::PointEvaluation* r) {
       const std::string seeds = std::to_string(b.seeds.size());
       const std::string set_label = fmt::format("{} ({}, {} seeds)", set, b.seed_set, b.seeds.size());
-      auto add = [&](const std::string& quantity, double best_value, const reports::Interval* best_ci, double reference_value,
-                     const reports::Interval* reference_ci, double difference, const reports::Interval* difference_ci, double limit,
+      auto add = [&](const std::string& quantity, double best_value, const Interval* best_ci, double reference_value,
+                     const Interval* reference_ci, double difference, const Interval* difference_ci, double limit,
                      const std::string& best_met, const std::string& reference_met) {
-        auto lower = [](const reports::Interval* i) { return i ? csv_number(i->lower) : std::string(); };
-        auto upper = [](const reports::Interval* i) { return i ? csv_number(i->upper) : std::string(); };
+        auto lower = [](const Interval* i) { return i ? csv_number(i->lower) : std::string(); };
+        auto upper = [](const Interval* i) { return i ? csv_number(i->upper) : std::string(); };
         table.rows.push_back({set, seeds, quantity, csv_number(best_value), lower(best_ci), upper(best_ci), csv_number(reference_value),
                               lower(reference_ci), upper(reference_ci), csv_number(difference), lower(difference_ci), upper(difference_ci),
                               csv_number(limit), best_met, reference_met, confidence});
-        auto shown = [](double value, const reports::Interval* ci, const std::string& met) {
+        auto shown = [](double value, const Interval* ci, const std::string& met) {
           std::string cell = ci ? interval_html(value, *ci) : html_escape(display(value));
           if (!met.empty()) cell += met == "yes" ? " <span class=\"ci\">met</span>" : " <b>NOT MET</b>";
           return cell;
@@ -357,39 +367,39 @@ class CampaignPage {
       const double reference_objective = r ? r->objective : kNaN;
       add(spec().objective.describe(), b.objective, nullptr, reference_objective, nullptr, r ? b.objective - reference_objective : kNaN, nullptr,
           kNaN, "", "");
-      const reports::Interval best_mean = reports::mean_interval(b.objective_samples, options_.confidence);
-      reports::Interval reference_mean{kNaN, kNaN, options_.confidence}, difference_mean{kNaN, kNaN, options_.confidence};
+      const Interval best_mean = mean_interval(b.objective_samples, options_.confidence);
+      Interval reference_mean{kNaN, kNaN, options_.confidence}, difference_mean{kNaN, kNaN, options_.confidence};
       double difference = kNaN;
-      if (r) reference_mean = reports::mean_interval(r->objective_samples, options_.confidence);
+      if (r) reference_mean = mean_interval(r->objective_samples, options_.confidence);
       if (paired) {
         std::vector<double> d;
         for (std::size_t i = 0; i < b.objective_samples.size(); ++i) d.push_back(b.objective_samples[i] - r->objective_samples[i]);
-        difference = reports::mean(d);
-        difference_mean = reports::mean_interval(d, options_.confidence);
+        difference = mean(d);
+        difference_mean = mean_interval(d, options_.confidence);
       }
-      add("mean " + spec().objective.metric, reports::mean(b.objective_samples), &best_mean,
-          r ? reports::mean(r->objective_samples) : kNaN, r ? &reference_mean : nullptr, difference, paired ? &difference_mean : nullptr,
+      add("mean " + spec().objective.metric, mean(b.objective_samples), &best_mean,
+          r ? mean(r->objective_samples) : kNaN, r ? &reference_mean : nullptr, difference, paired ? &difference_mean : nullptr,
           kNaN, "", "");
       const bool in_sample = b.stage < data_.validation_stage();
       for (std::size_t c = 0; c < spec().constraints.size(); ++c) {
         const ConstraintSpec& constraint = spec().constraints[c];
-        auto met = [&](const PointEvaluation* e) { return e == nullptr ? std::string() : e->scaled_constraints[c] <= 0 ? "yes" : "no"; };
+        auto met = [&](const optimize::PointEvaluation* e) { return e == nullptr ? std::string() : e->scaled_constraints[c] <= 0 ? "yes" : "no"; };
         add(constraint.name(), b.constraint_values[c], nullptr, r ? r->constraint_values[c] : kNaN, nullptr,
             r ? b.constraint_values[c] - r->constraint_values[c] : kNaN, nullptr, constraint.effective_limit(in_sample), met(&b), met(r));
         if (constraint.failure_rate()) continue;
-        const reports::Interval best_c = reports::mean_interval(b.constraint_samples[c], options_.confidence);
-        reports::Interval reference_c{kNaN, kNaN, options_.confidence};
-        if (r) reference_c = reports::mean_interval(r->constraint_samples[c], options_.confidence);
-        add("mean " + constraint.metric, reports::mean(b.constraint_samples[c]), &best_c, r ? reports::mean(r->constraint_samples[c]) : kNaN,
+        const Interval best_c = mean_interval(b.constraint_samples[c], options_.confidence);
+        Interval reference_c{kNaN, kNaN, options_.confidence};
+        if (r) reference_c = mean_interval(r->constraint_samples[c], options_.confidence);
+        add("mean " + constraint.metric, mean(b.constraint_samples[c]), &best_c, r ? mean(r->constraint_samples[c]) : kNaN,
             r ? &reference_c : nullptr, kNaN, nullptr, kNaN, "", "");
       }
       add("failed flights", static_cast<double>(b.failures), nullptr, r ? static_cast<double>(r->failures) : kNaN, nullptr,
           r ? static_cast<double>(b.failures - r->failures) : kNaN, nullptr, kNaN, "", "");
     };
-    const PointEvaluation* reference_in = data_.reference_in_sample ? &data_.evaluations[*data_.reference_in_sample] : nullptr;
+    const optimize::PointEvaluation* reference_in = data_.reference_in_sample ? &data_.evaluations[*data_.reference_in_sample] : nullptr;
     compare("in sample", best, reference_in);
-    const PointEvaluation* best_out = data_.best_validation ? &data_.evaluations[*data_.best_validation] : nullptr;
-    const PointEvaluation* reference_out = data_.reference_validation ? &data_.evaluations[*data_.reference_validation] : nullptr;
+    const optimize::PointEvaluation* best_out = data_.best_validation ? &data_.evaluations[*data_.best_validation] : nullptr;
+    const optimize::PointEvaluation* reference_out = data_.reference_validation ? &data_.evaluations[*data_.reference_validation] : nullptr;
     if (best_out) compare("out of sample", *best_out, reference_out);
     page_.table(table, html, {"set", "quantity", "best", reference_name, "best - " + std::string(reference_name), "limit"}, {"text", "text"},
                 fmt::format("The best and the {} gains on the same seeds: in sample (the last stage's seeds, constraints against the "
@@ -410,14 +420,14 @@ class CampaignPage {
 
   // The per-seed objective metric of the best against the reference gains (the same seeds).
   void sample_scatter(std::size_t best_k, std::size_t reference_k, bool validation) {
-    const PointEvaluation& best = data_.evaluations[best_k];
-    const PointEvaluation& reference = data_.evaluations[reference_k];
+    const optimize::PointEvaluation& best = data_.evaluations[best_k];
+    const optimize::PointEvaluation& reference = data_.evaluations[reference_k];
     const std::string metric = spec().objective.metric;
     const char* reference_name = spec().reference == ReferenceGains::kSeedPaper ? "seed paper" : "scenario";
-    reports::page::Table table{validation ? "validation-samples" : "in-sample-samples",
+    page::Table table{validation ? "validation-samples" : "in-sample-samples",
                                {"seed_index", "seed", "best", "reference", "difference", "best_failed", "reference_failed"}, {}};
     std::vector<std::vector<std::string>> html;
-    reports::Datablock points{"samples", {}};
+    Datablock points{"samples", {}};
     double low = std::numeric_limits<double>::infinity(), high = -low;
     int better = 0;
     for (std::size_t i = 0; i < best.seeds.size(); ++i) {
@@ -434,10 +444,10 @@ class CampaignPage {
       if (b < r) ++better;
     }
     const double pad = high > low ? 0.05 * (high - low) : 0.5;
-    reports::page::Plot plot;
+    page::Plot plot;
     plot.data.push_back(std::move(points));
     plot.data.push_back({"diagonal", {{low - pad, low - pad}, {high + pad, high + pad}}});
-    plot.commands = reports::page::plot_preamble() + "set xlabel " + gnuplot_quote(fmt::format("{}, {} gains", metric, reference_name)) +
+    plot.commands = page::plot_preamble() + "set xlabel " + gnuplot_quote(fmt::format("{}, {} gains", metric, reference_name)) +
                     "\nset ylabel " + gnuplot_quote(fmt::format("{}, best gains", metric)) + "\n" +
                     fmt::format("set xrange [{0}:{1}]\nset yrange [{0}:{1}]\nset size square\n", low - pad, high + pad) +
                     "plot $diagonal using 1:2 with lines lw 1.5 dt 2 lc rgb '#444444' title 'y = x (no change)', \\\n"
@@ -455,14 +465,14 @@ class CampaignPage {
 
   void evaluation_table() {
     page_.begin_section("evaluations", "Every evaluation");
-    reports::page::Table table{"evaluations", {"evaluation_index", "stage", "seed_set", "seed_count"}, {}};
+    page::Table table{"evaluations", {"evaluation_index", "stage", "seed_set", "seed_count"}, {}};
     for (const DecisionVariable& v : spec().variables) table.columns.push_back(v.name);
     table.columns.push_back("objective");
     for (const ConstraintSpec& c : spec().constraints) table.columns.push_back(c.name());
     for (const std::string column : {"feasible", "violation", "failures", "status", "message", "wall_time_s"}) table.columns.push_back(column);
     std::vector<std::vector<std::string>> html;
     for (std::size_t k = 0; k < data_.evaluations.size(); ++k) {
-      const PointEvaluation& e = data_.evaluations[k];
+      const optimize::PointEvaluation& e = data_.evaluations[k];
       const storage::CampaignEvaluationRecord& record = data_.records[k];
       std::vector<std::string> row = {std::to_string(e.evaluation_index), data_.stage_name(e.stage), e.seed_set, std::to_string(record.seed_count)};
       std::string gains;
@@ -504,27 +514,27 @@ class CampaignPage {
   const CampaignData& data_;
   const std::string& db_path_;
   const CampaignReportOptions& options_;
-  reports::page::ReportPage page_;
+  page::ReportPage page_;
 };
 
 }  // namespace
 
-reports::ReportFiles write_campaign_report(const std::string& db_path, std::int64_t job_id, const std::string& out_html,
-                                           const CampaignReportOptions& options) {
+ReportFiles write_campaign_report(const std::string& db_path, std::int64_t job_id, const std::string& out_html,
+                                  const CampaignSpecReader& read_spec, const CampaignReportOptions& options) {
   if (!(options.confidence > 0.0 && options.confidence < 1.0)) {
     throw std::invalid_argument(fmt::format("report confidence {} is outside (0, 1)", options.confidence));
   }
-  if (out_html.empty()) throw reports::ReportError("no output file given for the report");
-  if (!fs::exists(db_path)) throw reports::ReportError("no database at '" + db_path + "'");
-  const CampaignData data = load_campaign(db_path, job_id);
+  if (out_html.empty()) throw ReportError("no output file given for the report");
+  if (!fs::exists(db_path)) throw ReportError("no database at '" + db_path + "'");
+  const CampaignData data = load_campaign(db_path, job_id, read_spec);
   const fs::path parent = fs::path(out_html).parent_path();
   if (!parent.empty()) {
     std::error_code error;
     fs::create_directories(parent, error);
-    if (error) throw reports::ReportError("cannot create the directory " + parent.string() + ": " + error.message());
+    if (error) throw ReportError("cannot create the directory " + parent.string() + ": " + error.message());
   }
   CampaignPage page(data, db_path, out_html, options);
   return page.build();
 }
 
-}  // namespace autogyro::jobs
+}  // namespace autogyro::reports

@@ -1,4 +1,4 @@
-// The report page of a tuning campaign (a job of kind 'campaign', jobs/tune_campaign.h), read
+// The report page of a tuning campaign (a job of kind 'campaign', optimize/campaign.h), read
 // from the results database: `autogyro report JOB` writes it instead of the batch page when JOB is
 // a campaign. Self-contained HTML (inline CSS, gnuplot SVG figures, no script) with every table
 // also as CSV beside it (<stem>-<table>.csv, reports/report_page.h).
@@ -30,6 +30,10 @@
 // campaign's order (better_evaluation()), leaving out the reference evaluation that the campaign
 // adds after its optimisation (the stage's last evaluation when it is the reference point).
 //
+// The stored spec is TOML, which reports/ does not parse: the caller hands in a reader that turns
+// the spec text into the campaign's typed options and reference gains (jobs/campaign_spec.h has
+// campaign_definition_reader()).
+//
 // Errors: reports::ReportError for a missing database, a job that is not in it or is not a
 // campaign, a stored spec this program cannot parse, or an output that cannot be written;
 // storage::StorageError for an unreadable database. Nothing is written when the job is refused.
@@ -38,18 +42,30 @@
 #pragma once
 
 #include <cstdint>
+#include <functional>
 #include <string>
+#include <vector>
 
+#include "optimize/tuning_options.h"
 #include "reports/html_report.h"
 
-namespace autogyro::jobs {
+namespace autogyro::reports {
+
+// What the page needs to know of a campaign beyond the database: its typed options and the
+// reference gains (one per variable) the winner is compared with.
+struct CampaignDefinition {
+  optimize::TuningOptions options;
+  std::vector<double> reference_gains;
+};
+// Reads a stored spec text (source: a name for messages). @throws on a spec it cannot read.
+using CampaignSpecReader = std::function<CampaignDefinition(const std::string& spec_text, const std::string& source)>;
 
 struct CampaignReportOptions {
   double confidence = 0.95;  // two-sided level of every interval, in (0, 1)
   int plot_threads = 0;      // parallel gnuplot processes (0: hardware threads, at most 8)
 };
 
-reports::ReportFiles write_campaign_report(const std::string& db_path, std::int64_t job_id, const std::string& out_html,
-                                           const CampaignReportOptions& options = {});
+ReportFiles write_campaign_report(const std::string& db_path, std::int64_t job_id, const std::string& out_html,
+                                  const CampaignSpecReader& read_spec, const CampaignReportOptions& options = {});
 
-}  // namespace autogyro::jobs
+}  // namespace autogyro::reports
