@@ -5,10 +5,12 @@
 #include <nlohmann/json.hpp>
 #include <numbers>
 
+#include "core/units.h"
+
 namespace autogyro::batch {
 namespace {
 
-constexpr double kDegree = std::numbers::pi / 180.0;
+using autogyro::core::units::kDegree;
 
 using Reader = double (*)(const core::TimeSample&, const core::AltitudeMaximum&);
 

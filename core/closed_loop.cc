@@ -7,6 +7,7 @@
 #include <stdexcept>
 
 #include "core/reduced_order_model.h"
+#include "core/units.h"
 
 namespace autogyro::core {
 
@@ -74,7 +75,7 @@ QuadraticEstimate fit_quadratic(const AltitudeMaximum& top, const std::function<
     const TrimPoint point = trim_at(pitch);
     if (!point.feasible) {
       throw std::runtime_error("equilibrium at " + std::to_string(wind_speed_m_s) + " m/s, beta " +
-                               std::to_string(pitch * 180 / 3.141592653589793) + " deg is infeasible: " + point.reason);
+                               std::to_string(units::degrees_from_radians(pitch)) + " deg is infeasible: " + point.reason);
     }
     return point.z_m;
   };

@@ -7,10 +7,12 @@
 #include <numbers>
 #include <sstream>
 
+#include "core/units.h"
+
 namespace autogyro::core {
 namespace {
 
-constexpr double kDegree = std::numbers::pi / 180.0;
+using autogyro::core::units::kDegree;
 constexpr double kInf = std::numeric_limits<double>::infinity();
 
 enum class Kind { kReal, kDegrees, kInteger, kInflow, kAtmosphere };

@@ -6,6 +6,8 @@
 #include <stdexcept>
 #include <string>
 
+#include "core/units.h"
+
 namespace autogyro::core {
 
 bool is_tracking_mode(SupervisorMode mode) {
@@ -40,7 +42,7 @@ void validate(const SupervisorOptions& options, double controller_period_s) {
   }
   if (!(options.hold_until_s >= 0)) refuse("hold_until_s", options.hold_until_s, "a time >= 0");
   if (!(options.min_reference_rad < options.max_reference_rad)) {
-    refuse("min_pitch_reference_deg", options.min_reference_rad * 180 / 3.141592653589793, "below max_pitch_reference_deg");
+    refuse("min_pitch_reference_deg", units::degrees_from_radians(options.min_reference_rad), "below max_pitch_reference_deg");
   }
   if (options.mode == SupervisorMode::kAdaptive) validate(options.adaptive);
   if (is_tracking_mode(options.mode)) validate(options.tracking, tracking_law(options.mode));

@@ -6,11 +6,13 @@
 #include <limits>
 #include <numbers>
 
+#include "core/units.h"
+
 namespace autogyro::core {
 namespace {
 
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
-constexpr double kDegree = std::numbers::pi / 180.0;
+using autogyro::core::units::kDegree;
 
 struct Accumulator {
   double sum = 0, sum_squares = 0;

@@ -7,10 +7,12 @@
 #include <stdexcept>
 #include <string>
 
+#include "core/units.h"
+
 namespace autogyro::core {
 namespace {
 
-constexpr double kDegree = std::numbers::pi / 180.0;
+using autogyro::core::units::kDegree;
 
 void refuse(const char* key, double value, const std::string& allowed) {
   throw std::invalid_argument(std::string(key) + " = " + std::to_string(value) + " is not allowed: expected " + allowed);

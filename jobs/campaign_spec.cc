@@ -10,6 +10,7 @@
 #include <sstream>
 
 #include "batch/seeds.h"
+#include "core/units.h"
 #include "jobs/job_spec.h"
 #include "jobs/scenario_file.h"
 #include "optimize/nlopt_bridge.h"
@@ -17,7 +18,7 @@
 namespace autogyro::jobs {
 namespace {
 
-constexpr double kDegree = std::numbers::pi / 180.0;
+using autogyro::core::units::kDegree;
 constexpr std::uint64_t kWindStream = 1;        // as job specs: the wind seed of a run seed
 constexpr double kBig = 1e15;
 

@@ -15,12 +15,13 @@
 
 #include "core/equilibrium.h"
 #include "core/trim.h"
+#include "core/units.h"
 #include "jobs/cli_checks.h"
 
 namespace autogyro::jobs {
 namespace {
 
-constexpr double kDegree = std::numbers::pi / 180.0;
+using autogyro::core::units::kDegree;
 
 double parse_number(const std::string& option, const std::string& token) {
   std::size_t used = 0;

@@ -23,6 +23,7 @@
 #include "batch/worker.h"
 #include "core/parameters.h"
 #include "core/trim.h"
+#include "core/units.h"
 #include "jobs/build_info.h"
 #include "jobs/cli_checks.h"
 #include "jobs/output_files.h"
@@ -47,7 +48,7 @@ std::string joined(const Items& items) {
 }
 
 namespace fs = std::filesystem;
-constexpr double kDegree = std::numbers::pi / 180.0;
+using autogyro::core::units::kDegree;
 constexpr double kLeaseSeconds = 7 * 86400.0;  // the runs are claimed and worked by this process alone
 
 struct Assignment {

@@ -7,10 +7,12 @@
 #include <numbers>
 #include <sstream>
 
+#include "core/units.h"
+
 namespace autogyro::jobs {
 namespace {
 
-constexpr double kDegree = std::numbers::pi / 180.0;
+using autogyro::core::units::kDegree;
 constexpr double kInf = std::numeric_limits<double>::infinity();
 
 // A component validator's message, prefixed with where it came from.

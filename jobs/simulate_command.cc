@@ -12,13 +12,14 @@
 #include <ostream>
 
 #include "batch/progress.h"
+#include "core/units.h"
 #include "jobs/provenance.h"
 #include "jobs/scenario_file.h"
 
 namespace autogyro::jobs {
 namespace {
 
-constexpr double kDegree = std::numbers::pi / 180.0;
+using autogyro::core::units::kDegree;
 
 std::string csv_number(double value) { return std::isfinite(value) ? fmt::format("{:.10g}", value) : std::string(); }
 
