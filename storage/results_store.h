@@ -428,10 +428,4 @@ class ResultsReader {
   Database database_;
 };
 
-// The series BLOB encoding: little-endian IEEE-754 float64, no header.
-std::vector<unsigned char> encode_f64le(const std::vector<double>& samples);
-// @throws StorageError naming `what` if bytes.size() != 8 * sample_count.
-std::vector<double> decode_f64le(const std::vector<unsigned char>& bytes, std::int64_t sample_count,
-                                 std::string_view what);
-
 }  // namespace autogyro::storage

@@ -1,4 +1,5 @@
 #include "storage/results_store.h"
+#include "storage/series_codec.h"
 
 #include <gtest/gtest.h>
 
