@@ -41,6 +41,7 @@ find_package(CLI11 REQUIRED)
 find_package(fmt REQUIRED)
 find_package(MPI REQUIRED COMPONENTS CXX)
 find_package(OpenSSL REQUIRED)  # SHA-256 of job specs
+find_package(Boost 1.74 REQUIRED)  # Boost.Math distributions (core/statistics), header-only
 find_program(GNUPLOT_EXECUTABLE gnuplot REQUIRED)
 
 # ---- Build provenance (git commit), regenerated on every build, rewritten only when it changes ---
@@ -52,7 +53,7 @@ add_custom_target(autogyro_build_info
   COMMENT "Recording git commit")
 
 # ---- Libraries: one per folder; dependency direction is explicit here ----------------------------
-#   core      -> (Eigen, SUNDIALS)          none of ours
+#   core      -> (Eigen, SUNDIALS, Boost.Math) none of ours
 #   storage   -> (SQLite)                   none of ours
 #   batch     -> core, storage (OpenMP, MPI)
 #   optimize  -> batch, core, storage (NLopt)

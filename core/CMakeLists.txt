@@ -14,6 +14,7 @@ add_library(autogyro_core
   rotor_load_table.cc
   run_metrics.cc
   simulation.cc
+  statistics.cc
   tether.cc
   tracking_map.cc
   tracking_supervisor.cc
@@ -23,3 +24,5 @@ add_library(autogyro_core
 target_include_directories(autogyro_core PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(autogyro_core PUBLIC Eigen3::Eigen
   SUNDIALS::arkode SUNDIALS::cvode SUNDIALS::nvecserial SUNDIALS::sunmatrixdense SUNDIALS::sunlinsoldense)
+# Boost.Math (header-only here) for the distributions of core/statistics.
+target_link_libraries(autogyro_core PRIVATE Boost::headers)

@@ -6,6 +6,7 @@
 #include <limits>
 #include <numbers>
 
+#include "core/statistics.h"
 #include "core/units.h"
 
 namespace autogyro::core {
@@ -34,14 +35,7 @@ double settled_start(const LevelWindow& level, const MetricsOptions& options) {
 
 }  // namespace
 
-double quantile(std::vector<double> values, double q) {
-  if (values.empty()) return kNaN;
-  std::sort(values.begin(), values.end());
-  const double position = q * (values.size() - 1);
-  const std::size_t below = static_cast<std::size_t>(std::floor(position));
-  const std::size_t above = std::min(below + 1, values.size() - 1);
-  return values[below] + (position - below) * (values[above] - values[below]);
-}
+double quantile(std::vector<double> values, double q) { return statistics::quantile(std::move(values), q); }
 
 RunMetrics compute_run_metrics_with_maxima(const SimulationResult& run, const std::vector<LevelWindow>& levels,
                                            const std::vector<AltitudeMaximum>& maxima, const MetricsOptions& options) {

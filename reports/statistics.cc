@@ -8,6 +8,8 @@
 #include <stdexcept>
 #include <string>
 
+#include "core/statistics.h"
+
 namespace autogyro::reports {
 namespace {
 
@@ -43,52 +45,13 @@ std::vector<double> sorted_copy(std::span<const double> values) {
   return sorted;
 }
 
-// Continued fraction of the incomplete beta function (modified Lentz), Numerical Recipes 6.4.
-double incomplete_beta_fraction(double x, double a, double b) {
-  constexpr int kMaximumIterations = 100000;
-  constexpr double kEpsilon = 1e-16;
-  constexpr double kTiny = 1e-300;
-  const double qab = a + b, qap = a + 1.0, qam = a - 1.0;
-  double c = 1.0;
-  double d = 1.0 - qab * x / qap;
-  if (std::fabs(d) < kTiny) d = kTiny;
-  d = 1.0 / d;
-  double h = d;
-  for (int m = 1; m <= kMaximumIterations; ++m) {
-    const double m2 = 2.0 * m;
-    double aa = m * (b - m) * x / ((qam + m2) * (a + m2));
-    d = 1.0 + aa * d;
-    if (std::fabs(d) < kTiny) d = kTiny;
-    c = 1.0 + aa / c;
-    if (std::fabs(c) < kTiny) c = kTiny;
-    d = 1.0 / d;
-    h *= d * c;
-    aa = -(a + m) * (qab + m) * x / ((a + m2) * (qap + m2));
-    d = 1.0 + aa * d;
-    if (std::fabs(d) < kTiny) d = kTiny;
-    c = 1.0 + aa / c;
-    if (std::fabs(c) < kTiny) c = kTiny;
-    d = 1.0 / d;
-    const double step = d * c;
-    h *= step;
-    if (std::fabs(step - 1.0) < kEpsilon) break;
-  }
-  return h;
-}
-
 }  // namespace
 
 // ---- Descriptive statistics ------------------------------------------------------------------
 
 double quantile_sorted(std::span<const double> sorted, double probability) {
   require_probability(probability, "quantile");
-  if (sorted.empty()) return kNaN;
-  const double position = probability * static_cast<double>(sorted.size() - 1);
-  const auto below = static_cast<std::size_t>(std::floor(position));
-  const std::size_t above = std::min(below + 1, sorted.size() - 1);
-  const double fraction = position - static_cast<double>(below);
-  if (fraction == 0.0) return sorted[below];
-  return sorted[below] + fraction * (sorted[above] - sorted[below]);
+  return core::statistics::quantile_sorted(sorted, probability);
 }
 
 double quantile(std::span<const double> values, double probability) {
@@ -99,62 +62,27 @@ double quantile(std::span<const double> values, double probability) {
 
 double mean(std::span<const double> values) {
   require_finite(values, "mean");
-  if (values.empty()) return kNaN;
-  double sum = 0.0;
-  for (double value : values) sum += value;
-  return sum / static_cast<double>(values.size());
+  return core::statistics::mean(values);
 }
 
 double standard_deviation(std::span<const double> values) {
   require_finite(values, "standard_deviation");
-  if (values.size() < 2) return kNaN;
-  const double average = mean(values);
-  double sum_squares = 0.0;
-  for (double value : values) sum_squares += (value - average) * (value - average);
-  return std::sqrt(sum_squares / static_cast<double>(values.size() - 1));
+  return core::statistics::standard_deviation(values);
 }
 
 // ---- Distributions ---------------------------------------------------------------------------
 
-double normal_cdf(double x) { return 0.5 * std::erfc(-x / std::numbers::sqrt2); }
+double normal_cdf(double x) {
+  if (std::isnan(x)) return kNaN;
+  if (std::isinf(x)) return x > 0 ? 1.0 : 0.0;
+  return core::statistics::normal_cdf(x);
+}
 
 double normal_quantile(double p) {
   if (!(p > 0.0 && p < 1.0)) {
     throw std::invalid_argument("normal_quantile: p " + std::to_string(p) + " is outside (0, 1)");
   }
-  // Acklam's rational approximation (relative error 1.15e-9), then two Newton steps on erfc.
-  static constexpr double a[] = {-3.969683028665376e+01, 2.209460984245205e+02, -2.759285104469687e+02,
-                                 1.383577518672690e+02,  -3.066479806614716e+01, 2.506628277459239e+00};
-  static constexpr double b[] = {-5.447609879822406e+01, 1.615858368580409e+02, -1.556989798598866e+02,
-                                 6.680131188771972e+01,  -1.328068155288572e+01};
-  static constexpr double c[] = {-7.784894002430293e-03, -3.223964580411365e-01, -2.400758277161838e+00,
-                                 -2.549732539343734e+00, 4.374664141464968e+00,  2.938163982698783e+00};
-  static constexpr double d[] = {7.784695709041462e-03, 3.224671290700398e-01, 2.445134137142996e+00,
-                                 3.754408661907416e+00};
-  constexpr double low = 0.02425;
-  double x = 0.0;
-  if (p < low) {
-    const double q = std::sqrt(-2.0 * std::log(p));
-    x = (((((c[0] * q + c[1]) * q + c[2]) * q + c[3]) * q + c[4]) * q + c[5]) /
-        ((((d[0] * q + d[1]) * q + d[2]) * q + d[3]) * q + 1.0);
-  } else if (p <= 1.0 - low) {
-    const double q = p - 0.5;
-    const double r = q * q;
-    x = (((((a[0] * r + a[1]) * r + a[2]) * r + a[3]) * r + a[4]) * r + a[5]) * q /
-        (((((b[0] * r + b[1]) * r + b[2]) * r + b[3]) * r + b[4]) * r + 1.0);
-  } else {
-    const double q = std::sqrt(-2.0 * std::log1p(-p));
-    x = -(((((c[0] * q + c[1]) * q + c[2]) * q + c[3]) * q + c[4]) * q + c[5]) /
-        ((((d[0] * q + d[1]) * q + d[2]) * q + d[3]) * q + 1.0);
-  }
-  for (int step = 0; step < 2; ++step) {
-    const double density = std::exp(-0.5 * x * x) / std::sqrt(2.0 * std::numbers::pi);
-    if (density <= 0.0) break;
-    // Phi(x) - p, computed from the smaller tail for accuracy.
-    const double error = p < 0.5 ? normal_cdf(x) - p : (1.0 - p) - 0.5 * std::erfc(x / std::numbers::sqrt2);
-    x -= error / density;
-  }
-  return x;
+  return core::statistics::normal_quantile(p);
 }
 
 double regularized_incomplete_beta(double x, double a, double b) {
@@ -162,12 +90,7 @@ double regularized_incomplete_beta(double x, double a, double b) {
     throw std::invalid_argument("regularized_incomplete_beta: needs a > 0, b > 0 and x in [0, 1], got x = " +
                                 std::to_string(x) + ", a = " + std::to_string(a) + ", b = " + std::to_string(b));
   }
-  if (x == 0.0) return 0.0;
-  if (x == 1.0) return 1.0;
-  const double log_front = std::lgamma(a + b) - std::lgamma(a) - std::lgamma(b) + a * std::log(x) + b * std::log1p(-x);
-  const double front = std::exp(log_front);
-  if (x < (a + 1.0) / (a + b + 2.0)) return front * incomplete_beta_fraction(x, a, b) / a;
-  return 1.0 - front * incomplete_beta_fraction(1.0 - x, b, a) / b;
+  return core::statistics::regularized_incomplete_beta(x, a, b);
 }
 
 double student_t_cdf(double t, double degrees_of_freedom) {
@@ -177,9 +100,7 @@ double student_t_cdf(double t, double degrees_of_freedom) {
   }
   if (std::isnan(t)) return kNaN;
   if (std::isinf(t)) return t > 0 ? 1.0 : 0.0;
-  const double x = degrees_of_freedom / (degrees_of_freedom + t * t);
-  const double tail = 0.5 * regularized_incomplete_beta(x, 0.5 * degrees_of_freedom, 0.5);
-  return t > 0 ? 1.0 - tail : tail;
+  return core::statistics::student_t_cdf(t, degrees_of_freedom);
 }
 
 double student_t_quantile(double p, double degrees_of_freedom) {
@@ -190,21 +111,7 @@ double student_t_quantile(double p, double degrees_of_freedom) {
     throw std::invalid_argument("student_t_quantile: degrees of freedom " + std::to_string(degrees_of_freedom) +
                                 " must be > 0");
   }
-  if (p == 0.5) return 0.0;
-  if (p < 0.5) return -student_t_quantile(1.0 - p, degrees_of_freedom);
-  // Upper tail 1 - p, found by bisection on the tail probability (monotone, no cancellation).
-  const double tail = 1.0 - p;
-  auto upper_tail = [&](double t) {
-    return 0.5 * regularized_incomplete_beta(degrees_of_freedom / (degrees_of_freedom + t * t), 0.5 * degrees_of_freedom, 0.5);
-  };
-  double low = 0.0, high = 1.0;
-  while (upper_tail(high) > tail && high < 1e300) high *= 2.0;
-  for (int iteration = 0; iteration < 400 && high - low > 1e-15 * high; ++iteration) {
-    const double middle = 0.5 * (low + high);
-    if (upper_tail(middle) > tail) low = middle;
-    else high = middle;
-  }
-  return 0.5 * (low + high);
+  return core::statistics::student_t_quantile(p, degrees_of_freedom);
 }
 
 double binomial_cdf(std::int64_t k, std::int64_t trials, double probability) {
@@ -214,7 +121,7 @@ double binomial_cdf(std::int64_t k, std::int64_t trials, double probability) {
   if (k >= trials) return 1.0;
   if (probability == 0.0) return 1.0;
   if (probability == 1.0) return 0.0;
-  return regularized_incomplete_beta(1.0 - probability, static_cast<double>(trials - k), static_cast<double>(k + 1));
+  return core::statistics::binomial_cdf(k, trials, probability);
 }
 
 // ---- Confidence intervals --------------------------------------------------------------------
@@ -410,7 +317,17 @@ RankCorrelation spearman(std::span<const double> x, std::span<const double> y) {
   }
   if (sxx <= 0.0 || syy <= 0.0) return result;
   result.rho = std::clamp(sxy / std::sqrt(sxx * syy), -1.0, 1.0);
-  if (x.size() >= 3) {
+  // Untied ranks of a small sample: the exact permutation p-value (the t approximation is poor
+  // there); otherwise Student's t with n - 2 degrees of freedom.
+  auto untied = [](const std::vector<double>& ranks) {
+    std::vector<double> sorted = ranks;
+    std::sort(sorted.begin(), sorted.end());
+    return std::adjacent_find(sorted.begin(), sorted.end()) == sorted.end();
+  };
+  if (x.size() >= 3 && x.size() <= core::statistics::kExactSpearmanMaxN && untied(rx) && untied(ry)) {
+    result.p_value = core::statistics::spearman_exact_p_value(result.rho, x.size());
+    result.exact_p_value = true;
+  } else if (x.size() >= 3) {
     const double dof = static_cast<double>(x.size() - 2);
     if (std::fabs(result.rho) >= 1.0) {
       result.p_value = 0.0;

@@ -1,7 +1,8 @@
 // Statistics for robustness reports (engineering-notes A6, "What a robustness statistics report
 // usually contains"): quantiles, means with confidence intervals, distribution-free confidence
 // intervals for quantiles, Wilson intervals for failure rates, empirical exceedance curves,
-// histograms and Spearman rank correlation.
+// histograms and Spearman rank correlation. The distributions and the descriptive statistics are
+// core/statistics.h's (Boost.Math); this layer checks its arguments and names them.
 //
 // Conventions:
 //   - A sample is a span of finite doubles. A NaN or an infinity in it is a caller mistake and
@@ -124,8 +125,10 @@ std::vector<double> average_ranks(std::span<const double> values);
 struct RankCorrelation {
   double rho = 0.0;      // Spearman's rho: Pearson correlation of the average ranks; NaN if n < 2
                          // or either variable is constant
-  double p_value = 0.0;  // two-sided, from t = rho sqrt((n - 2) / (1 - rho^2)) with n - 2 degrees
-                         // of freedom (approximate for small n); NaN if n < 3 or rho is NaN
+  double p_value = 0.0;  // two-sided. Exact (the n! rank permutations) for 3 <= n <= 9 without
+                         // ties; otherwise from t = rho sqrt((n - 2) / (1 - rho^2)) with n - 2
+                         // degrees of freedom. NaN if n < 3 or rho is NaN
+  bool exact_p_value = false;  // which of the two
   std::size_t n = 0;
 };
 // @throws std::invalid_argument if x and y differ in length.

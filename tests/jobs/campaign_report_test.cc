@@ -226,10 +226,10 @@ TEST_F(CampaignReport, TablesMatchTheDatabaseAndTheCampaignResult) {
   EXPECT_EQ(number(out_objective.at("reference")), result.reference_validation.objective);
   const optimize::ValidationSummary& v = result.validation;
   const auto& out_mean = find("out of sample", "mean altitude_deficit_mean_m");
-  // tune's intervals use optimize::student_t_975, the page reports/statistics.h's quantile: the
-  // two agree to about 1e-6 of the half width (checked independently below).
+  // tune's intervals (optimize::student_t_975) and the page's (reports/statistics.h) both take the
+  // Student t quantile from core/statistics.h: they agree to rounding.
   auto near = [](double expected) { return 1e-9 * std::max(1.0, std::fabs(expected)); };
-  auto near_bound = [](const optimize::ConfidenceInterval& ci) { return 1e-5 * ci.half_width(); };
+  auto near_bound = [](const optimize::ConfidenceInterval& ci) { return 1e-12 * ci.half_width(); };
   EXPECT_NEAR(number(out_mean.at("best")), v.best_objective.mean, near(v.best_objective.mean));
   EXPECT_NEAR(number(out_mean.at("best_ci_lower")), v.best_objective.lower, near_bound(v.best_objective));
   EXPECT_NEAR(number(out_mean.at("best_ci_upper")), v.best_objective.upper, near_bound(v.best_objective));

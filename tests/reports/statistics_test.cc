@@ -176,7 +176,15 @@ TEST(ReportStatistics, SpearmanWithTies) {
   // Monotone but not linear: rho = -1 exactly.
   const std::vector<double> falling = {100, 10, 1, 0.1, 0.01};
   EXPECT_DOUBLE_EQ(spearman(x, falling).rho, -1.0);
-  EXPECT_EQ(spearman(x, falling).p_value, 0.0);
+  EXPECT_FALSE(correlation.exact_p_value);  // ties: Student's t
+  // Untied and n <= 9: the exact permutation p-value, 2 of the 5! rank orders reach |rho| = 1.
+  EXPECT_TRUE(spearman(x, falling).exact_p_value);
+  EXPECT_DOUBLE_EQ(spearman(x, falling).p_value, 2.0 / 120.0);
+  // Larger samples: the t approximation, 0 at |rho| = 1.
+  std::vector<double> wide(12), wide_falling(12);
+  for (int k = 0; k < 12; ++k) wide[k] = k, wide_falling[k] = -k * k;
+  EXPECT_FALSE(spearman(wide, wide_falling).exact_p_value);
+  EXPECT_EQ(spearman(wide, wide_falling).p_value, 0.0);
   EXPECT_TRUE(std::isnan(spearman(x, std::vector<double>{2, 2, 2, 2, 2}).rho));
   EXPECT_THROW(spearman(x, std::vector<double>{1, 2}), std::invalid_argument);
 }
