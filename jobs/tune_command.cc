@@ -92,7 +92,7 @@ int run_tune(const TuneArguments& arguments, std::ostream& out, std::ostream& er
     options.cancel = &g_stop;
     options.progress = &err;
     const optimize::CampaignSummary result = run_campaign(spec, *store, options);
-    out << result.full_report();
+    out << result.brief_report() << "\n\n" << result.full_report();
     if (result.status == optimize::CampaignStatus::kInterrupted) return 1;
     return result.feasible_found ? 0 : 1;
   };

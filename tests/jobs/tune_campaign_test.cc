@@ -194,6 +194,14 @@ TEST(TuneCampaign, ImprovesOnTheSeedGainsWithTheConstraintsMetOutOfSample) {
                                "constraints met out of sample: yes"}) {
     EXPECT_NE(report.str().find(expected), std::string::npos) << expected << " in\n" << report.str();
   }
+  // The brief report is one line: the answer (the best point out of sample, feasibility and the
+  // paired difference to the reference) before the full report's detail.
+  const std::string brief = result.brief_report();
+  EXPECT_EQ(brief.find('\n'), std::string::npos) << brief;
+  for (const std::string& expected : {"id " + std::to_string(result.campaign_id), std::string("out of sample (feasible)"),
+                                     std::string("best - reference ")}) {
+    EXPECT_NE(brief.find(expected), std::string::npos) << expected << " in " << brief;
+  }
 }
 
 TEST(TuneCampaign, StagesWarmStartFromTheBestPointAndReuseItsFlights) {
