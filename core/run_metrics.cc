@@ -35,8 +35,6 @@ double settled_start(const LevelWindow& level, const MetricsOptions& options) {
 
 }  // namespace
 
-double quantile(std::vector<double> values, double q) { return statistics::quantile(std::move(values), q); }
-
 RunMetrics compute_run_metrics_with_maxima(const SimulationResult& run, const std::vector<LevelWindow>& levels,
                                            const std::vector<AltitudeMaximum>& maxima, const MetricsOptions& options) {
   RunMetrics metrics;
@@ -85,7 +83,7 @@ RunMetrics compute_run_metrics_with_maxima(const SimulationResult& run, const st
   v["altitude_deficit_mean_m"] = deficit_after.mean();
   v["pitch_tracking_rms_deg"] = pitch_error.rms();
   v["tension_max_n"] = samples.empty() ? kNaN : tension_max;
-  v["tension_p99_n"] = quantile(tensions, 0.99);
+  v["tension_p99_n"] = statistics::quantile(tensions, 0.99);
   v["time_above_tension_limit_s"] = time_above;
   v["brake_saturation_fraction"] = brake_saturated.mean();
   v["mu_min"] = samples.empty() ? kNaN : mu_min;

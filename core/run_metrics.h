@@ -83,8 +83,4 @@ RunMetrics compute_run_metrics(const SimulationResult& run, const std::vector<Le
   return compute_run_metrics_with_maxima(run, levels, maxima, options);
 }
 
-// The value at quantile q in [0, 1] of `values` (linear interpolation between order statistics,
-// the "type 7" definition); NaN for an empty input.
-double quantile(std::vector<double> values, double q);
-
 }  // namespace autogyro::core

@@ -1644,13 +1644,14 @@ ReportFiles ReportBuilder::build() {
     const ComparisonDesign design = find_comparison(data_.runs);
     if (!design.empty()) side_by_side_section(design);
   }
-  if (!campaign) laws_section(single ? std::vector<std::int64_t>{options_.run_index.value_or(data_.runs.empty() ? 0 : data_.runs.front().run_index)}
-                                     : std::vector<std::int64_t>{});
+  // The run a single-run page shows: the one asked for, else the job's first.
+  const std::int64_t shown_run = options_.run_index.value_or(data_.runs.empty() ? 0 : data_.runs.front().run_index);
+  if (!campaign) laws_section(single ? std::vector<std::int64_t>{shown_run} : std::vector<std::int64_t>{});
   provenance_section();
   if (campaign) {
     campaign_section();
   } else if (single) {
-    single_run_section(options_.run_index.value_or(data_.runs.empty() ? 0 : data_.runs.front().run_index));
+    single_run_section(shown_run);
   } else {
     if (options_.run_index) single_run_section(*options_.run_index);
     kpi_sections();
