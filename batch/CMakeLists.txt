@@ -11,6 +11,7 @@ add_library(autogyro_batch
   mpi_worker.cc
   wire_format.cc
   flight_runner.cc
+  maximum_archive.cc
   mpi_flight_runner.cc
 )
 target_include_directories(autogyro_batch PUBLIC ${PROJECT_SOURCE_DIR})

@@ -4,13 +4,14 @@
 
 #include <algorithm>
 #include <chrono>
+#include <memory>
 #include <stdexcept>
 #include <string>
 
 namespace autogyro::batch {
 
-FlightOutcome simulate_flight(const core::ClosedLoopScenario& scenario) {
-  const core::ClosedLoopRun run = core::run_closed_loop(scenario);
+FlightOutcome simulate_flight(const core::ClosedLoopScenario& scenario, core::ModelCache& cache) {
+  const core::ClosedLoopRun run = core::run_closed_loop(scenario, cache);
   FlightOutcome flight;
   flight.completed = run.simulation.status == core::RunStatus::kCompleted;
   flight.metrics = run.metrics.values;
@@ -21,6 +22,11 @@ FlightOutcome simulate_flight(const core::ClosedLoopScenario& scenario) {
   if (!flight.completed && flight.failure_reason.empty()) flight.failure_reason = run.simulation.reason;
   flight.wall_time_s = run.simulation.wall_time_s;
   return flight;
+}
+
+FlightSimulator caching_flight_simulator() {
+  auto cache = std::make_shared<core::ModelCache>();
+  return [cache](const core::ClosedLoopScenario& scenario) { return simulate_flight(scenario, *cache); };
 }
 
 FlightOutcome fly_one(const FlightSimulator& simulator, const core::ClosedLoopScenario& scenario) {
@@ -43,7 +49,7 @@ FlightOutcome fly_one(const FlightSimulator& simulator, const core::ClosedLoopSc
 
 OpenMpFlightRunner::OpenMpFlightRunner(int threads, FlightSimulator simulator) : simulator_(std::move(simulator)) {
   if (threads < 0) throw std::invalid_argument("threads must be >= 0, got " + std::to_string(threads));
-  if (!simulator_) simulator_ = simulate_flight;
+  if (!simulator_) simulator_ = caching_flight_simulator();
   threads_ = threads > 0 ? threads : std::max(1, omp_get_max_threads());
 }
 

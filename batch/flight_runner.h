@@ -23,6 +23,7 @@
 #include <vector>
 
 #include "core/closed_loop.h"
+#include "core/model_cache.h"
 
 namespace autogyro::batch {
 
@@ -38,8 +39,13 @@ struct FlightOutcome {
 // Flies one scenario. Must be thread-safe; may throw (the campaign records the failure).
 using FlightSimulator = std::function<FlightOutcome(const core::ClosedLoopScenario&)>;
 
-// The default simulator: core::run_closed_loop.
-FlightOutcome simulate_flight(const core::ClosedLoopScenario& scenario);
+// One flight with core::run_closed_loop and the model cache `cache`.
+FlightOutcome simulate_flight(const core::ClosedLoopScenario& scenario, core::ModelCache& cache);
+
+// The runners' default simulator: simulate_flight() with a model cache of its own, shared by the
+// threads that call it and by its copies, alive while any copy is (a campaign's runner keeps its
+// load tables, maxima and tracking maps for the whole campaign).
+FlightSimulator caching_flight_simulator();
 
 // The flights of one evaluation still to be flown.
 struct FlightBatch {
@@ -63,7 +69,7 @@ FlightOutcome fly_one(const FlightSimulator& simulator, const core::ClosedLoopSc
 
 class OpenMpFlightRunner : public FlightBatchRunner {
  public:
-  // threads 0: omp_get_max_threads(). An empty simulator: simulate_flight.
+  // threads 0: omp_get_max_threads(). An empty simulator: caching_flight_simulator().
   // @throws std::invalid_argument for threads < 0.
   OpenMpFlightRunner(int threads, FlightSimulator simulator);
   bool fly(const FlightBatch& batch, std::vector<FlightOutcome>& flights, const std::atomic<bool>* cancel) override;

@@ -54,7 +54,7 @@ struct MpiFlightRunner::State {
 MpiFlightRunner::MpiFlightRunner(int local_threads, FlightSimulator simulator) : state_(std::make_unique<State>()) {
   if (local_threads < 0) throw std::invalid_argument("threads must be >= 0, got " + std::to_string(local_threads));
   state_->local_threads = local_threads;
-  state_->simulator = simulator ? std::move(simulator) : FlightSimulator(simulate_flight);
+  state_->simulator = simulator ? std::move(simulator) : caching_flight_simulator();
   state_->size = world_size();
   state_->idle_capacity.assign(static_cast<std::size_t>(state_->size), 0);
   state_->in_flight.assign(static_cast<std::size_t>(state_->size), 0);
@@ -194,7 +194,7 @@ void MpiFlightRunner::stop_ranks() {
 void serve_campaign_flights(const PointScenarioFactory& scenario_for_point, int threads, const FlightSimulator& simulator) {
   if (threads < 0) throw std::invalid_argument("threads must be >= 0, got " + std::to_string(threads));
   const int team = threads > 0 ? threads : std::max(1, omp_get_max_threads());
-  const FlightSimulator fly = simulator ? simulator : FlightSimulator(simulate_flight);
+  const FlightSimulator fly = simulator ? simulator : caching_flight_simulator();
   wire::FlightReport report;
   report.capacity = team;
   for (;;) {

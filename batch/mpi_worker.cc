@@ -13,6 +13,7 @@
 #include <thread>
 
 #include "batch/batch_executor.h"
+#include "batch/maximum_archive.h"
 #include "batch/mpi_session.h"
 #include "batch/wire_format.h"
 #include "batch/worker_support.h"
@@ -43,6 +44,9 @@ WorkerSummary compute_rank(const WorkerOptions& options, const JobPreparer& prep
   const auto start = SteadyClock::now();
 
   detail::SpecCache specs(prepare);
+  // This rank's model cache; on a host that sees the results file, backed by its equilibrium cache.
+  const auto archive = StoredMaximumArchive::open(options.database_path, options.model_revision, options.busy_timeout_ms);
+  core::ModelCache models({}, archive.get());
   ExecutorOptions executor;
   executor.threads = summary.threads;
   executor.sink_batch_size = 1;
@@ -73,7 +77,7 @@ WorkerSummary compute_rank(const WorkerOptions& options, const JobPreparer& prep
     }
     ++summary.batches;
     const auto batch_start = SteadyClock::now();
-    execute_batch(claims, detail::execute_claim_function(specs), callbacks, executor);
+    execute_batch(claims, detail::execute_claim_function(specs, models), callbacks, executor);
     summary.compute_wall_time_s += seconds_since(batch_start);
   }
   summary.wall_time_s = seconds_since(start);

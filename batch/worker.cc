@@ -10,6 +10,7 @@
 #include <thread>
 
 #include "batch/batch_executor.h"
+#include "batch/maximum_archive.h"
 #include "batch/mpi_worker.h"
 #include "batch/worker_support.h"
 
@@ -99,6 +100,9 @@ WorkerSummary run_worker(const WorkerOptions& options, const JobPreparer& prepar
   storage::ResultsReader reader(options.database_path, options.busy_timeout_ms);
   const auto retried = [&](const char* what, auto&& call) { return detail::retry_when_busy(options.busy_retries, err, what, call); };
   detail::SpecCache specs(prepare);
+  // The model cache of this worker's threads, backed by the file's equilibrium cache.
+  const auto archive = StoredMaximumArchive::open(options.database_path, options.model_revision, options.busy_timeout_ms);
+  core::ModelCache models({}, archive.get());
   detail::WorkerProgress progress(err, options.job_id ? fmt::format("worker (job {})", *options.job_id) : "worker");
 
   ExecutorOptions executor;
@@ -162,7 +166,7 @@ WorkerSummary run_worker(const WorkerOptions& options, const JobPreparer& prepar
         }
       };
       const BatchSummary batch_summary =
-          execute_batch(claims, detail::execute_claim_function(specs), callbacks, executor, &stop);
+          execute_batch(claims, detail::execute_claim_function(specs, models), callbacks, executor, &stop);
       finished_before += batch_summary.finished;
       failed_before += batch_summary.failed;
       summary.compute_wall_time_s += seconds_since(claimed_at);

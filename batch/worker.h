@@ -63,6 +63,10 @@ struct WorkerOptions {
   int busy_retries = 4;                   // ... and try a store call again this often before giving up
   bool handle_signals = true;             // install the SIGINT/SIGTERM handlers
   const std::atomic<bool>* stop = nullptr;  // optional: set to stop as a signal would
+  // The build's revision (jobs: build_git_commit()). A clean build's revision lets the worker share
+  // true maxima with the other workers of the file through its equilibrium cache
+  // (batch/maximum_archive.h); empty or "-dirty": each worker keeps them in memory only.
+  std::string model_revision;
 };
 
 struct WorkerSummary {

@@ -131,7 +131,8 @@ bool lease_owner_is_gone(const std::string& lease_owner) {
 
 const SpecCache::Entry& SpecCache::find(std::int64_t job_id) const { return entries_.at(job_id); }
 
-storage::RunResultRecord execute_claim(const SpecCache& specs, const storage::ClaimedRun& claim) noexcept {
+storage::RunResultRecord execute_claim(const SpecCache& specs, core::ModelCache& cache,
+                                       const storage::ClaimedRun& claim) noexcept {
   try {
     const SpecCache::Entry& entry = specs.find(claim.job_id);
     if (!entry.job) {
@@ -140,7 +141,7 @@ storage::RunResultRecord execute_claim(const SpecCache& specs, const storage::Cl
       record.failure_reason = entry.error;
       return record;
     }
-    storage::RunResultRecord record = execute_run(*entry.job, claim.run_index, claim.seed, claim.parameters_json);
+    storage::RunResultRecord record = execute_run(*entry.job, claim.run_index, claim.seed, claim.parameters_json, cache);
     record.job_id = claim.job_id;
     record.worker_id = claim.worker_id;
     record.attempt = claim.attempt;
@@ -155,8 +156,8 @@ storage::RunResultRecord execute_claim(const SpecCache& specs, const storage::Cl
   }
 }
 
-WorkFunction execute_claim_function(const SpecCache& specs) {
-  return [&specs](const storage::ClaimedRun& claim) { return execute_claim(specs, claim); };
+WorkFunction execute_claim_function(const SpecCache& specs, core::ModelCache& cache) {
+  return [&specs, &cache](const storage::ClaimedRun& claim) { return execute_claim(specs, cache, claim); };
 }
 
 WorkerProgress::WorkerProgress(std::ostream& stream, std::string label) : stream_(stream), label_(std::move(label)) {}

@@ -92,11 +92,12 @@ class SpecCache {
   std::map<std::int64_t, Entry> entries_;
 };
 
-// The work function of every worker: execute_run() with the claim's prepared job, or a failed
-// record naming why the spec is not usable. Never throws.
-storage::RunResultRecord execute_claim(const SpecCache& specs, const storage::ClaimedRun& claim) noexcept;
-// execute_claim() as the batch executor's work function (holds `specs` by reference).
-WorkFunction execute_claim_function(const SpecCache& specs);
+// The work function of every worker: execute_run() with the claim's prepared job and the worker's
+// model cache, or a failed record naming why the spec is not usable. Never throws.
+storage::RunResultRecord execute_claim(const SpecCache& specs, core::ModelCache& cache,
+                                       const storage::ClaimedRun& claim) noexcept;
+// execute_claim() as the batch executor's work function (holds `specs` and `cache` by reference).
+WorkFunction execute_claim_function(const SpecCache& specs, core::ModelCache& cache);
 
 // Progress of a worker over its life: runs finished (done and failed) out of the runs left in its
 // scope. A new ProgressReporter (bar, rate, ETA) starts when more work than expected appears.

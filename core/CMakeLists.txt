@@ -7,6 +7,7 @@ add_library(autogyro_core
   closed_loop.cc
   equilibrium.cc
   integrator.cc
+  model_cache.cc
   parameters.cc
   pitch_supervisor.cc
   plant.cc

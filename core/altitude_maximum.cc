@@ -1,8 +1,6 @@
 #include "core/altitude_maximum.h"
 
 #include <cmath>
-#include <map>
-#include <mutex>
 #include <utility>
 
 #include "core/trim.h"
@@ -69,48 +67,6 @@ AltitudeMaximum altitude_maximum_at(const TrimPoint& point, double wind_speed_m_
   maximum.tension_n = point.tension_n;
   maximum.advance_ratio = point.advance_ratio;
   return maximum;
-}
-
-AltitudeMaximum cached_altitude_maximum(const AutogyroModel& model, double wind_speed_m_s) {
-  static std::mutex mutex;
-  static std::map<std::pair<std::string, double>, AltitudeMaximum> cache;
-  const auto key = std::make_pair(parameters_fingerprint(model.parameters()), wind_speed_m_s);
-  {
-    std::lock_guard<std::mutex> lock(mutex);
-    const auto found = cache.find(key);
-    if (found != cache.end()) return found->second;
-  }
-  const AltitudeMaximum computed = find_altitude_maximum(model, wind_speed_m_s);
-  std::lock_guard<std::mutex> lock(mutex);
-  cache.emplace(key, computed);
-  return computed;
-}
-
-AltitudeMaximumTable::AltitudeMaximumTable(const AutogyroModel& model, double lowest_m_s, double highest_m_s,
-                                           double step_m_s) {
-  const int count = std::max(2, static_cast<int>(std::ceil((highest_m_s - lowest_m_s) / step_m_s - 1e-9)) + 1);
-  const double spacing = count > 1 ? (highest_m_s - lowest_m_s) / (count - 1) : 0.0;
-  for (int k = 0; k < count; ++k) points_.push_back(cached_altitude_maximum(model, lowest_m_s + k * spacing));
-}
-
-AltitudeMaximum AltitudeMaximumTable::at(double wind_speed_m_s) const {
-  if (points_.size() == 1 || wind_speed_m_s <= points_.front().wind_speed_m_s) return points_.front();
-  if (wind_speed_m_s >= points_.back().wind_speed_m_s) return points_.back();
-  std::size_t upper = 1;
-  while (points_[upper].wind_speed_m_s < wind_speed_m_s) ++upper;
-  const AltitudeMaximum& a = points_[upper - 1];
-  const AltitudeMaximum& b = points_[upper];
-  const double weight = (wind_speed_m_s - a.wind_speed_m_s) / (b.wind_speed_m_s - a.wind_speed_m_s);
-  AltitudeMaximum mixed = a;
-  mixed.wind_speed_m_s = wind_speed_m_s;
-  mixed.found = a.found && b.found;
-  auto blend = [weight](double x, double y) { return x + weight * (y - x); };
-  mixed.pitch_rad = blend(a.pitch_rad, b.pitch_rad);
-  mixed.altitude_m = blend(a.altitude_m, b.altitude_m);
-  mixed.drift_m = blend(a.drift_m, b.drift_m);
-  mixed.tension_n = blend(a.tension_n, b.tension_n);
-  mixed.advance_ratio = blend(a.advance_ratio, b.advance_ratio);
-  return mixed;
 }
 
 }  // namespace autogyro::core

@@ -1,14 +1,12 @@
 // The true maximum altitude at a mean wind speed, and the pitch where it occurs, from the
 // quasi-static trim: the reference against which the estimator's vertex (e_zmax) and the flown
-// altitude (altitude deficit) are measured. Results are cached in-process per (parameters, wind).
+// altitude (altitude deficit) are measured. A flight takes them through its core::ModelCache
+// (core/model_cache.h), which remembers them per (fidelity, parameters, wind).
 //
-// Thread safety: find_altitude_maximum() is pure; the cache behind cached_altitude_maximum() is
-// guarded by a mutex, so it may be called from many threads.
+// Thread safety: the functions are pure and may be called from many threads.
 #pragma once
 
 #include <functional>
-#include <string>
-#include <vector>
 
 #include "core/autogyro_model.h"
 #include "core/trim.h"
@@ -38,21 +36,5 @@ AltitudeMaximum find_altitude_maximum(const EquilibriumAtPitch& equilibrium, dou
 
 // The maximum an equilibrium stands for (found = point.feasible).
 AltitudeMaximum altitude_maximum_at(const TrimPoint& point, double wind_speed_m_s);
-
-// As find_altitude_maximum(), remembered per (parameters_fingerprint, wind speed).
-AltitudeMaximum cached_altitude_maximum(const AutogyroModel& model, double wind_speed_m_s);
-
-// z_max against mean wind, tabulated on a grid and interpolated linearly between grid points.
-class AltitudeMaximumTable {
- public:
-  // Tabulates every `step_m_s` from the lowest to the highest speed (inclusive, at least 2 points).
-  AltitudeMaximumTable(const AutogyroModel& model, double lowest_m_s, double highest_m_s, double step_m_s = 0.25);
-  // Interpolated maximum at a wind speed inside the table (clamped at its ends).
-  AltitudeMaximum at(double wind_speed_m_s) const;
-  const std::vector<AltitudeMaximum>& points() const { return points_; }
-
- private:
-  std::vector<AltitudeMaximum> points_;
-};
 
 }  // namespace autogyro::core

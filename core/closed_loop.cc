@@ -67,7 +67,9 @@ TrackingMapGrid tracking_map_grid(const MeanWindSchedule& schedule) {
 
 namespace {
 
-// The fit of fit_equilibrium_quadratic() for any model's maximum and equilibrium solver.
+// The parabola with its vertex at the true maximum `top` through the equilibrium at the hold pitch
+// (when the hold pitch is within 1 deg of the maximum: through the mean of the equilibria at
+// beta_max +- 2 deg). @throws std::runtime_error if an equilibrium is infeasible.
 QuadraticEstimate fit_quadratic(const AltitudeMaximum& top, const std::function<TrimPoint(double)>& trim_at,
                                 double wind_speed_m_s, double hold_pitch_rad) {
   if (!top.found) throw std::runtime_error("no feasible equilibrium at " + std::to_string(wind_speed_m_s) + " m/s to fit");
@@ -104,18 +106,18 @@ ModelFidelity parse_model_fidelity(const std::string& text) {
   throw std::invalid_argument("fidelity = \"" + text + "\" is not allowed: expected one of: full, reduced");
 }
 
-QuadraticEstimate fit_equilibrium_quadratic(const AutogyroModel& model, double wind_speed_m_s, double hold_pitch_rad) {
-  return fit_quadratic(
-      cached_altitude_maximum(model, wind_speed_m_s),
-      [&](double pitch) { return solve_trim(model, wind_speed_m_s, pitch); }, wind_speed_m_s, hold_pitch_rad);
+ClosedLoopRun run_closed_loop(const ClosedLoopScenario& scenario, const std::function<void(double)>& progress) {
+  ModelCache cache;
+  return run_closed_loop(scenario, cache, progress);
 }
 
-ClosedLoopRun run_closed_loop(const ClosedLoopScenario& scenario, const std::function<void(double)>& progress) {
+ClosedLoopRun run_closed_loop(const ClosedLoopScenario& scenario, ModelCache& cache,
+                              const std::function<void(double)>& progress) {
   validate(scenario);
   const AutogyroModel model(scenario.parameters);
   const bool reduced = scenario.fidelity == ModelFidelity::kReduced;
   std::optional<ReducedOrderModel> reduced_model;
-  if (reduced) reduced_model.emplace(scenario.parameters);
+  if (reduced) reduced_model.emplace(scenario.parameters, cache.rotor_load_table(scenario.parameters));
   // The flown model's equilibria and true maxima.
   auto trim_at = [&](double wind_m_s, double pitch, double advance_ratio_guess = 0.0) {
     TrimOptions trim_options;
@@ -124,7 +126,7 @@ ClosedLoopRun run_closed_loop(const ClosedLoopScenario& scenario, const std::fun
                    : solve_trim(model, wind_m_s, pitch, trim_options);
   };
   auto maximum_at = [&](double wind_m_s) {
-    return reduced ? cached_reduced_altitude_maximum(*reduced_model, wind_m_s) : cached_altitude_maximum(model, wind_m_s);
+    return reduced ? cache.altitude_maximum(*reduced_model, wind_m_s) : cache.altitude_maximum(model, wind_m_s);
   };
   ClosedLoopRun run;
   const double first_wind = scenario.wind.schedule.mean_speed(0.0);
@@ -142,10 +144,8 @@ ClosedLoopRun run_closed_loop(const ClosedLoopScenario& scenario, const std::fun
   }
   SupervisorOptions supervisor_options = scenario.supervisor;
   if (scenario.fit_initial_estimate && supervisor_options.mode == SupervisorMode::kAdaptive) {
-    supervisor_options.initial_estimate =
-        reduced ? fit_quadratic(maximum_at(first_wind), [&](double pitch) { return trim_at(first_wind, pitch); },
-                                first_wind, start_pitch)
-                : fit_equilibrium_quadratic(model, first_wind, start_pitch);
+    supervisor_options.initial_estimate = fit_quadratic(
+        maximum_at(first_wind), [&](double pitch) { return trim_at(first_wind, pitch); }, first_wind, start_pitch);
   }
   run.initial_estimate = supervisor_options.initial_estimate;
   const TrackingConstraints constraints{scenario.metrics.advance_ratio_min, scenario.metrics.tension_limit_n};
@@ -153,7 +153,7 @@ ClosedLoopRun run_closed_loop(const ClosedLoopScenario& scenario, const std::fun
   std::optional<TrackingSupervisor> tracker;
   if (is_tracking_mode(supervisor_options.mode)) {
     const std::string key = std::string(to_string(scenario.fidelity)) + "|" + parameters_fingerprint(scenario.parameters);
-    run.tracking_map = cached_tracking_map(key, trim_at, tracking_map_grid(scenario.wind.schedule), constraints);
+    run.tracking_map = cache.tracking_map(key, trim_at, tracking_map_grid(scenario.wind.schedule), constraints);
     TrackingContext context;
     context.map = run.tracking_map;
     context.rotor_radius_m = scenario.parameters.rotor_radius;

@@ -5,8 +5,8 @@
 // This is the unit every simulation, batch run and tuning evaluation executes: a pure function of
 // (scenario, seed). Job and campaign files (jobs/) parse into it.
 //
-// Thread safety: run_closed_loop() may run concurrently (nothing shared but the in-process cache
-// of true maxima, which is locked).
+// Thread safety: run_closed_loop() may run concurrently; flights that share a ModelCache share only
+// its immutable values (the cache is thread-safe).
 #pragma once
 
 #include <memory>
@@ -18,6 +18,7 @@
 #include "core/altitude_maximum.h"
 #include "core/braking_controller.h"
 #include "core/integrator.h"
+#include "core/model_cache.h"
 #include "core/pitch_supervisor.h"
 #include "core/run_metrics.h"
 #include "core/simulation.h"
@@ -85,16 +86,15 @@ struct ClosedLoopRun {
 // The level windows of a schedule over [0, duration): each from its ramp's end to the next ramp's start.
 std::vector<LevelWindow> level_windows(const MeanWindSchedule& schedule, double duration_s);
 
-// The parabola with its vertex at the true maximum at `wind` through the equilibrium at the hold
-// pitch (when the hold pitch is within 1 deg of the maximum: through the mean of the equilibria
-// at beta_max +- 2 deg). @throws std::runtime_error if an equilibrium is infeasible.
-QuadraticEstimate fit_equilibrium_quadratic(const AutogyroModel& model, double wind_speed_m_s, double hold_pitch_rad);
-
 // Flies the scenario. The wind seed is scenario.wind.turbulence.seed. A failed flight is a result
 // (simulation.status, metrics.failure_reasons), not an exception.
 // @throws std::invalid_argument for an invalid scenario; std::runtime_error if the start cannot
 //         be trimmed (no feasible equilibrium at the first level and the hold pitch).
 // `progress`, when given, is called with the simulated time about every 1 % of the duration.
+// `cache` supplies the load table, true maxima and tracking map (core/model_cache.h); without
+// one the flight computes them into a cache of its own. The result does not depend on it.
+ClosedLoopRun run_closed_loop(const ClosedLoopScenario& scenario, ModelCache& cache,
+                              const std::function<void(double)>& progress = {});
 ClosedLoopRun run_closed_loop(const ClosedLoopScenario& scenario, const std::function<void(double)>& progress = {});
 
 }  // namespace autogyro::core

@@ -1,8 +1,6 @@
 #include "core/reduced_order_model.h"
 
 #include <cmath>
-#include <map>
-#include <mutex>
 #include <numbers>
 #include <optional>
 #include <utility>
@@ -15,7 +13,7 @@ constexpr double kMinimumRotorSpeed = 1.0;  // rad/s: below it (mu > 10) the tab
 }  // namespace
 
 ReducedOrderModel::ReducedOrderModel(const AutogyroParameters& parameters)
-    : ReducedOrderModel(parameters, cached_rotor_load_table(parameters)) {}
+    : ReducedOrderModel(parameters, std::make_shared<const RotorLoadTable>(parameters)) {}
 
 ReducedOrderModel::ReducedOrderModel(const AutogyroParameters& parameters, std::shared_ptr<const RotorLoadTable> table)
     : parameters_(parameters), table_(std::move(table)) {
@@ -244,25 +242,14 @@ std::array<double, kStateCount> reduced_initial_state(const TrimPoint& trim) {
   return state;
 }
 
-AltitudeMaximum cached_reduced_altitude_maximum(const ReducedOrderModel& model, double wind_speed_m_s) {
-  static std::mutex mutex;
-  static std::map<std::pair<std::string, double>, AltitudeMaximum> cache;
-  const auto key = std::make_pair(parameters_fingerprint(model.parameters()), wind_speed_m_s);
-  {
-    std::lock_guard<std::mutex> lock(mutex);
-    const auto found = cache.find(key);
-    if (found != cache.end()) return found->second;
-  }
-  const AltitudeMaximum computed = find_altitude_maximum(
+AltitudeMaximum find_reduced_altitude_maximum(const ReducedOrderModel& model, double wind_speed_m_s) {
+  return find_altitude_maximum(
       [&](double pitch, double guess) {
         TrimOptions options;
         options.advance_ratio_guess = guess;
         return solve_reduced_trim(model, wind_speed_m_s, pitch, options);
       },
       wind_speed_m_s);
-  std::lock_guard<std::mutex> lock(mutex);
-  cache.emplace(key, computed);
-  return computed;
 }
 
 }  // namespace autogyro::core

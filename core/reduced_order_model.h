@@ -42,7 +42,8 @@ namespace autogyro::core {
 
 class ReducedOrderModel {
  public:
-  // Uses the process-wide cached load table for these parameters (built on first use).
+  // Builds its own load table for these parameters (seconds; a flight takes a shared one from
+  // core::ModelCache::rotor_load_table through the other constructor).
   // @throws ParameterError if the parameters are invalid.
   explicit ReducedOrderModel(const AutogyroParameters& parameters);
   // With a given table (built for the same parameters).
@@ -111,7 +112,7 @@ TrimPoint solve_reduced_trim(const ReducedOrderModel& model, double wind_speed_m
 // The reduced model's initial state at an equilibrium: x, z, beta, Omega, v_i; the rest 0.
 std::array<double, kStateCount> reduced_initial_state(const TrimPoint& trim);
 
-// The reduced model's altitude maximum (as find_altitude_maximum), cached per (parameters, wind).
-AltitudeMaximum cached_reduced_altitude_maximum(const ReducedOrderModel& model, double wind_speed_m_s);
+// The reduced model's altitude maximum: find_altitude_maximum over its own equilibria. Pure.
+AltitudeMaximum find_reduced_altitude_maximum(const ReducedOrderModel& model, double wind_speed_m_s);
 
 }  // namespace autogyro::core

@@ -3,8 +3,6 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
-#include <map>
-#include <mutex>
 #include <numbers>
 #include <stdexcept>
 #include <string>
@@ -275,18 +273,6 @@ RotorCoefficients RotorLoadTable::at(double advance_ratio, double inflow_ratio, 
   double c[7];
   for (int channel = 0; channel < 7; ++channel) c[channel] = out[channel] + weight * (out[7 + channel] + weight * out[14 + channel]);
   return {c[0], c[1], c[2], c[3], c[4], c[5], c[6]};
-}
-
-std::shared_ptr<const RotorLoadTable> cached_rotor_load_table(const AutogyroParameters& parameters) {
-  static std::mutex mutex;
-  static std::map<std::string, std::shared_ptr<const RotorLoadTable>> cache;
-  const std::string key = parameters_fingerprint(parameters);
-  std::lock_guard<std::mutex> lock(mutex);  // held while building: concurrent callers wait for one build
-  auto found = cache.find(key);
-  if (found != cache.end()) return found->second;
-  auto table = std::make_shared<const RotorLoadTable>(parameters);
-  cache.emplace(key, table);
-  return table;
 }
 
 }  // namespace autogyro::core

@@ -32,7 +32,7 @@
 // clamped to its edge (counted by the caller through contains()).
 //
 // Thread safety: a RotorLoadTable is immutable after construction; at() is const, allocation-free
-// and may be called from any number of threads. cached_rotor_load_table() is guarded by a mutex.
+// and may be called from any number of threads. Flights share tables through core::ModelCache.
 #pragma once
 
 #include <array>
@@ -87,9 +87,5 @@ class RotorLoadTable {
   std::vector<std::array<double, kChannels>> values_;  // [i_mu * n_lambda + i_lambda]
   double build_time_s_ = 0;
 };
-
-// The table for these parameters (default grid), built on first use and shared afterwards: one
-// build per parameters_fingerprint() per process.
-std::shared_ptr<const RotorLoadTable> cached_rotor_load_table(const AutogyroParameters& parameters);
 
 }  // namespace autogyro::core

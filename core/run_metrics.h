@@ -50,7 +50,7 @@ struct RunMetrics {
   bool failed() const { return !failure_reasons.empty(); }
 };
 
-// `maximum_at(V)` gives the true maximum at mean wind V (e.g. AltitudeMaximumTable::at).
+// `maximum_at(V)` gives the true maximum at mean wind V (e.g. linear between the levels' maxima).
 template <typename MaximumLookup>
 RunMetrics compute_run_metrics(const SimulationResult& run, const std::vector<LevelWindow>& levels,
                                const MaximumLookup& maximum_at, const MetricsOptions& options);

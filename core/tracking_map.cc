@@ -2,10 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
-#include <cstdio>
 #include <limits>
-#include <list>
-#include <mutex>
 #include <stdexcept>
 #include <utility>
 
@@ -177,31 +174,6 @@ double TrackingMap::wind_from_rotor(double pitch_rad, double rotor_speed_rad_s, 
     wind = mu * rotor_speed_rad_s * rotor_radius_m / std::cos(pitch_rad);
   }
   return wind;
-}
-
-std::shared_ptr<const TrackingMap> cached_tracking_map(const std::string& key, const EquilibriumAt& equilibrium,
-                                                       const TrackingMapGrid& grid, const TrackingConstraints& constraints) {
-  static std::mutex mutex;
-  static std::list<std::pair<std::string, std::shared_ptr<const TrackingMap>>> cache;  // most recent first
-  char grid_text[256];
-  std::snprintf(grid_text, sizeof grid_text, "|%.17g|%.17g|%.17g|%.17g|%.17g|%.17g|%.17g|%.17g", grid.lowest_wind_m_s,
-                grid.highest_wind_m_s, grid.wind_step_m_s, grid.lowest_pitch_rad, grid.highest_pitch_rad,
-                grid.pitch_step_rad, constraints.mu_min, constraints.tension_limit_n);
-  const std::string full_key = key + grid_text;
-  {
-    std::lock_guard<std::mutex> lock(mutex);
-    for (const auto& [stored_key, map] : cache) {
-      if (stored_key == full_key) return map;
-    }
-  }
-  auto built = std::make_shared<const TrackingMap>(equilibrium, grid, constraints);
-  std::lock_guard<std::mutex> lock(mutex);
-  for (const auto& [stored_key, map] : cache) {
-    if (stored_key == full_key) return map;  // another thread built it meanwhile (same result)
-  }
-  cache.emplace_front(full_key, built);
-  if (cache.size() > kTrackingMapCacheSize) cache.pop_back();
-  return built;
 }
 
 TrimPoint find_constrained_maximum(const std::function<TrimPoint(double pitch_rad)>& equilibrium, double best_pitch_rad,

@@ -8,11 +8,10 @@
 // and the inverse used to estimate the wind from what the vehicle measures: mu depends on beta
 // almost alone, so V = mu(beta, V) Omega R / cos(beta) is solved for V by fixed-point iteration.
 //
-// Built once per (fidelity, parameters, grid, constraints) and cached in-process; the cache is
-// bounded (kTrackingMapCacheSize maps, least recently built dropped).
+// Built once per (fidelity, parameters, grid, constraints) and shared through core::ModelCache.
 //
 // Angles in radians, speeds in m/s. Thread safety: a TrackingMap is immutable after build and may
-// be shared by threads; cached_tracking_map() is guarded by a mutex.
+// be shared by threads.
 #pragma once
 
 #include <functional>
@@ -81,13 +80,6 @@ class TrackingMap {
   // (wind, pitch) of the columns with a maximum, for the interpolation (no allocation per call).
   std::vector<std::pair<double, double>> best_maxima_, constrained_maxima_;
 };
-
-constexpr std::size_t kTrackingMapCacheSize = 16;
-
-// The map for `key` (which must identify the equilibrium solver's parameters and fidelity), built
-// with `equilibrium` on first use and remembered.
-std::shared_ptr<const TrackingMap> cached_tracking_map(const std::string& key, const EquilibriumAt& equilibrium,
-                                                       const TrackingMapGrid& grid, const TrackingConstraints& constraints);
 
 // The constrained maximum at one wind from an equilibrium solver and the unconstrained maximum's
 // pitch: beta_c = beta* when the constraints hold there, else the largest pitch below beta* where

@@ -14,6 +14,7 @@
 #include "jobs/job_spec.h"
 #include "jobs/scenario_file.h"
 #include "optimize/nlopt_bridge.h"
+#include "storage/digest.h"
 
 namespace autogyro::jobs {
 namespace {
@@ -303,7 +304,7 @@ CampaignSpec parse_campaign_spec(const std::string& text, const std::string& sou
   CampaignSpec spec;
   spec.source = source;
   spec.text = text;
-  spec.hash = sha256_hex(text);
+  spec.hash = storage::sha256_hex(text);
   const toml::table root_table = parse_toml(text, source);
   TableReader root(root_table, "", source);
 

@@ -1,7 +1,6 @@
 #include "jobs/job_spec.h"
 
 #include <fmt/format.h>
-#include <openssl/evp.h>
 
 #include <algorithm>
 #include <cmath>
@@ -16,6 +15,7 @@
 #include "core/turbulent_wind.h"
 #include "jobs/scenario_file.h"
 #include "reports/statistics.h"
+#include "storage/digest.h"
 
 namespace autogyro::jobs {
 namespace {
@@ -176,19 +176,6 @@ VariedParameter read_varied(TableReader& reader) {
 
 }  // namespace
 
-std::string sha256_hex(const std::string& text) {
-  unsigned char digest[EVP_MAX_MD_SIZE];
-  unsigned int length = 0;
-  EVP_Digest(text.data(), text.size(), digest, &length, EVP_sha256(), nullptr);
-  static const char* hex = "0123456789abcdef";
-  std::string out;
-  for (unsigned int k = 0; k < length; ++k) {
-    out.push_back(hex[digest[k] >> 4]);
-    out.push_back(hex[digest[k] & 15]);
-  }
-  return out;
-}
-
 std::int64_t design_point_count(const JobSpec& spec) {
   return spec.run_count / std::max<std::int64_t>(spec.runs_per_design_point, 1);
 }
@@ -205,7 +192,7 @@ JobSpec parse_job_spec(const std::string& text, const std::string& source) {
   JobSpec spec;
   spec.source = source;
   spec.text = text;
-  spec.hash = sha256_hex(text);
+  spec.hash = storage::sha256_hex(text);
   const toml::table root_table = parse_toml(text, source);
   TableReader root(root_table, "", source);
   if (auto job = root.table("job")) {

@@ -103,7 +103,4 @@ batch::PreparedJob prepared_job(const JobSpec& spec);
 // into prepared_job(). The preparer throws SpecError for a text that does not parse.
 batch::JobPreparer job_spec_preparer();
 
-// SHA-256 of a text, as 64 hex digits.
-std::string sha256_hex(const std::string& text);
-
 }  // namespace autogyro::jobs

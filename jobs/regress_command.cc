@@ -35,6 +35,7 @@
 #include "reports/regression_report.h"
 #include "storage/regression_store.h"
 #include "storage/results_store.h"
+#include "storage/digest.h"
 
 namespace autogyro::jobs {
 namespace {
@@ -306,9 +307,12 @@ std::vector<storage::CaseSnapshot> run_suite(const Suite& suite, const RegressAr
     };
     batch::ExecutorOptions options;
     options.threads = threads;
+    // One model cache for the suite's runs, in memory only: a stored maximum would hide the cost
+    // the suite tracks.
+    core::ModelCache models;
     const batch::WorkFunction work = [&](const storage::ClaimedRun& claim) {
       const PreparedCase& entry = prepared[by_job.at(claim.job_id)];
-      return batch::execute_run(entry.execution, claim.run_index, claim.seed, claim.parameters_json);
+      return batch::execute_run(entry.execution, claim.run_index, claim.seed, claim.parameters_json, models);
     };
     const batch::BatchSummary summary = batch::execute_batch(claims, work, callbacks, options);
     progress.finish(fmt::format("{} runs, {} failed, on {} threads", summary.finished, summary.failed, summary.threads));
@@ -336,7 +340,7 @@ std::vector<storage::CaseSnapshot> run_suite(const Suite& suite, const RegressAr
       job.kind = storage::JobKind::kRegression;
       job.name = fmt::format("regress {}/{}", suite.name, suite_case.name);
       job.spec_text = equilibrium_spec_text(suite_case, arguments.assignments);
-      job.spec_hash = sha256_hex(job.spec_text);
+      job.spec_hash = storage::sha256_hex(job.spec_text);
       job.provenance_json = provenance;
       const std::int64_t job_id = store.create_job(job, 1, {{0, ""}});
       const std::vector<storage::ClaimedRun> claimed = store.claim_runs(worker_id, kLeaseSeconds, 1, job_id);

@@ -15,6 +15,7 @@
 #include "jobs/job_spec.h"
 #include "jobs/toml_reader.h"
 #include "reports/statistics.h"
+#include "storage/digest.h"
 
 namespace autogyro::jobs {
 namespace {
@@ -148,7 +149,7 @@ storage::CaseSnapshot snapshot_runs(const std::string& name, CaseKind kind, std:
     }
   }
   for (std::size_t k = 0; k < reasons.size(); ++k) snapshot.message.append(k > 0 ? "; " : "").append(reasons[k]);
-  snapshot.digest = sha256_hex(digest_text);
+  snapshot.digest = storage::sha256_hex(digest_text);
   for (const std::string& metric : names) {
     const std::vector<double>& finite = values[metric];
     storage::QuantitySnapshot quantity;

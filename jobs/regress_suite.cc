@@ -11,6 +11,7 @@
 
 #include "jobs/job_spec.h"
 #include "jobs/scenario_file.h"
+#include "storage/digest.h"
 
 namespace autogyro::jobs {
 namespace {
@@ -178,7 +179,7 @@ Suite parse_suite(const std::string& text, const std::string& source) {
     suite.cases.push_back(std::move(suite_case));
   }
   root.finish();
-  suite.hash = sha256_hex(hashed);
+  suite.hash = storage::sha256_hex(hashed);
   return suite;
 }
 

@@ -64,13 +64,14 @@ int run_replay(const ReplayArguments& arguments, std::ostream& out, std::ostream
                      stored->seed, stored->parameters_json);
   std::optional<core::ClosedLoopScenario> scenario;
   std::optional<core::ClosedLoopRun> run;
+  core::ModelCache models;  // the two flights below share their maxima
   try {
     scenario = scenario_for_run(spec, stored->seed, stored->parameters_json);
-    run = core::run_closed_loop(*scenario);
+    run = core::run_closed_loop(*scenario, models);
   } catch (const std::exception&) {
     // The flight cannot start (for example no equilibrium at the mean wind). A worker stored
     // such a run as failed with the reason execute_run() gives: compare that.
-    const storage::RunResultRecord rerun = batch::execute_run(prepared_job(spec), arguments.run_index, stored->seed, stored->parameters_json);
+    const storage::RunResultRecord rerun = batch::execute_run(prepared_job(spec), arguments.run_index, stored->seed, stored->parameters_json, models);
     const bool stored_failed = stored->status == storage::RunStatus::kFailed;
     if (stored_failed && stored->failure_reason == rerun.failure_reason) {
       out << fmt::format("the flight cannot start, as stored: failure reproduced exactly: {}\n", rerun.failure_reason);
@@ -86,7 +87,7 @@ int run_replay(const ReplayArguments& arguments, std::ostream& out, std::ostream
   write_metrics_json((std::filesystem::path(arguments.out_dir) / "metrics.json").string(), *scenario, *run);
 
   // The stored record of the same run, rebuilt exactly as a worker builds it.
-  const storage::RunResultRecord rerun = batch::execute_run(prepared_job(spec), arguments.run_index, stored->seed, stored->parameters_json);
+  const storage::RunResultRecord rerun = batch::execute_run(prepared_job(spec), arguments.run_index, stored->seed, stored->parameters_json, models);
   const storage::MetricTable table = reader.metrics(arguments.job_id);
   int differences = 0, compared = 0;
   const auto row = table.find(arguments.run_index);

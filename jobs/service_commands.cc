@@ -215,6 +215,7 @@ int run_worker_command(const WorkerArguments& arguments, std::ostream& out, std:
   if (arguments.job > 0) options.job_id = arguments.job;
   options.mpi = arguments.mpi;
   options.lease_seconds = arguments.lease_seconds;
+  options.model_revision = build_git_commit();
   if (!options.mpi && options.job_id) {
     batch::detail::require_existing_database(options.database_path);
     storage::ResultsReader reader(options.database_path);
@@ -293,6 +294,7 @@ int run_run(const RunArguments& arguments, std::ostream& out, std::ostream& err)
   options.once = true;
   options.job_id = id;
   options.lease_seconds = arguments.lease_seconds;
+  options.model_revision = build_git_commit();
   const batch::WorkerSummary summary = batch::run_worker(options, job_spec_preparer(), out, err);
 
   storage::ResultsReader reader(arguments.database_path);

@@ -79,7 +79,7 @@ struct CampaignProblem {
 
 struct CampaignOptions {
   int threads = 0;                          // OpenMP threads per evaluation; 0: omp_get_max_threads()
-  batch::FlightSimulator simulator;                // empty: batch::simulate_flight
+  batch::FlightSimulator simulator;                // empty: batch::caching_flight_simulator()
   // How the flights of an evaluation are flown (batch/flight_runner.h); nullptr: this process's
   // OpenMP threads (an OpenMpFlightRunner of `threads` and `simulator`, which it then ignores
   // otherwise). Not owned; must outlive run_campaign().

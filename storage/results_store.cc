@@ -87,7 +87,7 @@ RunResultRecord result_for(const ClaimedRun& claim) {
   return record;
 }
 
-// ---- ResultsStore: jobs, the run queue, results, the equilibrium cache ------------------------------
+// ---- ResultsStore: jobs, the run queue, results ------------------------------
 
 ResultsStore::ResultsStore(const std::string& path, StoreOptions options)
     : impl_(std::make_unique<Impl>(path, std::move(options))) {}
@@ -216,32 +216,6 @@ std::int64_t ResultsStore::resume_job(std::int64_t job_id) {
     Use(s.finish_jobs_statement)->run();
     return resumed;
   });
-}
-
-void ResultsStore::store_equilibrium(const EquilibriumRecord& record) {
-  Impl& s = *impl_;
-  s.transaction("storing an equilibrium", [&] {
-    Use use(s.upsert_equilibrium);
-    use->bind(1, std::string_view(record.parameters_hash)).bind(2, record.wind_speed_m_s);
-    bind_finite_or_null(*use, 3, record.pitch_at_max_rad.value_or(std::numeric_limits<double>::quiet_NaN()));
-    bind_finite_or_null(*use, 4, record.max_altitude_m.value_or(std::numeric_limits<double>::quiet_NaN()));
-    bind_text_or_null(*use, 5, record.payload_json);
-    use->step();
-  });
-}
-
-std::optional<EquilibriumRecord> ResultsStore::find_equilibrium(const std::string& parameters_hash,
-                                                                double wind_speed_m_s) {
-  Use use(impl_->select_equilibrium);
-  use->bind(1, std::string_view(parameters_hash)).bind(2, wind_speed_m_s);
-  if (!use->step()) return std::nullopt;
-  EquilibriumRecord record;
-  record.parameters_hash = parameters_hash;
-  record.wind_speed_m_s = wind_speed_m_s;
-  record.pitch_at_max_rad = column_optional_double(*use, 0);
-  record.max_altitude_m = column_optional_double(*use, 1);
-  record.payload_json = use->column_text(2);
-  return record;
 }
 
 }  // namespace autogyro::storage

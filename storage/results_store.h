@@ -1,5 +1,6 @@
-// The results store: jobs, their runs, each run's metrics, time series and solver statistics, and
-// the equilibrium cache, in one SQLite file (engineering-notes A3, docs/architecture.md).
+// The results store: jobs, their runs, each run's metrics, time series and solver statistics, in
+// one SQLite file (engineering-notes A3, docs/architecture.md); the file's equilibrium cache is
+// storage/equilibrium_cache.h.
 //
 // A job is a spec (TOML text) expanded into N runs. Each run is a pure function of (spec, run
 // index, seed). Workers claim runs by lease, compute them, and hand the results to the store,
@@ -26,6 +27,7 @@
 //   metric(job_id, run_index, name, value)                 value NULL <=> the result was not finite
 //   series(job_id, run_index, channel, unit, t0, dt, sample_count, dtype 'f64le', data BLOB)
 //   equilibrium_cache(parameters_hash, wind_speed_m_s, pitch_at_max_rad, max_altitude_m, payload_json)
+//       (storage/equilibrium_cache.h: the true maxima a batch's workers share)
 // Schema v2 adds the evaluations of tuning campaigns (a campaign is a job of kind 'campaign' with
 // no runs; see jobs/tune_campaign.h):
 //   campaign_evaluation(job_id, evaluation_index, stage, point_key, gains_json, seed_set, seed_count,
@@ -173,15 +175,6 @@ enum class ResultOutcome {
 };
 std::string_view to_string(ResultOutcome outcome);
 
-// A cached equilibrium-map point (autogyro equilibrium). Non-finite values are stored as NULL.
-struct EquilibriumRecord {
-  std::string parameters_hash;  // hash of the canonical model parameters
-  double wind_speed_m_s = 0.0;  // matched exactly: use the same grid values to find it again
-  std::optional<double> pitch_at_max_rad;
-  std::optional<double> max_altitude_m;
-  std::string payload_json;  // anything else (the whole row) as JSON; "" stores NULL
-};
-
 // ---- Tuning campaigns (schema v2) ----------------------------------------------------------------
 
 // One constraint's statistic at an evaluated point (feasible when value <= limit).
@@ -314,11 +307,6 @@ class ResultsStore {
   // is left to run). Returns the number of runs requeued.
   // @throws StorageError if there is no such job.
   std::int64_t resume_job(std::int64_t job_id);
-
-  // Inserts or replaces the cache entry (parameters_hash, wind_speed_m_s).
-  void store_equilibrium(const EquilibriumRecord& record);
-  std::optional<EquilibriumRecord> find_equilibrium(const std::string& parameters_hash,
-                                                    double wind_speed_m_s);
 
   // ---- Tuning campaigns ----
   // Creates a campaign: a job of kind 'campaign' (job.kind is ignored) with no runs, 'active'.

@@ -330,12 +330,6 @@ struct ResultsStore::Impl {
                      started_at = NULL, finished_at = NULL, wall_time_s = NULL, solver_json = NULL
       WHERE job_id = ?1 AND status IN ('cancelled', 'failed'))sql"};
   Statement activate_job{database, "UPDATE job SET status = 'active' WHERE id = ?1"};
-  Statement upsert_equilibrium{database,
-                               "INSERT OR REPLACE INTO equilibrium_cache(parameters_hash, wind_speed_m_s, "
-                               "pitch_at_max_rad, max_altitude_m, payload_json) VALUES (?1, ?2, ?3, ?4, ?5)"};
-  Statement select_equilibrium{database,
-                               "SELECT pitch_at_max_rad, max_altitude_m, payload_json FROM equilibrium_cache "
-                               "WHERE parameters_hash = ?1 AND wind_speed_m_s = ?2"};
 };
 
 }  // namespace autogyro::storage

@@ -7,8 +7,11 @@
 #include <algorithm>
 #include <csignal>
 #include <nlohmann/json.hpp>
+#include <sstream>
 
 #include "batch/worker.h"
+#include "jobs/job_spec.h"
+#include "storage/results_store.h"
 #include "tests/support/worker_test_support.h"
 #include "tests/support/csv.h"
 
@@ -198,6 +201,40 @@ TEST(WorkerService, CancelAndResume) {
   EXPECT_EQ(job["status"], "active");
   EXPECT_EQ(job["pending"], 4);
   EXPECT_EQ(job["cancelled"], 0);
+}
+
+// Workers on one file share the true maxima through its equilibrium cache (under the build's
+// revision): the second job of the same spec reads them back, and its results are the same bits.
+TEST(WorkerService, WorkersShareTheTrueMaximaThroughTheFileAndResultsDoNotChange) {
+  const std::string dir = fresh_directory("archive");
+  const std::string spec = dir + "/tiny.toml";
+  write_text(spec, tiny_spec(2));
+  const std::string db = dir + "/jobs.db";
+  auto count_rows = [&] {
+    storage::ResultsReader reader(db);
+    storage::Statement rows(reader.database(), "SELECT count(*) FROM equilibrium_cache");
+    rows.step();
+    return rows.column_int(0);
+  };
+  for (int job = 1; job <= 2; ++job) {
+    ASSERT_EQ(cli({"submit", spec, "--db", db}).exit_code, 0);
+    batch::WorkerOptions options;
+    options.database_path = db;
+    options.threads = 2;
+    options.once = true;
+    options.job_id = job;
+    options.handle_signals = false;
+    options.model_revision = "test-revision";
+    std::ostringstream out, err;
+    const batch::WorkerSummary summary = batch::run_worker(options, job_spec_preparer(), out, err);
+    EXPECT_EQ(summary.done, 2) << err.str();
+    if (job == 1) {
+      EXPECT_GT(count_rows(), 0);  // the first job's workers stored them
+    }
+  }
+  const std::int64_t rows = count_rows();
+  expect_same_results(db, db, 1, 2);
+  EXPECT_EQ(count_rows(), rows);  // the second job computed none
 }
 
 // The file's bytes, and those of its -wal, to check that a refused command changed nothing.

@@ -68,14 +68,17 @@ TEST(ClosedLoop, ARunIsAPureFunctionOfItsScenarioAndSeed) {
   scenario.duration_s = 400;
   scenario.wind.turbulence.model = TurbulenceModel::kIecKaimal;
   scenario.wind.turbulence.record_duration_s = 400;
-  const ClosedLoopRun a = run_closed_loop(scenario), b = run_closed_loop(scenario);
+  // a computes its maxima into a cache of its own; b and c take them from a cache b filled.
+  ModelCache cache;
+  const ClosedLoopRun a = run_closed_loop(scenario), b = run_closed_loop(scenario, cache);
   ASSERT_EQ(a.simulation.samples.size(), b.simulation.samples.size());
   for (std::size_t k = 0; k < a.simulation.samples.size(); ++k) {
     EXPECT_EQ(a.simulation.samples[k].z_m, b.simulation.samples[k].z_m);
     EXPECT_EQ(a.simulation.samples[k].a_hat, b.simulation.samples[k].a_hat);
   }
   scenario.wind.turbulence.seed = 2;
-  const ClosedLoopRun c = run_closed_loop(scenario);
+  const ClosedLoopRun c = run_closed_loop(scenario, cache);
+  EXPECT_GT(cache.statistics().hits, 0);
   EXPECT_NE(a.simulation.samples.back().z_m, c.simulation.samples.back().z_m);
 }
 

@@ -23,8 +23,13 @@ namespace {
 
 constexpr double kDeg = std::numbers::pi / 180.0;
 
+ModelCache& cache() {
+  static ModelCache instance;
+  return instance;
+}
+
 const ReducedOrderModel& reduced() {
-  static const ReducedOrderModel model{AutogyroParameters{}};
+  static const ReducedOrderModel model{AutogyroParameters{}, cache().rotor_load_table(AutogyroParameters{})};
   return model;
 }
 
@@ -36,7 +41,7 @@ const AutogyroModel& full() {
 double relative(double a, double b) { return std::abs(a - b) / std::abs(b); }
 
 TEST(ReducedOrderModelLong, TheTableIsBuiltOncePerParameterSet) {
-  EXPECT_EQ(cached_rotor_load_table(AutogyroParameters{}).get(), &reduced().table());
+  EXPECT_EQ(cache().rotor_load_table(AutogyroParameters{}).get(), &reduced().table());
   std::printf("default load table: %zu x %zu nodes, built in %.2f s\n", reduced().table().grid().advance_ratio.size(),
               reduced().table().grid().inflow_ratio.size(), reduced().table().build_time_s());
 }
@@ -96,8 +101,8 @@ TEST(ReducedOrderModelLong, EquilibriaMatchTheFullModelsTrim) {
 TEST(ReducedOrderModelLong, AltitudeMaximumMatchesTheFullModelAndMovesDownAsTheWindRises) {
   double previous = 1e9;
   for (double wind : {8.0, 10.0, 12.0}) {
-    const AltitudeMaximum a = cached_reduced_altitude_maximum(reduced(), wind);
-    const AltitudeMaximum b = cached_altitude_maximum(full(), wind);
+    const AltitudeMaximum a = cache().altitude_maximum(reduced(), wind);
+    const AltitudeMaximum b = cache().altitude_maximum(full(), wind);
     ASSERT_TRUE(a.found && b.found);
     std::printf("%4.1f m/s: beta|zmax reduced %.3f deg, full %.3f deg; z_max %.2f m vs %.2f m\n", wind,
                 a.pitch_rad / kDeg, b.pitch_rad / kDeg, a.altitude_m, b.altitude_m);
@@ -171,8 +176,8 @@ void report(const char* what, const ClosedLoopRun& a, const ClosedLoopRun& b, do
 // The altitude rises by ~40 m over a few minutes (rotor speed and tether): the reduced model must
 // follow it within 2 % of the change (0.8 m RMS), with the same 63 % time within 10 %.
 TEST(ReducedOrderModelLong, WindStepWithThePiHoldFollowsTheFullModel) {
-  const ClosedLoopRun a = run_closed_loop(wind_step_scenario(SupervisorMode::kHold, ModelFidelity::kReduced));
-  const ClosedLoopRun b = run_closed_loop(wind_step_scenario(SupervisorMode::kHold, ModelFidelity::kFull));
+  const ClosedLoopRun a = run_closed_loop(wind_step_scenario(SupervisorMode::kHold, ModelFidelity::kReduced), cache());
+  const ClosedLoopRun b = run_closed_loop(wind_step_scenario(SupervisorMode::kHold, ModelFidelity::kFull), cache());
   ASSERT_EQ(a.simulation.status, RunStatus::kCompleted) << a.simulation.reason;
   ASSERT_EQ(b.simulation.status, RunStatus::kCompleted) << b.simulation.reason;
   report("wind step 8->10 m/s, PI hold at 10 deg", a, b, 0);
@@ -195,8 +200,8 @@ TEST(ReducedOrderModelLong, WindStepWithThePiHoldFollowsTheFullModel) {
 // The adaptive loop closes at 50 s and moves beta to its estimate of beta|zmax through the step:
 // the same controller on either model must take the same path (pitch within 0.3 deg RMS).
 TEST(ReducedOrderModelLong, WindStepWithTheAdaptiveLoopFollowsTheFullModel) {
-  const ClosedLoopRun a = run_closed_loop(wind_step_scenario(SupervisorMode::kAdaptive, ModelFidelity::kReduced));
-  const ClosedLoopRun b = run_closed_loop(wind_step_scenario(SupervisorMode::kAdaptive, ModelFidelity::kFull));
+  const ClosedLoopRun a = run_closed_loop(wind_step_scenario(SupervisorMode::kAdaptive, ModelFidelity::kReduced), cache());
+  const ClosedLoopRun b = run_closed_loop(wind_step_scenario(SupervisorMode::kAdaptive, ModelFidelity::kFull), cache());
   ASSERT_EQ(a.simulation.status, RunStatus::kCompleted) << a.simulation.reason;
   ASSERT_EQ(b.simulation.status, RunStatus::kCompleted) << b.simulation.reason;
   report("wind step 8->10 m/s, adaptive loop", a, b, 0);

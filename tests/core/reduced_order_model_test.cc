@@ -107,7 +107,7 @@ TEST(ReducedOrderModel, AGuessCarriedFromAnInfeasibleNeighbourDoesNotLoseTheEqui
   const double full[] = {9.53, 6.76, 5.21};
   const double winds[] = {8.0, 10.0, 12.0};
   for (int k = 0; k < 3; ++k) {
-    const AltitudeMaximum top = cached_reduced_altitude_maximum(model, winds[k]);
+    const AltitudeMaximum top = find_reduced_altitude_maximum(model, winds[k]);
     ASSERT_TRUE(top.found) << winds[k] << " m/s";
     EXPECT_NEAR(top.pitch_rad / kDeg, full[k], 0.25) << winds[k] << " m/s";
   }

@@ -10,6 +10,7 @@
 #include <numbers>
 
 #include "core/altitude_maximum.h"
+#include "core/model_cache.h"
 #include "core/run_metrics.h"
 
 namespace autogyro::core {
@@ -22,6 +23,11 @@ const AutogyroModel& model() {
   return instance;
 }
 
+ModelCache& cache() {
+  static ModelCache instance;
+  return instance;
+}
+
 std::shared_ptr<const TrackingMap> small_map() {
   TrackingMapGrid grid;
   grid.lowest_wind_m_s = 8;
@@ -30,7 +36,7 @@ std::shared_ptr<const TrackingMap> small_map() {
   grid.lowest_pitch_rad = 6 * kDegree;
   grid.highest_pitch_rad = 16 * kDegree;
   grid.pitch_step_rad = 1 * kDegree;
-  return cached_tracking_map(
+  return cache().tracking_map(
       "test|" + parameters_fingerprint(model().parameters()),
       [](double wind, double pitch, double guess) {
         TrimOptions options;
@@ -56,13 +62,13 @@ TEST(TrackingMap, WindFromTheRotorIsWithinOnePercentAtEquilibria) {
 TEST(TrackingMap, MaximaAgreeWithTheGoldenSectionSearch) {
   const auto map = small_map();
   for (double wind : {8.0, 10.0, 12.0}) {
-    const AltitudeMaximum top = cached_altitude_maximum(model(), wind);
+    const AltitudeMaximum top = cache().altitude_maximum(model(), wind);
     ASSERT_TRUE(top.found);
     EXPECT_NEAR(map->best_pitch(wind) / kDegree, top.pitch_rad / kDegree, 0.15) << wind << " m/s";
   }
   // At 8 m/s the maximum sits at mu = 0.098 < 0.1: the constrained maximum is where mu = 0.1.
   const TrimPoint constrained = find_constrained_maximum(
-      [](double pitch) { return solve_trim(model(), 8.0, pitch); }, cached_altitude_maximum(model(), 8.0).pitch_rad,
+      [](double pitch) { return solve_trim(model(), 8.0, pitch); }, cache().altitude_maximum(model(), 8.0).pitch_rad,
       2 * kDegree, TrackingConstraints{});
   ASSERT_TRUE(constrained.feasible);
   EXPECT_NEAR(constrained.advance_ratio, 0.1, 2e-4);

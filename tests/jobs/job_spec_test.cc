@@ -7,6 +7,7 @@
 #include <set>
 
 #include "jobs/scenario_file.h"
+#include "storage/digest.h"
 
 namespace autogyro::jobs {
 namespace {
@@ -116,7 +117,7 @@ TEST(JobSpec, BadSpecsNameTheKeyTheValueAndWhatIsAllowed) {
 std::string design_digest(const JobSpec& spec) {
   std::string all;
   for (const RunDesign& design : design_runs(spec)) all += std::to_string(design.seed) + " " + design.parameters_json + "\n";
-  return sha256_hex(all);
+  return storage::sha256_hex(all);
 }
 
 // Jobs without an "each" entry design exactly the runs they designed before "each" existed (the

@@ -35,8 +35,10 @@ std::string stored_job(const std::string& name) {
   for (const RunDesign& design : design_runs(spec)) seeds.push_back({design.seed, design.parameters_json});
   const std::int64_t id = store.create_job(job, spec.run_count, seeds);
   EXPECT_EQ(id, 1);
+  core::ModelCache cache;
   for (const storage::ClaimedRun& claim : store.claim_runs("test", 60, 10)) {
-    storage::RunResultRecord record = batch::execute_run(prepared_job(spec), claim.run_index, claim.seed, claim.parameters_json);
+    storage::RunResultRecord record =
+        batch::execute_run(prepared_job(spec), claim.run_index, claim.seed, claim.parameters_json, cache);
     storage::RunResultRecord owned = storage::result_for(claim);
     record.job_id = owned.job_id;
     record.worker_id = owned.worker_id;

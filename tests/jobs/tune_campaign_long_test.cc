@@ -88,9 +88,10 @@ limit = 0.5
   optimize::CampaignOptions options;
   options.threads = 2;
   std::atomic<int> flights{0};
+  core::ModelCache cache;
   options.simulator = [&](const core::ClosedLoopScenario& scenario) {
     ++flights;
-    return batch::simulate_flight(scenario);
+    return batch::simulate_flight(scenario, cache);
   };
   const optimize::CampaignSummary result = run_campaign(spec, store, options);  // a resume: all stored
   EXPECT_EQ(flights.load(), 0);

@@ -1,3 +1,4 @@
+#include "storage/equilibrium_cache.h"
 #include "storage/results_store.h"
 #include "storage/series_codec.h"
 
@@ -738,19 +739,21 @@ TEST(StoreJobs, CancelResumeAndSummariesCountRunsByStatus) {
 
 TEST(StoreJobs, TheEquilibriumCacheFindsByParametersHashAndWind) {
   ResultsStore store(":memory:");
-  EXPECT_FALSE(store.find_equilibrium("p1", 10.0).has_value());
-  store.store_equilibrium({"p1", 10.0, 0.05, 812.5, R"({"tension_n": 5000})"});
-  store.store_equilibrium({"p1", 12.0, std::nullopt, std::numeric_limits<double>::quiet_NaN(), ""});
-  store.store_equilibrium({"p1", 10.0, 0.06, 815.0, ""});  // replaces
-  const auto found = store.find_equilibrium("p1", 10.0);
+  EquilibriumCache cache(store.database());
+  EXPECT_FALSE(cache.find("p1", 10.0).has_value());
+  cache.store({"p1", 10.0, 0.05, 812.5, R"({"tension_n": 5000})"});
+  cache.store({"p1", 12.0, std::nullopt, std::numeric_limits<double>::quiet_NaN(), ""});
+  cache.store({"p1", 10.0, 0.06, 815.0, ""});  // replaces
+  const auto found = cache.find("p1", 10.0);
   ASSERT_TRUE(found.has_value());
   EXPECT_EQ(found->pitch_at_max_rad, 0.06);
   EXPECT_EQ(found->max_altitude_m, 815.0);
-  const auto none = store.find_equilibrium("p1", 12.0);
+  EXPECT_EQ(found->payload_json, "");
+  const auto none = cache.find("p1", 12.0);
   ASSERT_TRUE(none.has_value());
   EXPECT_FALSE(none->pitch_at_max_rad.has_value());
   EXPECT_FALSE(none->max_altitude_m.has_value());
-  EXPECT_FALSE(store.find_equilibrium("p2", 10.0).has_value());
+  EXPECT_FALSE(cache.find("p2", 10.0).has_value());
 }
 
 // ---- Read-only access and errors ----------------------------------------------------------------------
