@@ -40,7 +40,6 @@ constexpr std::size_t kMaximumPlotPoints = 4000;
 const std::vector<double> kProbabilities = {0.05, 0.5, 0.95, 0.99};
 constexpr const char* kProbabilityKeys[] = {"p5", "p50", "p95", "p99"};
 constexpr const char* kProbabilityLabels[] = {"P5", "P50", "P95", "P99"};
-constexpr const char* kColours[] = {"#1f77b4", "#d62728", "#2ca02c", "#9467bd", "#ff7f0e", "#8c564b"};
 
 // ---- Names, labels and units -----------------------------------------------------------------
 
@@ -126,36 +125,7 @@ std::string shell_quote(const std::string& word) {
 
 // ---- CSV tables ------------------------------------------------------------------------------
 
-struct CsvTable {
-  std::string name;
-  std::vector<std::string> columns;
-  std::vector<std::vector<std::string>> rows;
-};
-
-void write_text_file(const std::string& path, const std::string& text) {
-  std::ofstream out(path, std::ios::binary | std::ios::trunc);
-  if (!out) throw ReportError("cannot write " + path);
-  out << text;
-  out.close();
-  if (!out) throw ReportError("cannot write " + path + " (disk full?)");
-}
-
-std::string csv_text(const CsvTable& table) {
-  std::string text;
-  for (std::size_t k = 0; k < table.columns.size(); ++k) {
-    if (k) text += ',';
-    text += csv_field(table.columns[k]);
-  }
-  text += "\n";
-  for (const auto& row : table.rows) {
-    for (std::size_t k = 0; k < row.size(); ++k) {
-      if (k) text += ',';
-      text += csv_field(row[k]);
-    }
-    text += "\n";
-  }
-  return text;
-}
+using CsvTable = page::Table;
 
 // ---- Series for plotting ---------------------------------------------------------------------
 
@@ -227,21 +197,7 @@ Datablock trace_block(const std::string& name, const Trace& trace) {
 
 // ---- Figures ---------------------------------------------------------------------------------
 
-struct PlotRequest {
-  std::vector<Datablock> data;
-  std::string commands;
-  int width_px = 640;
-  int height_px = 380;
-  std::string title;
-};
-
-const std::string kPlotPreamble =
-    "set termoption noenhanced\n"
-    "set border 3 lc rgb '#444444'\n"
-    "set tics nomirror\n"
-    "set grid lc rgb '#e3e3e3' lt 1\n"
-    "set key outside top center horizontal nobox samplen 2.5 spacing 1.1\n"
-    "set style line 101 lc rgb '#444444'\n";
+using PlotRequest = page::Plot;
 
 struct Line {
   std::string block;
@@ -250,7 +206,7 @@ struct Line {
 };
 
 std::string plot_lines(const std::string& settings, const std::vector<Line>& lines) {
-  std::string commands = kPlotPreamble + settings + "plot ";
+  std::string commands = page::plot_preamble() + settings + "plot ";
   for (std::size_t k = 0; k < lines.size(); ++k) {
     if (k) commands += ", \\\n     ";
     commands += "$" + lines[k].block + " using 1:2 " + lines[k].style + " title " + page::gnuplot_quote(lines[k].title);
@@ -263,7 +219,7 @@ std::string axis_settings(const std::string& xlabel, const std::string& ylabel) 
 }
 
 std::string line_style(std::size_t index, double width = 1.5) {
-  return fmt::format("with lines lw {} lc rgb '{}'", width, kColours[index % std::size(kColours)]);
+  return fmt::format("with lines lw {} lc rgb '{}'", width, page::colour(index));
 }
 
 // ---- The job as read from the database -------------------------------------------------------
@@ -357,19 +313,20 @@ class ReportBuilder {
   ReportFiles build();
 
  private:
-  // Page structure.
-  void begin_section(const std::string& id, const std::string& title);
-  void end_section() { body_ += "</section>\n"; }
-  void note(const std::string& text) { body_ += "<p class=\"note\">" + html_escape(text) + "</p>\n"; }
+  // Page structure: reports/report_page.h's ReportPage, the one page builder of every report.
+  void begin_section(const std::string& id, const std::string& title) { page_.begin_section(id, title); }
+  void end_section() { page_.end_section(); }
+  void note(const std::string& text) { page_.note(text); }
   void add_table(const CsvTable& table, const std::vector<std::vector<std::string>>& html_rows,
                  const std::vector<std::string>& html_header, const std::vector<std::string>& column_classes,
-                 const std::string& caption);
-  void csv_link(const CsvTable& table);
-  void write_csv(const CsvTable& table);
-  void begin_figures(bool small = false) { body_ += small ? "<div class=\"figures small\">\n" : "<div class=\"figures\">\n"; }
-  void end_figures() { body_ += "</div>\n"; }
-  void figure(PlotRequest request, const std::string& caption);
-  void render_figures();
+                 const std::string& caption) {
+    page_.table(table, html_rows, html_header, column_classes, caption);
+  }
+  void begin_figures(bool small = false) { page_.begin_figures(small); }
+  void end_figures() { page_.end_figures(); }
+  void figure(const PlotRequest& request, const std::string& caption) {
+    page_.figure(request, caption);
+  }
 
   // Sections.
   void side_by_side_section(const ComparisonDesign& design);
@@ -399,99 +356,8 @@ class ReportBuilder {
   const std::string& out_html_;
   const ReportOptions& options_;
 
-  std::string body_;
-  std::vector<std::pair<std::string, std::string>> navigation_;  // (id, title)
-  std::vector<PlotRequest> plots_;
-  std::vector<std::string> figure_html_;
-  ReportFiles files_;
-  int figure_number_ = 0;
-  int table_number_ = 0;
+  page::ReportPage page_{out_html_, options_.plot_threads};
 };
-
-void ReportBuilder::begin_section(const std::string& id, const std::string& title) {
-  navigation_.emplace_back(id, title);
-  body_ += "<section id=\"" + html_escape(id) + "\">\n<h2>" + html_escape(title) + "</h2>\n";
-}
-
-void ReportBuilder::write_csv(const CsvTable& table) {
-  const std::string path = csv_path_for(out_html_, table.name);
-  write_text_file(path, csv_text(table));
-  files_.csv_paths.push_back(path);
-}
-
-void ReportBuilder::csv_link(const CsvTable& table) {
-  const std::string file = fs::path(csv_path_for(out_html_, table.name)).filename().string();
-  body_ += "<p class=\"csv\">Table as CSV: <a href=\"" + html_escape(file) + "\">" + html_escape(file) + "</a></p>\n";
-}
-
-void ReportBuilder::add_table(const CsvTable& table, const std::vector<std::vector<std::string>>& html_rows,
-                              const std::vector<std::string>& html_header,
-                              const std::vector<std::string>& column_classes, const std::string& caption) {
-  write_csv(table);
-  ++table_number_;
-  body_ += "<div class=\"table-wrap\"><table data-table=\"" + html_escape(table.name) + "\">\n<caption>Table " +
-           std::to_string(table_number_) + ". " + html_escape(caption) + "</caption>\n<thead><tr>";
-  auto class_attribute = [&](std::size_t column) {
-    return column < column_classes.size() && !column_classes[column].empty() ? " class=\"" + column_classes[column] + "\""
-                                                                               : std::string();
-  };
-  for (std::size_t k = 0; k < html_header.size(); ++k) body_ += "<th" + class_attribute(k) + ">" + html_header[k] + "</th>";
-  body_ += "</tr></thead>\n<tbody>\n";
-  for (const auto& row : html_rows) {
-    body_ += "<tr>";
-    for (std::size_t k = 0; k < row.size(); ++k) body_ += "<td" + class_attribute(k) + ">" + row[k] + "</td>";
-    body_ += "</tr>\n";
-  }
-  body_ += "</tbody></table></div>\n";
-  csv_link(table);
-}
-
-void ReportBuilder::figure(PlotRequest request, const std::string& caption) {
-  ++figure_number_;
-  request.title = caption;
-  const std::size_t index = plots_.size();
-  plots_.push_back(std::move(request));
-  body_ += "<figure>\n<!--autogyro-figure-" + std::to_string(index) + "-->\n<figcaption><b>Figure " +
-           std::to_string(figure_number_) + ".</b> " + html_escape(caption) + "</figcaption>\n</figure>\n";
-}
-
-void ReportBuilder::render_figures() {
-  figure_html_.assign(plots_.size(), std::string());
-  std::vector<std::string> errors(plots_.size());
-  unsigned threads = options_.plot_threads > 0 ? static_cast<unsigned>(options_.plot_threads)
-                                               : std::clamp(std::thread::hardware_concurrency(), 1u, 8u);
-  threads = std::min<unsigned>(threads, static_cast<unsigned>(std::max<std::size_t>(plots_.size(), 1)));
-  std::atomic<std::size_t> next{0};
-  auto work = [&] {
-    for (std::size_t k = next++; k < plots_.size(); k = next++) {
-      try {
-        const PlotRequest& plot = plots_[k];
-        std::string svg = prefix_svg_ids(render_svg(plot.data, plot.commands, plot.width_px, plot.height_px),
-                                         "f" + std::to_string(k));
-        const std::string gnuplot_title = "<title>Gnuplot</title>";
-        if (const auto at = svg.find(gnuplot_title); at != std::string::npos) {
-          svg.replace(at, gnuplot_title.size(), "<title>" + html_escape(plot.title) + "</title>");
-        }
-        svg.insert(4, " role=\"img\" aria-label=\"" + html_escape(plot.title) + "\"");
-        figure_html_[k] = std::move(svg);
-      } catch (const std::exception& error) {
-        errors[k] = error.what();
-      }
-    }
-  };
-  std::vector<std::thread> pool;
-  for (unsigned t = 1; t < threads; ++t) pool.emplace_back(work);
-  work();
-  for (std::thread& thread : pool) thread.join();
-  for (std::size_t k = 0; k < plots_.size(); ++k) {
-    if (errors[k].empty()) {
-      ++files_.figure_count;
-    } else {
-      files_.warnings.push_back("figure \"" + plots_[k].title + "\" not drawn: " + errors[k]);
-      figure_html_[k] = "<div class=\"plot-error\">This figure could not be drawn: " + html_escape(errors[k]) + "</div>";
-    }
-  }
-}
 
 std::string ReportBuilder::replay_command(std::int64_t run_index) const {
   const std::string database = options_.replay_database.empty() ? db_path_ : options_.replay_database;
@@ -563,7 +429,7 @@ void ReportBuilder::side_by_side_section(const ComparisonDesign& design) {
   const std::size_t columns = design.labels.size();
   std::string keys;
   for (const std::string& key : design.keys) keys += (keys.empty() ? "" : ", ") + key;
-  body_ += "<p>" +
+  page_.raw_html("<p>" +
            html_escape(fmt::format(
                "This job flies each of its {} design points once per value of {} (distribution = \"each\"): {} columns. "
                "The runs of one design point share their wind seed and every other sampled value, so the columns differ "
@@ -571,7 +437,7 @@ void ReportBuilder::side_by_side_section(const ComparisonDesign& design) {
                "{:g} % Student-t intervals; failure rates with Wilson intervals; the differences below are paired per "
                "design point against the first column, '{}'.",
                design.design_points, keys, columns, keys, 100 * options_.confidence, design.labels.front())) +
-           "</p>\n";
+           "</p>\n");
 
   // Runs, finished runs and failed runs per column.
   std::vector<std::int64_t> runs(columns, 0), finished(columns, 0), failed(columns, 0);
@@ -699,7 +565,7 @@ void ReportBuilder::side_by_side_section(const ComparisonDesign& design) {
       if (block.rows.empty()) continue;
       plot.data.push_back(block);
       lines.push_back({block.name, design.labels[c],
-                       fmt::format("with yerrorlines lw 1.5 pt 7 ps 0.8 lc rgb '{}'", kColours[c % std::size(kColours)])});
+                       fmt::format("with yerrorlines lw 1.5 pt 7 ps 0.8 lc rgb '{}'", page::colour(c))});
     }
     std::string tics = "set xtics (";
     for (std::size_t k = 0; k < levels.size(); ++k) {
@@ -783,14 +649,14 @@ void ReportBuilder::provenance_section() {
   text_row("report.gnuplot", gnuplot_version());
 
   if (counts[RunStatus::kPending] + counts[RunStatus::kRunning] > 0) {
-    body_ += "<p class=\"warning\">This job is not finished: " + std::to_string(counts[RunStatus::kPending]) +
+    page_.raw_html("<p class=\"warning\">This job is not finished: " + std::to_string(counts[RunStatus::kPending]) +
              " runs pending and " + std::to_string(counts[RunStatus::kRunning]) +
-             " running. The statistics below cover the finished runs only.</p>\n";
+             " running. The statistics below cover the finished runs only.</p>\n");
   }
   add_table(table, html, {"field", "value"}, {"text", "text"},
             "The job as stored: identity, run counts, wall time (per-run compute time measured by the workers; "
             "elapsed is first start to last finish) and the provenance recorded at submission.");
-  body_ += "<h3>Spec</h3>\n<pre class=\"spec\">" + html_escape(job.spec_text) + "</pre>\n";
+  page_.raw_html("<h3>Spec</h3>\n<pre class=\"spec\">" + html_escape(job.spec_text) + "</pre>\n");
   end_section();
 }
 
@@ -800,13 +666,13 @@ void ReportBuilder::single_run_section(std::int64_t run_index) {
   const RunRecord* run = data_.run(run_index);
   if (run == nullptr) throw ReportError(fmt::format("run {} is not in job {}", run_index, data_.job.id));
   begin_section("run", fmt::format("Run {}: the flight", run_index));
-  body_ += "<p>Seed <code>" + std::to_string(run->seed) + "</code>, status <b>" +
-           html_escape(std::string(storage::to_string(run->status))) + "</b>";
-  if (!run->failure_reason.empty()) body_ += " (" + html_escape(run->failure_reason) + ")";
-  if (run->wall_time_s) body_ += ", computed in " + html_escape(display(*run->wall_time_s)) + " s";
+  page_.raw_html("<p>Seed <code>" + std::to_string(run->seed) + "</code>, status <b>" +
+           html_escape(std::string(storage::to_string(run->status))) + "</b>");
+  if (!run->failure_reason.empty()) page_.raw_html(" (" + html_escape(run->failure_reason) + ")");
+  if (run->wall_time_s) page_.raw_html(", computed in " + html_escape(display(*run->wall_time_s)) + " s");
   std::string sampled = parameter_lines(run_index);
   for (std::size_t at = sampled.find("<br>"); at != std::string::npos; at = sampled.find("<br>", at)) sampled.replace(at, 4, "; ");
-  body_ += ". Sampled parameters: " + (sampled.empty() ? std::string("none") : sampled) + ". Replay: <code>" + html_escape(replay_command(run_index)) + "</code></p>\n";
+  page_.raw_html(". Sampled parameters: " + (sampled.empty() ? std::string("none") : sampled) + ". Replay: <code>" + html_escape(replay_command(run_index)) + "</code></p>\n");
 
   std::map<std::string, SeriesRecord> series;
   for (const std::string& channel : reader_.series_channels(data_.job.id, run_index)) {
@@ -878,7 +744,7 @@ void ReportBuilder::single_run_section(std::int64_t run_index) {
       }
       if (!flight.rows.empty()) {
         plot.data.push_back(flight);
-        std::string commands = kPlotPreamble + axis_settings("pitch beta [deg]", "altitude z [m]") +
+        std::string commands = page::plot_preamble() + axis_settings("pitch beta [deg]", "altitude z [m]") +
                                "set cblabel 'time [s]'\nset palette defined (0 '#440154', 1 '#3b528b', 2 '#21918c', "
                                "3 '#5ec962', 4 '#fde725')\n" + labels +
                                "plot $flight using 1:2:3 with lines lw 1.4 lc palette title 'flight (colour: time)'";
@@ -969,7 +835,7 @@ void ReportBuilder::single_run_section(std::int64_t run_index) {
     html.push_back({"<code>" + html_escape(name) + "</code>", html_escape(metric_label(name) == name ? "" : metric_label(name)),
                     html_escape(value ? display(*value) : "not finite"), html_escape(unit)});
   }
-  body_ += "<h3>Metrics</h3>\n";
+  page_.raw_html("<h3>Metrics</h3>\n");
   if (names.empty()) note("No metrics stored for this run.");
   else add_table(metrics, html, {"metric", "meaning", "value", "unit"}, {"text", "text", "", "text"}, "Metrics of the run as stored.");
   const auto solver = page::flatten_json_fields(run->solver_json);
@@ -980,7 +846,7 @@ void ReportBuilder::single_run_section(std::int64_t run_index) {
       table.rows.push_back({key, value});
       rows.push_back({"<code>" + html_escape(key) + "</code>", html_escape(value)});
     }
-    body_ += "<h3>Solver</h3>\n";
+    page_.raw_html("<h3>Solver</h3>\n");
     add_table(table, rows, {"field", "value"}, {"text", "text"}, "Solver statistics of the run (solver_json).");
   }
   end_section();
@@ -991,7 +857,7 @@ void ReportBuilder::single_run_section(std::int64_t run_index) {
 void ReportBuilder::kpi_table(const std::string& id, const std::string& title, const std::vector<std::string>& metrics,
                               const std::string& explanation) {
   begin_section(id, title);
-  body_ += "<p>" + html_escape(explanation) + "</p>\n";
+  page_.raw_html("<p>" + html_escape(explanation) + "</p>\n");
   CsvTable table{id, {"metric", "unit", "n", "missing", "mean", "mean_ci_lower", "mean_ci_upper", "sd", "min"}, {}};
   for (const char* key : kProbabilityKeys) {
     for (const char* suffix : {"", "_ci_lower", "_ci_upper", "_ci_coverage"}) table.columns.push_back(std::string(key) + suffix);
@@ -1475,7 +1341,7 @@ void ReportBuilder::overlay_section() {
   };
   std::string legend;
   for (const Chosen& c : chosen) legend += fmt::format("{}run {}: {}", legend.empty() ? "" : "; ", c.run, c.role);
-  body_ += "<p>Runs shown: " + html_escape(legend) + ".</p>\n";
+  page_.raw_html("<p>Runs shown: " + html_escape(legend) + ".</p>\n");
   begin_figures();
   for (const Overlay& overlay : overlays) {
     PlotRequest plot;
@@ -1551,8 +1417,8 @@ void ReportBuilder::runs_section() {
 
 void ReportBuilder::campaign_section() {
   begin_section("campaign", "Campaign");
-  body_ += "<p class=\"warning\">This is a tuning campaign: its page (evaluations, best gains against the reference, "
-           "validation) is written by <code>autogyro report</code> (reports/campaign_report.h); this page shows its provenance only.</p>\n";
+  page_.raw_html("<p class=\"warning\">This is a tuning campaign: its page (evaluations, best gains against the reference, "
+           "validation) is written by <code>autogyro report</code> (reports/campaign_report.h); this page shows its provenance only.</p>\n");
   end_section();
 }
 
@@ -1594,13 +1460,13 @@ void ReportBuilder::laws_section(const std::vector<std::int64_t>& only_runs) {
       for (std::int64_t run : law.runs) count += data_.metric(run, name).value_or(0.0) > 0.5 ? 1 : 0;
       return count;
     };
-    body_ += "<h3><code>mode = \"" + html_escape(law.mode) + "\"</code>, " + std::to_string(law.runs.size()) +
-             (law.runs.size() == 1 ? " run" : " runs") + "</h3>\n<p>" + html_escape(law_statement(law.mode)) + "</p>\n";
+    page_.raw_html("<h3><code>mode = \"" + html_escape(law.mode) + "\"</code>, " + std::to_string(law.runs.size()) +
+             (law.runs.size() == 1 ? " run" : " runs") + "</h3>\n<p>" + html_escape(law_statement(law.mode)) + "</p>\n");
     const std::size_t mu_failed = count_flag("failed_mu_out_of_range"), pitch_lost = count_flag("failed_pitch_control_lost");
     if (data_.has_metric("failed_mu_out_of_range")) {
-      body_ += "<p>" + html_escape(fmt::format("In this job: {} of {} flights failed the mu check, {} lost pitch control.",
+      page_.raw_html("<p>" + html_escape(fmt::format("In this job: {} of {} flights failed the mu check, {} lost pitch control.",
                                                mu_failed, law.runs.size(), pitch_lost)) +
-               "</p>\n";
+               "</p>\n");
     }
     for (int level = 1; level <= level_count; ++level) {
       const std::string prefix = "level_" + std::to_string(level) + "_";
@@ -1664,42 +1530,12 @@ ReportFiles ReportBuilder::build() {
     overlay_section();
     runs_section();
   }
-  render_figures();
-
-  std::string page = "<!DOCTYPE html>\n<html lang=\"en\">\n<head>\n<meta charset=\"utf-8\">\n"
-                     "<meta name=\"viewport\" content=\"width=device-width, initial-scale=1\">\n"
-                     "<meta name=\"generator\" content=\"autogyro report\">\n<title>" +
-                     html_escape(fmt::format("Job {}: {} - autogyro report", job.id, job.name)) + "</title>\n<style>" + page::style_sheet() +
-                     "</style>\n</head>\n<body>\n<header>\n<h1>" + html_escape(fmt::format("Job {}: {}", job.id, job.name)) +
-                     "</h1>\n<p>" +
-                     html_escape(fmt::format("{} job, {} run{}, {} finished; spec {}; generated {}", storage::to_string(job.kind),
-                                             job.run_count, job.run_count == 1 ? "" : "s", data_.finished,
-                                             job.spec_hash.substr(0, std::min<std::size_t>(job.spec_hash.size(), 16)),
-                                             utc_time(storage::wall_clock_seconds()))) +
-                     "</p>\n</header>\n<nav>";
-  for (const auto& [id, title] : navigation_) page += "<a href=\"#" + html_escape(id) + "\">" + html_escape(title) + "</a>";
-  page += "</nav>\n<main>\n";
-  // The body with each figure marker replaced by its SVG (all text in the body is escaped, so the
-  // marker cannot occur in it otherwise).
-  const std::string marker = "<!--autogyro-figure-";
-  std::size_t position = 0;
-  while (true) {
-    const std::size_t at = body_.find(marker, position);
-    if (at == std::string::npos) {
-      page.append(body_, position, std::string::npos);
-      break;
-    }
-    page.append(body_, position, at - position);
-    const std::size_t end = body_.find("-->", at);
-    const std::size_t index = std::stoul(body_.substr(at + marker.size(), end - at - marker.size()));
-    page += figure_html_.at(index);
-    position = end + 3;
-  }
-  page += "</main>\n<footer>Written by autogyro report from " + html_escape(db_path_) +
-          ". Self-contained: no script, no external resource.</footer>\n</body>\n</html>\n";
-  write_text_file(out_html_, page);
-  files_.html_path = out_html_;
-  return files_;
+  return page_.write(fmt::format("Job {}: {}", job.id, job.name),
+                     fmt::format("{} job, {} run{}, {} finished; spec {}; generated {}", storage::to_string(job.kind),
+                                 job.run_count, job.run_count == 1 ? "" : "s", data_.finished,
+                                 job.spec_hash.substr(0, std::min<std::size_t>(job.spec_hash.size(), 16)),
+                                 utc_time(storage::wall_clock_seconds())),
+                     "Written by autogyro report from " + db_path_ + ". Self-contained: no script, no external resource.");
 }
 
 }  // namespace

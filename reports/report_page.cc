@@ -183,7 +183,7 @@ void ReportPage::end_section() { body_ += "</section>\n"; }
 void ReportPage::note(const std::string& text) { body_ += "<p class=\"note\">" + html_escape(text) + "</p>\n"; }
 void ReportPage::warning(const std::string& text) { body_ += "<p class=\"warning\">" + html_escape(text) + "</p>\n"; }
 void ReportPage::raw_html(const std::string& html) { body_ += html; }
-void ReportPage::begin_figures() { body_ += "<div class=\"figures\">\n"; }
+void ReportPage::begin_figures(bool small) { body_ += small ? "<div class=\"figures small\">\n" : "<div class=\"figures\">\n"; }
 void ReportPage::end_figures() { body_ += "</div>\n"; }
 
 void ReportPage::table(const Table& table, const std::vector<std::vector<std::string>>& html_rows,

@@ -66,7 +66,7 @@ class ReportPage {
   void note(const std::string& text);           // escaped
   void warning(const std::string& text);        // escaped
   void raw_html(const std::string& html);       // as given: the caller escapes
-  void begin_figures();
+  void begin_figures(bool small = false);  // small: the denser grid of many small figures
   void end_figures();
   // Writes the CSV now; the HTML table shows html_rows (cells as HTML, already escaped) under
   // html_header; column_classes ("text" for left-aligned text columns) per column.
