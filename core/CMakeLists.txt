@@ -9,6 +9,7 @@ add_library(autogyro_core
   integrator.cc
   model_cache.cc
   parameters.cc
+  periodic_blade.cc
   pitch_supervisor.cc
   plant.cc
   reduced_order_model.cc

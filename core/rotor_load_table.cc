@@ -8,12 +8,11 @@
 #include <string>
 
 #include "core/autogyro_model.h"
+#include "core/periodic_blade.h"
 
 namespace autogyro::core {
 namespace {
 
-constexpr int kRotor = 0;
-constexpr int kBlade = 0;
 constexpr double kReferenceRotorSpeed = 20.0;  // rad/s; the coefficients do not depend on it
 
 constexpr double kReferenceWeight = 0.015;     // g / (Omega^2 R) of the second layer; the third at twice it
@@ -70,66 +69,29 @@ class PeriodicBlade {
     const double blades = kBladesPerRotor;
     const double n = steps_;
     RotorCoefficients c;
-    c.thrust = blades * sums.thrust / n / force_scale;
-    c.h_force = blades * sums.h_force / n / force_scale;
-    c.torque = blades * sums.torque / n / moment_scale;
+    c.thrust = blades * sums.thrust_n / n / force_scale;
+    c.h_force = blades * sums.h_force_n / n / force_scale;
+    c.torque = blades * sums.shaft_torque_nm / n / moment_scale;
     // Q_beta of rotor 1's blades about C minus the moment of the hub force at r_A - r_C = (-l/2, 0, d).
     const double hub_force_moment = p.mast_height * c.h_force * force_scale + 0.5 * p.hub_separation * c.thrust * force_scale;
-    c.pitch_moment = (blades * sums.pitch_moment / n - hub_force_moment) / moment_scale;
-    c.coning_rad = sums.flap / n;
-    c.longitudinal_flap_rad = -2.0 * sums.flap_cos / n;
-    c.lateral_flap_rad = -2.0 * sums.flap_sin / n;
+    c.pitch_moment = (blades * sums.pitch_moment_nm / n - hub_force_moment) / moment_scale;
+    c.coning_rad = sums.flap_rad / n;
+    c.longitudinal_flap_rad = -2.0 * sums.flap_cos_rad / n;
+    c.lateral_flap_rad = -2.0 * sums.flap_sin_rad / n;
     return c;
   }
 
  private:
-  struct Sums {
-    double thrust, h_force, torque, pitch_moment, flap, flap_cos, flap_sin;
-  };
+  using Sums = BladeRevolutionSums;
 
-  double flap_acceleration(double psi, double theta, double theta_dot, CoordinateVector& force, RotorLoads& loads) const {
-    double q[kCoordinateCount] = {};
-    double q_dot[kCoordinateCount] = {};
-    q[azimuth_index(kRotor)] = psi;
-    q[flap_index(kRotor, kBlade)] = theta;
-    q_dot[azimuth_index(kRotor)] = kReferenceRotorSpeed;
-    q_dot[flap_index(kRotor, kBlade)] = theta_dot;
-    model_.blade_aerodynamics(kRotor, kBlade, q, q_dot, 0.0, wind_, model_.parameters().air_density, force, loads);
-    const double bias = model_.flap_bias(kRotor, kBlade, q, q_dot);
-    return (force(flap_index(kRotor, kBlade)) - bias) / model_.flap_inertia();
-  }
-
+  // One revolution from (theta, rate) on the vertical shaft at the reference speed.
   Sums one_revolution(double theta, double rate, double& end_theta, double& end_rate, bool with_sums) const {
-    const double step_psi = 2.0 * std::numbers::pi / steps_;
-    const double h = step_psi / kReferenceRotorSpeed;
-    Sums sum{};
-    CoordinateVector force, ignored_force;
-    RotorLoads loads, ignored;
-    for (int step = 0; step < steps_; ++step) {
-      const double psi = step * step_psi;
-      // Rectangle rule on a periodic function: spectrally accurate means.
-      const double k1 = flap_acceleration(psi, theta, rate, force, loads);
-      if (with_sums) {
-        sum.thrust += loads.thrust_n;
-        sum.h_force += loads.h_force_n;
-        sum.torque += loads.shaft_torque_nm;
-        sum.pitch_moment += force(kPitch);
-        sum.flap += theta;
-        sum.flap_cos += theta * std::cos(psi);
-        sum.flap_sin += theta * std::sin(psi);
-      }
-      const double theta2 = theta + 0.5 * h * rate, rate2 = rate + 0.5 * h * k1;
-      const double k2 = flap_acceleration(psi + 0.5 * step_psi, theta2, rate2, ignored_force, ignored);
-      const double theta3 = theta + 0.5 * h * rate2, rate3 = rate + 0.5 * h * k2;
-      const double k3 = flap_acceleration(psi + 0.5 * step_psi, theta3, rate3, ignored_force, ignored);
-      const double theta4 = theta + h * rate3, rate4 = rate + h * k3;
-      const double k4 = flap_acceleration(psi + step_psi, theta4, rate4, ignored_force, ignored);
-      theta += h / 6.0 * (rate + 2 * rate2 + 2 * rate3 + rate4);
-      rate += h / 6.0 * (k1 + 2 * k2 + 2 * k3 + k4);
-    }
+    const BladeAirflow air{0.0, kReferenceRotorSpeed, 0.0, wind_, model_.parameters().air_density};
+    Sums sums;
     end_theta = theta;
     end_rate = rate;
-    return sum;
+    revolve_blade(model_, air, steps_, end_theta, end_rate, with_sums ? &sums : nullptr);
+    return sums;
   }
 
   const AutogyroModel& model_;

@@ -5,13 +5,11 @@
 #include <optional>
 #include <numbers>
 
+#include "core/periodic_blade.h"
 #include "core/tether.h"
 
 namespace autogyro::core {
 namespace {
-
-constexpr int kBlade = 0;  // the trim follows blade 1 of rotor 1; all blades are alike in trim
-constexpr int kRotor = 0;
 
 // The periodic rotor solution at one rotor speed, warm-started from the previous one.
 class PeriodicRotor {
@@ -57,50 +55,12 @@ class PeriodicRotor {
   const std::array<double, kTrimAzimuthSteps>& flap_rate_table() const { return flap_rate_table_; }
 
  private:
-  // theta'' of the followed blade at azimuth psi.
-  double flap_acceleration(double psi, double theta, double theta_dot, double omega, RotorLoads& loads) {
-    double q[kCoordinateCount] = {};
-    double q_dot[kCoordinateCount] = {};
-    q[kPitch] = pitch_;
-    q[azimuth_index(kRotor)] = psi;
-    q[flap_index(kRotor, kBlade)] = theta;
-    q_dot[azimuth_index(kRotor)] = omega;
-    q_dot[flap_index(kRotor, kBlade)] = theta_dot;
-    CoordinateVector force;
-    model_.blade_aerodynamics(kRotor, kBlade, q, q_dot, inflow_, wind_, density_, force, loads);
-    const double bias = model_.flap_bias(kRotor, kBlade, q, q_dot);
-    return (force(flap_index(kRotor, kBlade)) - bias) / model_.flap_inertia();
-  }
-
   Averages one_revolution(double omega) {
-    const double step_psi = 2.0 * std::numbers::pi / kTrimAzimuthSteps;
-    const double h = step_psi / omega;
-    double theta = flap_, rate = flap_rate_;
-    Averages sum{0, 0, 0};
-    RotorLoads loads;
-    for (int step = 0; step < kTrimAzimuthSteps; ++step) {
-      const double psi = step * step_psi;
-      flap_table_[step] = theta;
-      flap_rate_table_[step] = rate;
-      // Loads are averaged at the step start (rectangle rule on a periodic function: spectrally exact).
-      const double k1 = flap_acceleration(psi, theta, rate, omega, loads);
-      sum.torque_nm += loads.shaft_torque_nm;
-      sum.thrust_n += loads.thrust_n;
-      sum.h_force_n += loads.h_force_n;
-      RotorLoads ignored;
-      const double theta2 = theta + 0.5 * h * rate, rate2 = rate + 0.5 * h * k1;
-      const double k2 = flap_acceleration(psi + 0.5 * step_psi, theta2, rate2, omega, ignored);
-      const double theta3 = theta + 0.5 * h * rate2, rate3 = rate + 0.5 * h * k2;
-      const double k3 = flap_acceleration(psi + 0.5 * step_psi, theta3, rate3, omega, ignored);
-      const double theta4 = theta + h * rate3, rate4 = rate + h * k3;
-      const double k4 = flap_acceleration(psi + step_psi, theta4, rate4, omega, ignored);
-      theta += h / 6.0 * (rate + 2 * rate2 + 2 * rate3 + rate4);
-      rate += h / 6.0 * (k1 + 2 * k2 + 2 * k3 + k4);
-    }
-    flap_ = theta;
-    flap_rate_ = rate;
+    const BladeAirflow air{pitch_, omega, inflow_, wind_, density_};
+    BladeRevolutionSums sum;
+    revolve_blade(model_, air, kTrimAzimuthSteps, flap_, flap_rate_, &sum, flap_table_.data(), flap_rate_table_.data());
     const double blades = kBladesPerRotor;
-    return {blades * sum.torque_nm / kTrimAzimuthSteps, blades * sum.thrust_n / kTrimAzimuthSteps,
+    return {blades * sum.shaft_torque_nm / kTrimAzimuthSteps, blades * sum.thrust_n / kTrimAzimuthSteps,
             blades * sum.h_force_n / kTrimAzimuthSteps};
   }
 
