@@ -13,6 +13,7 @@ add_library(autogyro_core
   reduced_order_model.cc
   rotor_load_table.cc
   run_metrics.cc
+  scenario_keys.cc
   simulation.cc
   statistics.cc
   tether.cc

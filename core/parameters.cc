@@ -125,13 +125,32 @@ double user_value(const Entry& entry, const AutogyroParameters& parameters) {
   }
 }
 
-}  // namespace
-
-void set_parameter(AutogyroParameters& parameters, std::string_view name, std::string_view value) {
+const Entry& known_entry(std::string_view name) {
   const Entry* entry = find_entry(name);
   if (entry == nullptr) {
     throw ParameterError("unknown parameter '" + std::string(name) + "'; known parameters: " + known_names());
   }
+  return *entry;
+}
+
+// Checks and stores a number in the user unit of a numeric entry; `text` is the value as given,
+// for messages.
+void set_number(AutogyroParameters& parameters, const Entry& entry, double number, std::string_view text) {
+  if (!in_range(entry, number)) refuse(entry.name, text, allowed_text(entry));
+  if (entry.kind == Kind::kInteger) {
+    if (number != std::floor(number)) refuse(entry.name, text, allowed_text(entry));
+    parameters.*entry.integer_member = static_cast<int>(number);
+  } else if (entry.kind == Kind::kDegrees) {
+    parameters.*entry.real_member = number * kDegree;
+  } else {
+    parameters.*entry.real_member = number;
+  }
+}
+
+}  // namespace
+
+void set_parameter(AutogyroParameters& parameters, std::string_view name, std::string_view value) {
+  const Entry* entry = &known_entry(name);
   switch (entry->kind) {
     case Kind::kInflow:
       if (value == "dynamic") parameters.inflow = InflowModel::kDynamicCarpenterFridovich;
@@ -153,15 +172,25 @@ void set_parameter(AutogyroParameters& parameters, std::string_view name, std::s
   if (error != std::errc() || pointer != end || value.empty()) {
     refuse(name, value, "a number in " + allowed_text(*entry));
   }
-  if (!in_range(*entry, number)) refuse(name, value, allowed_text(*entry));
-  if (entry->kind == Kind::kInteger) {
-    if (number != std::floor(number)) refuse(name, value, allowed_text(*entry));
-    parameters.*entry->integer_member = static_cast<int>(number);
-  } else if (entry->kind == Kind::kDegrees) {
-    parameters.*entry->real_member = number * kDegree;
-  } else {
-    parameters.*entry->real_member = number;
+  set_number(parameters, *entry, number, value);
+}
+
+void set_parameter(AutogyroParameters& parameters, std::string_view name, double value) {
+  const Entry& entry = known_entry(name);
+  // The value as the TOML reader has always shown it in messages (17 digits).
+  std::ostringstream text;
+  text.precision(17);
+  text << value;
+  if (entry.kind == Kind::kInflow || entry.kind == Kind::kAtmosphere) refuse(name, text.str(), allowed_text(entry));
+  set_number(parameters, entry, value, text.str());
+}
+
+double get_parameter(const AutogyroParameters& parameters, std::string_view name) {
+  const Entry& entry = known_entry(name);
+  if (entry.kind == Kind::kInflow || entry.kind == Kind::kAtmosphere) {
+    throw ParameterError("parameter '" + std::string(name) + "' is a name (" + allowed_text(entry) + "), not a number");
   }
+  return user_value(entry, parameters);
 }
 
 void validate(const AutogyroParameters& parameters) {

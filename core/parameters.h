@@ -76,6 +76,12 @@ void validate(const AutogyroParameters& parameters);
 // @throws ParameterError for an unknown name, a value that does not parse, or one out of range.
 void set_parameter(AutogyroParameters& parameters, std::string_view name, std::string_view value);
 
+// The same for a number in the parameter's user unit (degrees for *_deg names), e.g.
+// ("chord_m", 0.3048): set exactly, with no text in between. Named choices (inflow_model,
+// atmosphere) are refused here: set them by name with the text overload.
+// @throws ParameterError for an unknown name, a choice parameter, or a value out of range.
+void set_parameter(AutogyroParameters& parameters, std::string_view name, double value);
+
 // Applies "name=value" assignments in order (the CLI's repeatable --set), then validate().
 // @throws ParameterError as set_parameter() and validate().
 void apply_assignments(AutogyroParameters& parameters, const std::vector<std::string>& assignments);
@@ -91,6 +97,10 @@ const std::vector<ParameterInfo>& parameter_catalogue();
 // The user-facing value of a parameter as text (degrees for *_deg names).
 // @throws ParameterError for an unknown name.
 std::string get_parameter_text(const AutogyroParameters& parameters, std::string_view name);
+
+// The user-facing value of a numeric parameter (degrees for *_deg names).
+// @throws ParameterError for an unknown name or a choice parameter.
+double get_parameter(const AutogyroParameters& parameters, std::string_view name);
 
 // A canonical text of every parameter ("name=value;" in catalogue order, full precision): equal
 // for equal parameter sets, used as a cache key and stored with results.
