@@ -10,7 +10,7 @@
 #include <sstream>
 
 #include "batch/seeds.h"
-#include "core/units.h"
+#include "core/scenario_keys.h"
 #include "jobs/job_spec.h"
 #include "jobs/scenario_file.h"
 #include "optimize/nlopt_bridge.h"
@@ -18,20 +18,17 @@
 namespace autogyro::jobs {
 namespace {
 
-using autogyro::core::units::kDegree;
 constexpr std::uint64_t kWindStream = 1;        // as job specs: the wind seed of a run seed
 constexpr double kBig = 1e15;
 
+// A decision variable: its short name and scenario key (range, unit and value from the registry
+// of core/scenario_keys.h), and the controller modes that use it: any, "adaptive" only, the
+// tracking modes only, or those that update at a period of their own (adaptive and tracking:
+// estimator_period_s).
 struct VariableInfo {
   const char* name;
   const char* scenario_key;
-  double minimum;  // the scenario key's own range (scenario_file.cc)
-  double maximum;
-  bool minimum_open;
-  // The controller modes that use it: any, "adaptive" only, the tracking modes only, or those that
-  // update at a period of their own (adaptive and tracking: estimator_period_s).
   enum class Needs { kAnyMode, kAdaptive, kTracking, kAdaptiveOrTracking } needs;
-  double (*read)(const core::ClosedLoopScenario&);
 };
 constexpr auto kAny = VariableInfo::Needs::kAnyMode;
 constexpr auto kAdaptive = VariableInfo::Needs::kAdaptive;
@@ -39,53 +36,32 @@ constexpr auto kTracking = VariableInfo::Needs::kTracking;
 constexpr auto kAdaptiveOrTracking = VariableInfo::Needs::kAdaptiveOrTracking;
 
 const VariableInfo kVariables[] = {
-    {"k1", "controller.adaptive.k1", -10, 10, false, kAdaptive, [](const core::ClosedLoopScenario& s) { return s.supervisor.adaptive.k1; }},
-    {"k2", "controller.adaptive.k2", -10, 10, false, kAdaptive, [](const core::ClosedLoopScenario& s) { return s.supervisor.adaptive.k2; }},
-    {"k3", "controller.adaptive.k3", -10, 10, false, kAdaptive, [](const core::ClosedLoopScenario& s) { return s.supervisor.adaptive.k3; }},
-    {"kp2", "controller.pi.kp2", -1e6, 1e6, false, kAny,
-     [](const core::ClosedLoopScenario& s) { return s.braking.proportional_nm_per_rad; }},
-    {"ki2", "controller.pi.ki2", -1e6, 1e6, false, kAny,
-     [](const core::ClosedLoopScenario& s) { return s.braking.integral_nm_per_rad_s; }},
-    {"e_amax", "controller.adaptive.e_amax", 0, 1e9, false, kAdaptive,
-     [](const core::ClosedLoopScenario& s) { return s.supervisor.adaptive.e_amax; }},
-    {"e_bmax", "controller.adaptive.e_bmax", 0, 1e9, false, kAdaptive,
-     [](const core::ClosedLoopScenario& s) { return s.supervisor.adaptive.e_bmax; }},
-    {"min_pitch_reference_deg", "controller.min_pitch_reference_deg", 0.5, 40, false, kAny,
-     [](const core::ClosedLoopScenario& s) { return s.supervisor.min_reference_rad / kDegree; }},
-    {"max_pitch_reference_deg", "controller.max_pitch_reference_deg", 0.5, 40, false, kAny,
-     [](const core::ClosedLoopScenario& s) { return s.supervisor.max_reference_rad / kDegree; }},
-    {"estimator_period_s", "controller.estimator_period_s", 0, 100, true, kAdaptiveOrTracking,
-     [](const core::ClosedLoopScenario& s) { return s.supervisor.estimator_period_s; }},
-    {"pi_period_s", "controller.pi_period_s", 0.001, 1, false, kAny, [](const core::ClosedLoopScenario& s) { return s.pi_period_s; }},
-    // The tracking laws' keys (core/tracking_supervisor.h; ranges as in scenario_file.cc).
-    {"wind_time_constant_s", "controller.tracking.wind_time_constant_s", 0.1, 3600, false, kTracking,
-     [](const core::ClosedLoopScenario& s) { return s.supervisor.tracking.wind_time_constant_s; }},
-    {"max_reference_rate_deg_s", "controller.tracking.max_reference_rate_deg_s", 0, 1, true, kTracking,
-     [](const core::ClosedLoopScenario& s) { return s.supervisor.tracking.max_reference_rate_rad_s / kDegree; }},
-    {"mu_margin", "controller.tracking.mu_margin", 0, 0.1, false, kTracking,
-     [](const core::ClosedLoopScenario& s) { return s.supervisor.tracking.mu_margin; }},
-    {"tension_margin_n", "controller.tracking.tension_margin_n", 0, 1e5, false, kTracking,
-     [](const core::ClosedLoopScenario& s) { return s.supervisor.tracking.tension_margin_n; }},
-    {"map_bias_deg", "controller.tracking.map_bias_deg", -10, 10, false, kTracking,
-     [](const core::ClosedLoopScenario& s) { return s.supervisor.tracking.map_bias_rad / kDegree; }},
-    {"dither_amplitude_deg", "controller.tracking.dither_amplitude_deg", 0, 3, false, kTracking,
-     [](const core::ClosedLoopScenario& s) { return s.supervisor.tracking.dither_amplitude_rad / kDegree; }},
-    {"dither_period_s", "controller.tracking.dither_period_s", 5, 3600, false, kTracking,
-     [](const core::ClosedLoopScenario& s) { return s.supervisor.tracking.dither_period_s; }},
-    {"gain", "controller.tracking.gain", 0, 10, true, kTracking,
-     [](const core::ClosedLoopScenario& s) { return s.supervisor.tracking.gain_deg2_per_m_s; }},
-    {"max_correction_deg", "controller.tracking.max_correction_deg", 0, 10, true, kTracking,
-     [](const core::ClosedLoopScenario& s) { return s.supervisor.tracking.max_correction_rad / kDegree; }},
-    {"max_correction_rate_deg_s", "controller.tracking.max_correction_rate_deg_s", 0, 1, true, kTracking,
-     [](const core::ClosedLoopScenario& s) { return s.supervisor.tracking.max_correction_rate_rad_s / kDegree; }},
-    {"wind_gate_m_s", "controller.tracking.wind_gate_m_s", 0, 10, true, kTracking,
-     [](const core::ClosedLoopScenario& s) { return s.supervisor.tracking.wind_gate_m_s; }},
-    {"window_s", "controller.tracking.window_s", 10, 1e5, false, kTracking,
-     [](const core::ClosedLoopScenario& s) { return s.supervisor.tracking.window_s; }},
-    {"response_time_s", "controller.tracking.response_time_s", 0, 600, false, kTracking,
-     [](const core::ClosedLoopScenario& s) { return s.supervisor.tracking.response_time_s; }},
-    {"phase_deg", "controller.tracking.phase_deg", -90, 90, false, kTracking,
-     [](const core::ClosedLoopScenario& s) { return s.supervisor.tracking.phase_rad / kDegree; }},
+    {"k1", "controller.adaptive.k1", kAdaptive},
+    {"k2", "controller.adaptive.k2", kAdaptive},
+    {"k3", "controller.adaptive.k3", kAdaptive},
+    {"kp2", "controller.pi.kp2", kAny},
+    {"ki2", "controller.pi.ki2", kAny},
+    {"e_amax", "controller.adaptive.e_amax", kAdaptive},
+    {"e_bmax", "controller.adaptive.e_bmax", kAdaptive},
+    {"min_pitch_reference_deg", "controller.min_pitch_reference_deg", kAny},
+    {"max_pitch_reference_deg", "controller.max_pitch_reference_deg", kAny},
+    {"estimator_period_s", "controller.estimator_period_s", kAdaptiveOrTracking},
+    {"pi_period_s", "controller.pi_period_s", kAny},
+    // The tracking laws' keys (core/tracking_supervisor.h).
+    {"wind_time_constant_s", "controller.tracking.wind_time_constant_s", kTracking},
+    {"max_reference_rate_deg_s", "controller.tracking.max_reference_rate_deg_s", kTracking},
+    {"mu_margin", "controller.tracking.mu_margin", kTracking},
+    {"tension_margin_n", "controller.tracking.tension_margin_n", kTracking},
+    {"map_bias_deg", "controller.tracking.map_bias_deg", kTracking},
+    {"dither_amplitude_deg", "controller.tracking.dither_amplitude_deg", kTracking},
+    {"dither_period_s", "controller.tracking.dither_period_s", kTracking},
+    {"gain", "controller.tracking.gain", kTracking},
+    {"max_correction_deg", "controller.tracking.max_correction_deg", kTracking},
+    {"max_correction_rate_deg_s", "controller.tracking.max_correction_rate_deg_s", kTracking},
+    {"wind_gate_m_s", "controller.tracking.wind_gate_m_s", kTracking},
+    {"window_s", "controller.tracking.window_s", kTracking},
+    {"response_time_s", "controller.tracking.response_time_s", kTracking},
+    {"phase_deg", "controller.tracking.phase_deg", kTracking},
 };
 
 const VariableInfo& variable_info(const std::string& name) {
@@ -191,13 +167,14 @@ DecisionVariable read_variable(TableReader& reader, const core::ClosedLoopScenar
   DecisionVariable variable;
   variable.name = name;
   variable.scenario_key = info.scenario_key;
-  const std::string range = std::string(info.minimum_open ? "(" : "[") + number_text(info.minimum) + ", " +
-                            number_text(info.maximum) + "] (the range of scenario." + info.scenario_key + ")";
+  const core::ScenarioKeyRange key_range = core::scenario_key_info(info.scenario_key).range;
+  const std::string range = std::string(key_range.lower_open ? "(" : "[") + number_text(key_range.lower) + ", " +
+                            number_text(key_range.upper) + "] (the range of scenario." + info.scenario_key + ")";
   const auto lower = reader.optional_real("lower", -kBig, kBig);
   const auto upper = reader.optional_real("upper", -kBig, kBig);
   if (!lower || !upper) reader.refuse(lower ? "upper" : "lower", "missing", "lower and upper bounds, numbers in " + range);
   auto inside = [&](double value) {
-    return (info.minimum_open ? value > info.minimum : value >= info.minimum) && value <= info.maximum;
+    return (key_range.lower_open ? value > key_range.lower : value >= key_range.lower) && value <= key_range.upper;
   };
   if (!inside(*lower)) reader.refuse("lower", number_text(*lower), "a number in " + range);
   if (!inside(*upper)) reader.refuse("upper", number_text(*upper), "a number in " + range);
@@ -212,7 +189,7 @@ DecisionVariable read_variable(TableReader& reader, const core::ClosedLoopScenar
                                           ", upper = " + number_text(*upper) + ")");
   }
   const auto initial = reader.optional_real("initial", -kBig, kBig);
-  variable.initial = initial ? *initial : info.read(base);
+  variable.initial = initial ? *initial : core::get_scenario_value(base, info.scenario_key);
   if (!(variable.initial >= variable.lower && variable.initial <= variable.upper)) {
     reader.refuse("initial", initial ? number_text(*initial) : number_text(variable.initial) + " (the scenario's value)",
                   "a start within [lower, upper] = [" + number_text(*lower) + ", " + number_text(*upper) + "]");
@@ -308,8 +285,9 @@ CampaignSpec parse_campaign_spec(const std::string& text, const std::string& sou
   TableReader root(root_table, "", source);
 
   // The scenario first: variables take their defaults from it.
-  spec.scenario_table = embedded_scenario_table(root);
-  spec.base = read_scenario_table(spec.scenario_table, source);
+  const toml::table scenario_table = embedded_scenario_table(root);
+  spec.base = read_scenario_table(scenario_table, source);
+  spec.scenario_tables = written_tables(scenario_table);
   const std::size_t level_count = spec.base.wind.schedule.levels.size();
 
   std::int64_t default_evaluations = 40;
@@ -426,7 +404,7 @@ std::vector<double> reference_point(const CampaignSpec& spec) {
   std::vector<double> point;
   for (const DecisionVariable& variable : spec.variables) {
     const VariableInfo& info = variable_info(variable.name);
-    point.push_back(info.read(spec.reference == ReferenceGains::kSeedPaper ? seed_paper : spec.base));
+    point.push_back(core::get_scenario_value(spec.reference == ReferenceGains::kSeedPaper ? seed_paper : spec.base, info.scenario_key));
   }
   return point;
 }
@@ -450,9 +428,16 @@ core::ClosedLoopScenario scenario_for_point(const CampaignSpec& spec, const std:
     throw std::invalid_argument("scenario_for_point: " + std::to_string(point.size()) + " values for " +
                                 std::to_string(spec.variables.size()) + " variables");
   }
-  toml::table table = spec.scenario_table;
-  for (std::size_t k = 0; k < point.size(); ++k) assign_scenario_value(table, spec.variables[k].scenario_key, point[k]);
-  core::ClosedLoopScenario scenario = read_scenario_table(table, spec.source);
+  core::ClosedLoopScenario scenario = spec.base;
+  try {
+    std::vector<std::string> keys;
+    for (const DecisionVariable& variable : spec.variables) keys.push_back(variable.scenario_key);
+    read_tables_of_keys(scenario, spec.scenario_tables, keys);
+    for (std::size_t k = 0; k < point.size(); ++k) core::set_scenario_value(scenario, spec.variables[k].scenario_key, point[k]);
+    core::check_scenario(scenario);
+  } catch (const std::invalid_argument& error) {
+    throw SpecError(scenario_error_message(error, spec.source));
+  }
   scenario.wind.turbulence.seed = batch::derive_stream_seed(run_seed, kWindStream);
   if (spec.fidelity == core::ModelFidelity::kReduced) {
     // Training flies the reduced model, the validation seed set the full one (every rank decides

@@ -70,8 +70,8 @@ struct CampaignSpec : optimize::TuningOptions {
   std::string source;   // file name, for messages
   std::string text;     // the spec as submitted
   std::string hash;     // SHA-256 of text: the same spec resumes the same campaign
-  toml::table scenario_table;       // [scenario] as written
   core::ClosedLoopScenario base;    // [scenario] parsed
+  std::vector<std::string> scenario_tables;  // the tables [scenario] writes (jobs::written_tables())
 };
 
 // @throws SpecError naming the key, the value and what is allowed.
@@ -91,8 +91,9 @@ std::vector<double> initial_point(const CampaignSpec& spec);
 // typed options and reference_point().
 reports::CampaignSpecReader campaign_definition_reader();
 
-// The scenario of one flight: [scenario] with the point written at the variables' keys, read
-// again (validated), with the wind seed derived from run_seed as job specs do.
+// The scenario of one flight: the parsed [scenario] with the point set at the variables' keys
+// through core/scenario_keys.h and checked (core::check_scenario), with the wind seed derived
+// from run_seed as job specs do.
 // @throws SpecError if the point makes the scenario invalid (the message says which key).
 core::ClosedLoopScenario scenario_for_point(const CampaignSpec& spec, const std::vector<double>& point,
                                             std::uint64_t run_seed);

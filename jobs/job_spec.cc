@@ -13,6 +13,7 @@
 #include <sstream>
 
 #include "batch/seeds.h"
+#include "core/scenario_keys.h"
 #include "core/turbulent_wind.h"
 #include "jobs/scenario_file.h"
 #include "reports/statistics.h"
@@ -26,6 +27,13 @@ constexpr std::uint64_t kParameterStreamBase = 1000;
 nlohmann::json json_of(const DesignValue& value) {
   if (const auto* text = std::get_if<std::string>(&value)) return *text;
   return std::get<double>(value);
+}
+
+// Sets one design value through the registry (core/scenario_keys.h): a number or a name.
+// @throws core::ScenarioKeyError, core::ParameterError.
+void set_design_value(core::ClosedLoopScenario& scenario, const std::string& key, const DesignValue& value) {
+  if (const auto* text = std::get_if<std::string>(&value)) core::set_scenario_choice(scenario, key, *text);
+  else core::set_scenario_value(scenario, key, std::get<double>(value));
 }
 
 nlohmann::json sample_value(const VariedParameter& parameter, double u) {
@@ -218,8 +226,9 @@ JobSpec parse_job_spec(const std::string& text, const std::string& source) {
     spec.vary_wind_seed = job->boolean("vary_wind_seed", true);
     job->finish();
   }
-  spec.scenario_table = embedded_scenario_table(root);
-  spec.base = read_scenario_table(spec.scenario_table, source);
+  const toml::table scenario_table = embedded_scenario_table(root);
+  spec.base = read_scenario_table(scenario_table, source);
+  spec.scenario_tables = written_tables(scenario_table);
   if (spec.name.empty()) spec.name = spec.base.name;
 
   if (const toml::node* vary = root.node("vary")) {
@@ -243,21 +252,22 @@ JobSpec parse_job_spec(const std::string& text, const std::string& source) {
         case Distribution::kEach: probes = parameter.choices; break;
       }
       for (const DesignValue& probe : probes) {
-        toml::table trial = spec.scenario_table;
+        core::ClosedLoopScenario trial = spec.base;
         try {
-          if (const auto* text = std::get_if<std::string>(&probe)) assign_scenario_value(trial, parameter.key, *text);
-          else assign_scenario_value(trial, parameter.key, std::get<double>(probe));
+          read_tables_of_keys(trial, spec.scenario_tables, {parameter.key});
+          set_design_value(trial, parameter.key, probe);
+          core::check_scenario(trial);
         } catch (const std::invalid_argument& error) {
-          reader.refuse("key", "\"" + parameter.key + "\"", std::string("a scenario key: ") + error.what());
-        }
-        try {
-          read_scenario_table(trial, source);
-        } catch (const SpecError& error) {
+          const auto* key_error = dynamic_cast<const core::ScenarioKeyError*>(&error);
+          if (key_error != nullptr && key_error->reason() == core::ScenarioKeyError::Reason::kBadKey) {
+            reader.refuse("key", "\"" + parameter.key + "\"", std::string("a scenario key: ") + error.what());
+          }
           const std::string shown = std::holds_alternative<double>(probe) && parameter.distribution != Distribution::kChoice &&
                                             parameter.distribution != Distribution::kEach
                                         ? std::to_string(std::get<double>(probe))
                                         : describe_design_value(probe);
-          throw SpecError(source + ": vary[" + std::to_string(k) + "] (" + parameter.key + " = " + shown + "): " + error.what());
+          throw SpecError(source + ": vary[" + std::to_string(k) + "] (" + parameter.key + " = " + shown +
+                          "): " + scenario_error_message(error, source));
         }
       }
       if (parameter.distribution == Distribution::kEach) {
@@ -312,17 +322,20 @@ std::vector<RunDesign> design_runs(const JobSpec& spec) {
 }
 
 core::ClosedLoopScenario scenario_for_run(const JobSpec& spec, std::uint64_t seed, const std::string& parameters_json) {
-  toml::table table = spec.scenario_table;
+  core::ClosedLoopScenario scenario = spec.base;
   const nlohmann::json values = nlohmann::json::parse(parameters_json.empty() ? "{}" : parameters_json);
-  for (const auto& [key, value] : values.items()) {
-    try {
-      if (value.is_string()) assign_scenario_value(table, key, value.get<std::string>());
-      else assign_scenario_value(table, key, value.get<double>());
-    } catch (const std::exception& error) {
-      throw SpecError(spec.source + ": sampled " + key + ": " + error.what());
+  try {
+    std::vector<std::string> keys;
+    for (const auto& [key, value] : values.items()) keys.push_back(key);
+    read_tables_of_keys(scenario, spec.scenario_tables, keys);
+    for (const auto& [key, value] : values.items()) {
+      if (value.is_string()) set_design_value(scenario, key, value.get<std::string>());
+      else set_design_value(scenario, key, value.get<double>());
     }
+    core::check_scenario(scenario);
+  } catch (const std::invalid_argument& error) {
+    throw SpecError(scenario_error_message(error, spec.source));
   }
-  core::ClosedLoopScenario scenario = read_scenario_table(table, spec.source);
   if (spec.vary_wind_seed) scenario.wind.turbulence.seed = batch::derive_stream_seed(seed, kWindStream);
   return scenario;
 }

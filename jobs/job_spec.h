@@ -20,9 +20,10 @@
 //
 // Every run's wind seed and sampled values derive from (job seed, run index) only (through its
 // design point), so a run can be replayed alone and batches give the same results whatever the thread count. A sampled value
-// is applied by rewriting the scenario table and reading it again, so every sampled scenario is
-// validated exactly like a hand-written one. Sampled strings are stored as JSON strings in the
-// run's parameters and written into the scenario table as TOML strings.
+// is set as a number (or a name, for strings) on the parsed base scenario through the registry of
+// core/scenario_keys.h, which holds the ranges the TOML reader applies, and the result is checked
+// with core::check_scenario(), so every sampled scenario is validated like a hand-written one.
+// Sampled strings are stored as JSON strings in the run's parameters.
 //
 // Thread safety: JobSpec is an immutable value after parsing; functions are pure.
 #pragma once
@@ -67,8 +68,8 @@ struct JobSpec {
   std::int64_t runs_per_design_point = 1;  // n: the product of the value counts of the "each" entries
   double series_period_s = 10.0;      // decimated series stored for every run (0: none)
   double flagged_series_period_s = 1.0;  // series stored for failed runs (0: as series_period_s)
-  toml::table scenario_table;         // [scenario] as written
   core::ClosedLoopScenario base;      // [scenario] parsed, before sampling
+  std::vector<std::string> scenario_tables;  // the tables [scenario] writes (written_tables())
 };
 
 // @throws SpecError naming the key, the value and what is allowed.

@@ -1,19 +1,18 @@
 #include "jobs/scenario_file.h"
 
+#include <algorithm>
 #include <cmath>
 #include <filesystem>
 #include <fstream>
-#include <limits>
-#include <numbers>
 #include <sstream>
 
+#include "core/scenario_keys.h"
 #include "core/units.h"
 
 namespace autogyro::jobs {
 namespace {
 
 using autogyro::core::units::kDegree;
-constexpr double kInf = std::numeric_limits<double>::infinity();
 
 // A component validator's message, prefixed with where it came from.
 template <typename Check>
@@ -27,24 +26,93 @@ void checked(const TableReader& reader, const std::string& table, Check check) {
   }
 }
 
+// Sets the scenario key `prefix + leaf` from the node `leaf` of `table` when present: the
+// registry (core/scenario_keys.h) holds its range and member; this reader only maps the TOML
+// node's type. A *_deg key absent from a table that is read keeps its default as the reader has
+// always produced it (degrees and back, round_trip_user_units).
+void map_key(TableReader& table, const std::string& prefix, const std::string& leaf, core::ClosedLoopScenario& scenario) {
+  const std::string key = prefix + leaf;
+  const core::ScenarioKeyInfo& info = core::scenario_key_info(key);
+  const toml::node* node = table.node(leaf);
+  if (node == nullptr) {
+    core::round_trip_user_units(scenario, key);
+    return;
+  }
+  try {
+    switch (info.kind) {
+      case core::ScenarioKeyKind::kNumber:
+        if (const auto* floating = node->as_floating_point()) core::set_scenario_value(scenario, key, floating->get());
+        else if (const auto* integral = node->as_integer()) core::set_scenario_value(scenario, key, static_cast<double>(integral->get()));
+        else table.refuse(leaf, describe(*node), info.allowed + ", not " + type_name(*node));
+        return;
+      case core::ScenarioKeyKind::kInteger:
+        if (const auto* integral = node->as_integer()) core::set_scenario_integer(scenario, key, integral->get());
+        else table.refuse(leaf, describe(*node), info.allowed + ", not " + type_name(*node));
+        return;
+      case core::ScenarioKeyKind::kFlag:
+        if (const auto* flag = node->as_boolean()) core::set_scenario_flag(scenario, key, flag->get());
+        else table.refuse(leaf, describe(*node), info.allowed + ", not " + type_name(*node));
+        return;
+      case core::ScenarioKeyKind::kChoice:
+        if (const auto* text = node->as_string()) core::set_scenario_choice(scenario, key, text->get());
+        else table.refuse(leaf, describe(*node), info.allowed + ", not " + type_name(*node));
+        return;
+    }
+  } catch (const core::ScenarioKeyError& error) {
+    table.refuse(leaf, describe(*node), error.allowed());
+  }
+}
+
+// map_key() for each leaf in order.
+void map_keys(TableReader& table, const std::string& prefix, std::initializer_list<const char*> leaves,
+              core::ClosedLoopScenario& scenario) {
+  for (const char* leaf : leaves) map_key(table, prefix, leaf, scenario);
+}
+
+// "key[k]", appended piece by piece: GCC 12 at -O3 warns (-Wrestrict, a false positive) on
+// "literal" + std::string(...), and CI builds with -Werror.
+std::string indexed(const std::string& key, std::size_t k) {
+  std::string text = key;
+  text += '[';
+  text += std::to_string(k);
+  text += ']';
+  return text;
+}
+
+// The numbers of the array `leaf` (empty when absent), each checked against the registry's range
+// of `key`[k].
+std::vector<double> level_values(TableReader& table, const std::string& leaf, const std::string& key) {
+  std::vector<double> values;
+  const toml::node* found = table.node(leaf);
+  if (found == nullptr) return values;
+  const auto* array = found->as_array();
+  if (array == nullptr) table.refuse(leaf, describe(*found), "an array of numbers, not " + type_name(*found));
+  for (std::size_t k = 0; k < array->size(); ++k) {
+    const toml::node& item = *array->get(k);
+    double value = 0;
+    if (const auto* floating = item.as_floating_point()) value = floating->get();
+    else if (const auto* integral = item.as_integer()) value = static_cast<double>(integral->get());
+    else table.refuse(indexed(leaf, k), describe(item), "a number");
+    try {
+      core::check_scenario_value(indexed(key, k), value);
+    } catch (const core::ScenarioKeyError& error) {
+      table.refuse(indexed(leaf, k), describe(item), error.allowed());
+    }
+    values.push_back(value);
+  }
+  return values;
+}
+
 void read_model(TableReader& root, core::ClosedLoopScenario& scenario) {
   auto model = root.table("model");
   if (!model) return;
   for (const std::string& key : model->keys()) {
     const toml::node* node = model->node(key);
-    std::string text;
-    if (const auto* string = node->as_string()) text = string->get();
-    else if (node->is_number()) {
-      std::ostringstream out;
-      out.precision(17);
-      if (const auto* integral = node->as_integer()) out << integral->get();
-      else out << node->as_floating_point()->get();
-      text = out.str();
-    } else {
-      model->refuse(key, describe(*node), "a number or a name (see `autogyro equilibrium --help` and docs)");
-    }
     try {
-      core::set_parameter(scenario.parameters, key, text);
+      if (const auto* string = node->as_string()) core::set_parameter(scenario.parameters, key, string->get());
+      else if (const auto* integral = node->as_integer()) core::set_parameter(scenario.parameters, key, static_cast<double>(integral->get()));
+      else if (const auto* floating = node->as_floating_point()) core::set_parameter(scenario.parameters, key, floating->get());
+      else model->refuse(key, describe(*node), "a number or a name (see `autogyro equilibrium --help` and docs)");
     } catch (const core::ParameterError& error) {
       throw SpecError(root.source() + ": [model] " + error.what());
     }
@@ -59,11 +127,13 @@ void read_wind(TableReader& root, core::ClosedLoopScenario& scenario) {
     wind.turbulence.record_duration_s = scenario.duration_s;
     return;
   }
-  const std::vector<double> speeds = table->reals("speeds_m_s", 0.0, 60.0);
+  // The schedule: speeds_m_s[k] and change_times_s[k] (the start of level k + 1); the counts are
+  // checked here, the values by the registry.
+  const std::vector<double> speeds = level_values(*table, "speeds_m_s", "wind.speeds_m_s");
   if (table->has("speeds_m_s") && speeds.empty()) {
     table->refuse("speeds_m_s", "[]", "at least one mean wind speed (omit the key for the default 8, 10, 12 m/s)");
   }
-  const std::vector<double> changes = table->reals("change_times_s", 0.0, kMaximumDurationS);
+  const std::vector<double> changes = level_values(*table, "change_times_s", "wind.change_times_s");
   if (!speeds.empty()) {
     if (changes.size() + 1 != speeds.size()) {
       table->refuse("change_times_s", std::to_string(changes.size()) + " values",
@@ -72,53 +142,31 @@ void read_wind(TableReader& root, core::ClosedLoopScenario& scenario) {
     for (std::size_t k = 1; k < changes.size(); ++k) {
       if (!(changes[k] > changes[k - 1])) table->refuse("change_times_s", std::to_string(changes[k]), "increasing times");
     }
-    wind.schedule.levels.clear();
-    for (std::size_t k = 0; k < speeds.size(); ++k) wind.schedule.levels.push_back({k == 0 ? 0.0 : changes[k - 1], speeds[k]});
+    wind.schedule.levels.assign(speeds.size(), core::WindLevel{});
+    for (std::size_t k = 0; k < speeds.size(); ++k) {
+      core::set_scenario_value(scenario, indexed("wind.speeds_m_s", k), speeds[k]);
+      if (k > 0) core::set_scenario_value(scenario, indexed("wind.change_times_s", k - 1), changes[k - 1]);
+    }
   } else if (!changes.empty()) {
     table->refuse("change_times_s", "given", "speeds_m_s as well");
   }
-  wind.schedule.ramp_duration_s = table->real("ramp_s", wind.schedule.ramp_duration_s, 0.0, 10000.0);
-  wind.schedule.ramp_shape =
-      table->choice("ramp_shape", "cosine", {"cosine", "linear"}) == "linear" ? core::RampShape::kLinear : core::RampShape::kCosine;
+  map_keys(*table, "wind.", {"ramp_s", "ramp_shape"}, scenario);
 
   core::TurbulenceSpecification& turbulence = wind.turbulence;
   turbulence.record_duration_s = scenario.duration_s;
   if (auto t = table->table("turbulence")) {
-    const std::string model = t->choice("model", "kaimal", {"none", "kaimal", "von_karman", "dryden"});
-    turbulence.model = model == "none"         ? core::TurbulenceModel::kNone
-                       : model == "kaimal"     ? core::TurbulenceModel::kIecKaimal
-                       : model == "von_karman" ? core::TurbulenceModel::kIecVonKarman
-                                               : core::TurbulenceModel::kDryden;
-    const std::string turbulence_class = t->choice("class", "B", {"A", "B", "C"});
-    turbulence.iec_class = turbulence_class == "A" ? core::IecTurbulenceClass::kA
-                           : turbulence_class == "B" ? core::IecTurbulenceClass::kB
-                                                     : core::IecTurbulenceClass::kC;
-    if (auto intensity = t->optional_real("intensity", 0.0, 1.0, true)) {
-      if (t->has("class")) t->refuse("intensity", std::to_string(*intensity), "either class or intensity, not both");
-      turbulence.iec_class = core::IecTurbulenceClass::kSpecifiedIntensity;
-      turbulence.turbulence_intensity = *intensity;
+    map_keys(*t, "wind.turbulence.", {"model", "class", "intensity"}, scenario);
+    if (t->has("intensity") && t->has("class")) {
+      t->refuse("intensity", std::to_string(turbulence.turbulence_intensity), "either class or intensity, not both");
     }
-    turbulence.dryden_severity_index = static_cast<int>(t->integer("dryden_severity", turbulence.dryden_severity_index, 1, 7));
-    turbulence.dryden_sigma_m_s = t->real("dryden_sigma_m_s", 0.0, 0.0, 30.0);
-    turbulence.height_m = t->real("height_m", turbulence.height_m, 1.0, 20000.0);
-    turbulence.longitudinal = t->boolean("longitudinal", turbulence.longitudinal);
-    turbulence.vertical = t->boolean("vertical", turbulence.vertical);
-    turbulence.seed = static_cast<std::uint64_t>(t->integer("seed", 1, 0, std::numeric_limits<std::int64_t>::max()));
-    turbulence.cutoff_frequency_hz = t->real("cutoff_hz", turbulence.cutoff_frequency_hz, 0.0, 5.0, true);
-    turbulence.grid_time_step_s = t->real("grid_step_s", turbulence.grid_time_step_s, 0.0, 1.0, true);
-    turbulence.amplitudes = t->choice("amplitudes", "deterministic", {"deterministic", "random"}) == "random"
-                                ? core::SpectralAmplitudes::kRandomGaussian
-                                : core::SpectralAmplitudes::kDeterministic;
+    map_keys(*t, "wind.turbulence.",
+             {"dryden_severity", "dryden_sigma_m_s", "height_m", "longitudinal", "vertical", "seed", "cutoff_hz", "grid_step_s",
+              "amplitudes"},
+             scenario);
     t->finish();
   }
   if (auto shear = table->table("shear")) {
-    const std::string profile = shear->choice("profile", "none", {"none", "power", "log"});
-    wind.shear.profile = profile == "none" ? core::ShearProfile::kNone
-                         : profile == "power" ? core::ShearProfile::kPowerLaw
-                                              : core::ShearProfile::kLogLaw;
-    wind.shear.power_law_exponent = shear->real("exponent", wind.shear.power_law_exponent, 0.0, 1.0);
-    wind.shear.roughness_length_m = shear->real("roughness_m", wind.shear.roughness_length_m, 0.0, 10.0, true);
-    wind.shear.reference_height_m = shear->real("reference_height_m", wind.shear.reference_height_m, 0.0, 20000.0, true);
+    map_keys(*shear, "wind.shear.", {"profile", "exponent", "roughness_m", "reference_height_m"}, scenario);
     shear->finish();
   }
   table->finish();
@@ -129,97 +177,48 @@ void read_controller(TableReader& root, core::ClosedLoopScenario& scenario) {
   auto table = root.table("controller");
   if (!table) return;
   core::SupervisorOptions& supervisor = scenario.supervisor;
-  const std::string mode = table->choice(
-      "mode", "adaptive", {"adaptive", "hold", "pid_altitude", "map_schedule", "slope_seeking", "extremum_seeking"});
-  supervisor.mode = mode == "adaptive"           ? core::SupervisorMode::kAdaptive
-                    : mode == "hold"             ? core::SupervisorMode::kHold
-                    : mode == "pid_altitude"     ? core::SupervisorMode::kPidAltitude
-                    : mode == "map_schedule"     ? core::SupervisorMode::kMapSchedule
-                    : mode == "slope_seeking"    ? core::SupervisorMode::kSlopeSeeking
-                                                 : core::SupervisorMode::kExtremumSeeking;
-  scenario.pi_period_s = table->real("pi_period_s", scenario.pi_period_s, 0.001, 1.0);
-  supervisor.estimator_period_s = table->real("estimator_period_s", supervisor.estimator_period_s, 0.0, 100.0, true);
-  supervisor.hold_pitch_rad = table->real("hold_pitch_deg", supervisor.hold_pitch_rad / kDegree, 0.5, 40.0) * kDegree;
-  supervisor.hold_until_s = table->real("hold_until_s", supervisor.hold_until_s, 0.0, kMaximumDurationS);
-  supervisor.min_reference_rad = table->real("min_pitch_reference_deg", supervisor.min_reference_rad / kDegree, 0.5, 40.0) * kDegree;
-  supervisor.max_reference_rad = table->real("max_pitch_reference_deg", supervisor.max_reference_rad / kDegree, 0.5, 40.0) * kDegree;
+  map_keys(*table, "controller.",
+           {"mode", "pi_period_s", "estimator_period_s", "hold_pitch_deg", "hold_until_s", "min_pitch_reference_deg",
+            "max_pitch_reference_deg"},
+           scenario);
   if (!(supervisor.min_reference_rad < supervisor.max_reference_rad)) {
     table->refuse("max_pitch_reference_deg", std::to_string(supervisor.max_reference_rad / kDegree),
                   "a value above min_pitch_reference_deg = " + std::to_string(supervisor.min_reference_rad / kDegree));
   }
   if (auto pi = table->table("pi")) {
-    core::BrakingGains& braking = scenario.braking;
-    braking.law = pi->choice("law", "seed", {"seed", "command_sign"}) == "seed" ? core::BrakingLaw::kSeed
-                                                                               : core::BrakingLaw::kCommandSign;
-    braking.proportional_nm_per_rad = pi->real("kp2", braking.proportional_nm_per_rad, -1e6, 1e6);
-    braking.integral_nm_per_rad_s = pi->real("ki2", braking.integral_nm_per_rad_s, -1e6, 1e6);
-    braking.torque_min_nm = pi->real("torque_min_nm", braking.torque_min_nm, -1000.0, 0.0);
-    braking.torque_max_nm = pi->real("torque_max_nm", braking.torque_max_nm, -1000.0, 0.0);
+    map_keys(*pi, "controller.pi.", {"law", "kp2", "ki2", "torque_min_nm", "torque_max_nm"}, scenario);
     pi->finish();
-    checked(root, "controller.pi", [&] { core::validate(braking); });
+    checked(root, "controller.pi", [&] { core::validate(scenario.braking); });
   }
   if (auto adaptive = table->table("adaptive")) {
-    core::AdaptiveGains& gains = supervisor.adaptive;
-    gains.k1 = adaptive->real("k1", gains.k1, -10.0, 10.0);
-    gains.k2 = adaptive->real("k2", gains.k2, -10.0, 10.0);
-    gains.k3 = adaptive->real("k3", gains.k3, -10.0, 10.0);
-    gains.e_amax = adaptive->real("e_amax", gains.e_amax, 0.0, 1e9);
-    gains.e_bmax = adaptive->real("e_bmax", gains.e_bmax, 0.0, 1e9);
-    gains.method = adaptive->choice("method", "closed_form", {"closed_form", "iterate"}) == "iterate"
-                       ? core::EstimatorMethod::kIterate
-                       : core::EstimatorMethod::kClosedForm;
-    gains.inner_step_s = adaptive->real("inner_step_s", gains.inner_step_s, 0.0, 1e6, true);
-    gains.max_inner_iterations = adaptive->integer("max_inner_iterations", gains.max_inner_iterations, 1, 100000000);
-    gains.min_abs_pitch_rad = adaptive->real("min_pitch_deg", gains.min_abs_pitch_rad / kDegree, 0.0, 10.0, true) * kDegree;
-    const std::string initial = adaptive->choice("initial", "fit", {"fit", "given"});
-    scenario.fit_initial_estimate = initial == "fit";
-    const auto a = adaptive->optional_real("a_hat", 0.0, 1e12, true);
-    const auto b = adaptive->optional_real("b_hat", -1e12, 1e12);
-    const auto c = adaptive->optional_real("c_hat", -1e12, 1e12);
-    if (initial == "given") {
+    map_keys(*adaptive, "controller.adaptive.",
+             {"k1", "k2", "k3", "e_amax", "e_bmax", "method", "inner_step_s", "max_inner_iterations", "min_pitch_deg", "initial",
+              "a_hat", "b_hat", "c_hat"},
+             scenario);
+    // The initial estimate is given whole or not at all.
+    const bool a = adaptive->has("a_hat"), b = adaptive->has("b_hat"), c = adaptive->has("c_hat");
+    if (!scenario.fit_initial_estimate) {
       if (!a || !b || !c) adaptive->refuse("initial", "\"given\"", "a_hat, b_hat and c_hat (beta in rad) with initial = \"given\"");
-      supervisor.initial_estimate = {*a, *b, *c};
     } else if (a || b || c) {
       adaptive->refuse(a ? "a_hat" : (b ? "b_hat" : "c_hat"), "given", "initial = \"given\" to set the initial estimates");
     }
     adaptive->finish();
-    checked(root, "controller.adaptive", [&] { core::validate(gains); });
+    checked(root, "controller.adaptive", [&] { core::validate(supervisor.adaptive); });
   }
   if (auto tracking = table->table("tracking")) {
-    core::TrackingOptions& t = supervisor.tracking;
-    t.wind_time_constant_s = tracking->real("wind_time_constant_s", t.wind_time_constant_s, 0.1, 3600.0);
-    t.max_reference_rate_rad_s =
-        tracking->real("max_reference_rate_deg_s", t.max_reference_rate_rad_s / kDegree, 0.0, 1.0, true) * kDegree;
-    t.mu_margin = tracking->real("mu_margin", t.mu_margin, 0.0, 0.1);
-    t.tension_margin_n = tracking->real("tension_margin_n", t.tension_margin_n, 0.0, 1e5);
-    t.authority_margin = tracking->real("authority_margin", t.authority_margin, 0.0, 0.99);
-    t.authority_time_constant_s = tracking->real("authority_time_constant_s", t.authority_time_constant_s, 0.1, 3600.0);
-    t.map_bias_rad = tracking->real("map_bias_deg", t.map_bias_rad / kDegree, -10.0, 10.0) * kDegree;
-    t.dither_amplitude_rad = tracking->real("dither_amplitude_deg", t.dither_amplitude_rad / kDegree, 0.0, 3.0) * kDegree;
-    t.dither_period_s = tracking->real("dither_period_s", t.dither_period_s, 5.0, 3600.0);
-    t.gain_deg2_per_m_s = tracking->real("gain", t.gain_deg2_per_m_s, 0.0, 10.0, true);
-    t.warmup_s = tracking->real("warmup_s", t.warmup_s, 0.0, 1e5);
-    t.feedforward = tracking->choice("feedforward", "map", {"map", "none"}) == "none" ? core::SeekingFeedforward::kNone
-                                                                                    : core::SeekingFeedforward::kMap;
-    t.max_correction_rad = tracking->real("max_correction_deg", t.max_correction_rad / kDegree, 0.0, 10.0, true) * kDegree;
-    t.max_correction_rate_rad_s =
-        tracking->real("max_correction_rate_deg_s", t.max_correction_rate_rad_s / kDegree, 0.0, 1.0, true) * kDegree;
-    t.wind_gate_m_s = tracking->real("wind_gate_m_s", t.wind_gate_m_s, 0.0, 10.0, true);
-    t.window_s = tracking->real("window_s", t.window_s, 10.0, 1e5);
-    t.response_time_s = tracking->real("response_time_s", t.response_time_s, 0.0, 600.0);
-    t.max_step_rad = tracking->real("max_step_deg", t.max_step_rad / kDegree, 0.0, 10.0, true) * kDegree;
-    t.phase_rad = tracking->real("phase_deg", t.phase_rad / kDegree, -90.0, 90.0) * kDegree;
+    map_keys(*tracking, "controller.tracking.",
+             {"wind_time_constant_s", "max_reference_rate_deg_s", "mu_margin", "tension_margin_n", "authority_margin",
+              "authority_time_constant_s", "map_bias_deg", "dither_amplitude_deg", "dither_period_s", "gain", "warmup_s",
+              "feedforward", "max_correction_deg", "max_correction_rate_deg_s", "wind_gate_m_s", "window_s", "response_time_s",
+              "max_step_deg", "phase_deg"},
+             scenario);
     tracking->finish();
   }
   if (core::is_tracking_mode(supervisor.mode)) {
     checked(root, "controller.tracking", [&] { core::validate(supervisor.tracking, core::tracking_law(supervisor.mode)); });
   }
   if (auto pid = table->table("pid")) {
-    core::PidAltitudeGains& gains = supervisor.pid;
-    gains.proportional_rad_per_m = pid->real("kp_rad_per_m", gains.proportional_rad_per_m, -1.0, 1.0);
-    gains.integral_rad_per_m_s = pid->real("ki_rad_per_m_s", gains.integral_rad_per_m_s, -1.0, 1.0);
-    gains.derivative_rad_s_per_m = pid->real("kd_rad_s_per_m", gains.derivative_rad_s_per_m, -100.0, 100.0);
-    gains.desired_altitude_m = pid->real("desired_altitude_m", gains.desired_altitude_m, 0.0, 1e5, true);
+    map_keys(*pid, "controller.pid.", {"kp_rad_per_m", "ki_rad_per_m_s", "kd_rad_s_per_m", "desired_altitude_m"}, scenario);
     pid->finish();
   }
   table->finish();
@@ -228,18 +227,9 @@ void read_controller(TableReader& root, core::ClosedLoopScenario& scenario) {
 void read_integrator(TableReader& root, core::ClosedLoopScenario& scenario) {
   auto table = root.table("integrator");
   if (!table) return;
-  const std::string method = table->choice("method", "rk4", {"rk4", "adaptive", "bdf"});
-  const core::IntegratorMethod chosen = method == "rk4"        ? core::IntegratorMethod::kFixedStepRk4
-                                        : method == "adaptive" ? core::IntegratorMethod::kAdaptiveRungeKutta
-                                                               : core::IntegratorMethod::kBdf;
-  core::IntegratorOptions options = core::default_integrator_options(chosen);
-  options.fixed_step_s = table->real("step_s", 0.01, 0.0, 1.0, true);
-  options.relative_tolerance = table->real("relative_tolerance", options.relative_tolerance, 0.0, 0.1, true);
-  options.max_step_s = table->real("max_step_s", 0.0, 0.0, 100.0);
-  options.use_verner = table->boolean("verner", false);
-  options.max_steps_per_advance = table->integer("max_steps_per_advance", options.max_steps_per_advance, 1, 1000000000);
+  map_keys(*table, "integrator.", {"method", "step_s", "relative_tolerance", "max_step_s", "verner", "max_steps_per_advance"},
+           scenario);
   table->finish();
-  scenario.integrator = options;
 }
 
 }  // namespace
@@ -247,32 +237,28 @@ void read_integrator(TableReader& root, core::ClosedLoopScenario& scenario) {
 core::ClosedLoopScenario read_scenario(TableReader& root) {
   core::ClosedLoopScenario scenario;
   if (auto name = root.optional_text("name")) scenario.name = *name;
-  scenario.duration_s = root.real("duration_s", scenario.duration_s, 0.0, kMaximumDurationS, true);
-  scenario.fidelity = core::parse_model_fidelity(root.choice("fidelity", "full", {"full", "reduced"}));
+  map_keys(root, "", {"duration_s", "fidelity"}, scenario);
   read_model(root, scenario);
   read_wind(root, scenario);
   read_controller(root, scenario);
   read_integrator(root, scenario);
   if (auto record = root.table("record")) {
-    scenario.record_period_s = record->real("period_s", scenario.record_period_s, 0.0, 3600.0);
+    map_key(*record, "record.", "period_s", scenario);
     record->finish();
   }
   if (auto metrics = root.table("metrics")) {
-    core::MetricsOptions& m = scenario.metrics;
-    m.tension_limit_n = metrics->real("tension_limit_n", m.tension_limit_n, 0.0, 1e7, true);
-    m.advance_ratio_min = metrics->real("mu_min", m.advance_ratio_min, 0.0, 1.0);
-    m.advance_ratio_max = metrics->real("mu_max", m.advance_ratio_max, 0.0, 2.0, true);
-    m.advance_ratio_excursion_limit_s = metrics->real("mu_excursion_limit_s", m.advance_ratio_excursion_limit_s, 0.0, kInf);
-    m.settle_fraction = metrics->real("settle_fraction", m.settle_fraction, 0.0, 1.0, true);
-    m.pitch_lost_error_rad = metrics->real("pitch_lost_error_deg", m.pitch_lost_error_rad / kDegree, 0.0, 90.0, true) * kDegree;
-    m.pitch_lost_time_s = metrics->real("pitch_lost_time_s", m.pitch_lost_time_s, 0.0, kMaximumDurationS, true);
+    const core::MetricsOptions& m = scenario.metrics;
+    map_keys(*metrics, "metrics.",
+             {"tension_limit_n", "mu_min", "mu_max", "mu_excursion_limit_s", "settle_fraction", "pitch_lost_error_deg",
+              "pitch_lost_time_s"},
+             scenario);
     if (!(m.advance_ratio_min < m.advance_ratio_max)) {
       metrics->refuse("mu_max", std::to_string(m.advance_ratio_max), "a value above mu_min");
     }
     metrics->finish();
   }
   if (scenario.wind.turbulence.record_duration_s < scenario.duration_s) scenario.wind.turbulence.record_duration_s = scenario.duration_s;
-  checked(root, "scenario", [&] { core::validate(scenario); });
+  checked(root, "scenario", [&] { core::check_scenario(scenario); });
   return scenario;
 }
 
@@ -398,101 +384,66 @@ core::ClosedLoopScenario load_scenario_file(const std::string& path) {
   return scenario;
 }
 
-namespace {
-
-// Splits "wind.speeds_m_s[1]" into {"wind", "speeds_m_s"} and index 1 (-1 without an index).
-std::vector<std::string> split_key(const std::string& key, long& index) {
-  index = -1;
-  std::string path = key;
-  const auto bracket = path.find('[');
-  if (bracket != std::string::npos) {
-    if (path.back() != ']') throw SpecError("malformed index");
-    const std::string digits = path.substr(bracket + 1, path.size() - bracket - 2);
-    if (digits.empty() || digits.find_first_not_of("0123456789") != std::string::npos || digits.size() > 9) {
-      throw SpecError("malformed index '[" + digits + "]'");
-    }
-    index = std::stol(digits);
-    path = path.substr(0, bracket);
-  }
-  std::vector<std::string> parts;
-  std::stringstream stream(path);
-  for (std::string part; std::getline(stream, part, '.');) {
-    if (part.empty()) throw SpecError("empty path element");
-    parts.push_back(part);
-  }
-  if (parts.empty()) throw SpecError("empty key");
-  return parts;
-}
-
-}  // namespace
-
-namespace {
-
-// The table that holds the leaf of `parts` (every element but the last), created as needed.
-toml::table& parent_table(toml::table& scenario, const std::vector<std::string>& parts) {
-  toml::table* table = &scenario;
-  for (std::size_t k = 0; k + 1 < parts.size(); ++k) {
-    toml::node* next = table->get(parts[k]);
-    if (next == nullptr) {
-      table->insert_or_assign(parts[k], toml::table{});
-      next = table->get(parts[k]);
-    }
-    if (!next->is_table()) throw SpecError("'" + parts[k] + "' is not a table");
-    table = next->as_table();
-  }
-  return *table;
-}
-
-// The array `leaf` of `table` when element `index` of it exists. @throws SpecError otherwise.
-toml::array& indexed_array(toml::table& table, const std::string& leaf, long index) {
-  toml::array* array = table.get(leaf) != nullptr ? table.get(leaf)->as_array() : nullptr;
-  if (array == nullptr) throw SpecError("the scenario has no array '" + leaf + "' to index");
-  if (static_cast<std::size_t>(index) >= array->size()) {
-    throw SpecError("index " + std::to_string(index) + " is beyond the " + std::to_string(array->size()) +
-                    " elements of '" + leaf + "'");
-  }
-  return *array;
-}
-
-}  // namespace
-
-void assign_scenario_value(toml::table& scenario, const std::string& key, double value) {
-  long index = -1;
-  const std::vector<std::string> parts = split_key(key, index);
-  toml::table* table = &parent_table(scenario, parts);
-  const std::string& leaf = parts.back();
-  const bool integral = value == std::floor(value) && std::abs(value) < 9e15;
-  if (index >= 0) {
-    toml::array* array = &indexed_array(*table, leaf, index);
-    array->replace(array->begin() + index, value);
-    return;
-  }
-  const toml::node* existing = table->get(leaf);
-  if (existing != nullptr && existing->is_integer() && integral) {
-    table->insert_or_assign(leaf, static_cast<std::int64_t>(value));
-  } else {
-    table->insert_or_assign(leaf, value);
-  }
-}
-
-void assign_scenario_value(toml::table& scenario, const std::string& key, const std::string& value) {
-  long index = -1;
-  const std::vector<std::string> parts = split_key(key, index);
-  toml::table& table = parent_table(scenario, parts);
-  const std::string& leaf = parts.back();
-  if (index >= 0) {
-    toml::array& array = indexed_array(table, leaf, index);
-    array.replace(array.begin() + index, value);
-    return;
-  }
-  table.insert_or_assign(leaf, value);
-}
-
 core::ClosedLoopScenario read_scenario_table(const toml::table& table, const std::string& source) {
   TableReader reader(table, "scenario", source);
   core::ClosedLoopScenario scenario = read_scenario(reader);
   reader.finish();
   return scenario;
+}
+
+namespace {
+
+void collect_tables(const toml::table& table, const std::string& prefix, std::vector<std::string>& tables) {
+  for (const auto& [key, node] : table) {
+    if (const auto* sub = node.as_table()) {
+      const std::string path = prefix + std::string(key.str());
+      tables.push_back(path);
+      collect_tables(*sub, path + ".", tables);
+    }
+  }
+}
+
+}  // namespace
+
+std::vector<std::string> written_tables(const toml::table& scenario) {
+  std::vector<std::string> tables;
+  collect_tables(scenario, "", tables);
+  return tables;
+}
+
+void read_tables_of_keys(core::ClosedLoopScenario& scenario, const std::vector<std::string>& written,
+                         const std::vector<std::string>& keys) {
+  std::vector<std::string> absent;
+  auto is_written = [&](const std::string& table) {
+    return std::find(written.begin(), written.end(), table) != written.end();
+  };
+  for (const std::string& key : keys) {
+    const std::string path = key.substr(0, key.find('['));
+    for (std::size_t dot = path.find('.'); dot != std::string::npos; dot = path.find('.', dot + 1)) {
+      const std::string table = path.substr(0, dot);
+      if (!is_written(table) && std::find(absent.begin(), absent.end(), table) == absent.end()) absent.push_back(table);
+    }
+  }
+  for (const core::ScenarioKeyInfo& info : core::scenario_key_catalogue()) {
+    if (!info.degrees) continue;  // the only defaults a read table changes
+    const std::string table = info.name.substr(0, info.name.rfind('.') == std::string::npos ? 0 : info.name.rfind('.'));
+    if (std::find(absent.begin(), absent.end(), table) != absent.end()) core::round_trip_user_units(scenario, info.name);
+  }
+}
+
+std::string scenario_error_message(const std::exception& error, const std::string& source) {
+  if (const auto* spec = dynamic_cast<const SpecError*>(&error)) return spec->what();
+  if (const auto* key = dynamic_cast<const core::ScenarioKeyError*>(&error)) {
+    switch (key->reason()) {
+      case core::ScenarioKeyError::Reason::kNotAllowed: return source + ": scenario." + key->what();
+      case core::ScenarioKeyError::Reason::kUnknownKey:
+        return source + ": unknown key 'scenario." + key->key() + "' (examples/seed-paper.toml shows every key)";
+      case core::ScenarioKeyError::Reason::kBadKey: return source + ": scenario key '" + key->key() + "': " + key->what();
+    }
+  }
+  if (dynamic_cast<const core::ParameterError*>(&error) != nullptr) return source + ": [model] " + error.what();
+  if (dynamic_cast<const core::WindSpecificationError*>(&error) != nullptr) return source + ": [wind] " + error.what();
+  return source + ": [scenario] " + error.what();
 }
 
 toml::table embedded_scenario_table(TableReader& root) {

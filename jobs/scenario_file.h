@@ -1,19 +1,27 @@
 // Scenario files (TOML): the closed loop of core/closed_loop.h as a person writes it, in degrees
 // where angles are concerned. Every key is optional with the seed's defaults; unknown keys and
-// out-of-range values are refused with the key path, the value and what is allowed. Job specs
+// out-of-range values are refused with the key path, the value and what is allowed. The reader
+// only maps TOML names and types: each key's range, unit and member are in the registry of
+// core/scenario_keys.h (model.* in core/parameters.h). What stays here are the checks on what is
+// written rather than on a value: array lengths (change_times_s one shorter than speeds_m_s),
+// class or intensity (not both), initial = "given" with all of a_hat, b_hat, c_hat; and, with
+// the TOML key in the message, the order checks that core::check_scenario() repeats (increasing
+// change times, min below max pitch reference, mu_min below mu_max). Job specs
 // embed the same format as their [scenario] table. examples/seed-paper.toml shows every key.
 #pragma once
 
 #include <cstddef>
 #include <string>
+#include <vector>
 
 #include "core/closed_loop.h"
+#include "core/scenario_keys.h"
 #include "jobs/toml_reader.h"
 
 namespace autogyro::jobs {
 
-// Limits that protect a service from runaway specs.
-constexpr double kMaximumDurationS = 200000.0;
+// Limits that protect a service from runaway specs (the registry's upper end of duration_s).
+constexpr double kMaximumDurationS = core::kMaximumScenarioDurationS;
 
 // Reads a scenario from a table (the root of a scenario file or a job's [scenario]).
 // @throws SpecError
@@ -22,21 +30,32 @@ core::ClosedLoopScenario read_scenario(TableReader& reader);
 // Reads a scenario file. @throws SpecError (also for a file that is missing or not TOML).
 core::ClosedLoopScenario load_scenario_file(const std::string& path);
 
-// Reads a scenario table held apart from its file (a job's or campaign's [scenario], after values
-// were written into it); every key is checked as in a scenario file. @throws SpecError.
+// Reads a scenario table held apart from its file (a job's or campaign's [scenario]); every key is
+// checked as in a scenario file. @throws SpecError.
 core::ClosedLoopScenario read_scenario_table(const toml::table& table, const std::string& source);
 
 // The optional [scenario] table of a job or campaign spec's root (empty when absent).
 // @throws SpecError when `scenario` is not a table.
 toml::table embedded_scenario_table(TableReader& root);
 
-// Writes `value` at a dotted scenario key, e.g. "controller.k1" or "wind.speeds_m_s[1]", creating
-// tables as needed; an existing integer node stays an integer when the value is whole. The value
-// is not checked here: read_scenario_table() checks it as a hand-written one.
-// @throws SpecError for a malformed key, a path through a non-table, or an index past an array.
-void assign_scenario_value(toml::table& scenario, const std::string& key, double value);
-// The same for a string (e.g. "controller.mode" = "hold"), written as a TOML string.
-void assign_scenario_value(toml::table& scenario, const std::string& key, const std::string& value);
+// The dotted paths of the tables a [scenario] table writes, e.g. "controller",
+// "controller.tracking" (the root excluded).
+std::vector<std::string> written_tables(const toml::table& scenario);
+
+// Values set on a parsed base scenario through core/scenario_keys.h (a sampled value, a campaign
+// point) must give the bits the same values would give written into the base's TOML and read. The
+// reader treats the defaults of a table it reads (the *_deg keys: degrees and back) unlike those of
+// an absent table, so: for each table of `keys` that `written` (the base's written_tables())
+// lacks, this does to `scenario` what reading that table does to its defaults. Call it once, with
+// every key, before setting the values.
+void read_tables_of_keys(core::ClosedLoopScenario& scenario, const std::vector<std::string>& written,
+                         const std::vector<std::string>& keys);
+
+// The message of an error from setting or checking scenario keys outside a file (a sampled value,
+// a campaign point: core/scenario_keys.h), worded as if the key were written in the [scenario]
+// table of `source`: "<source>: scenario.controller.hold_pitch_deg = 50 is not allowed: expected
+// a number in [0.5, 40]", "<source>: [model] parameter 'chord_m' = ...".
+std::string scenario_error_message(const std::exception& error, const std::string& source);
 
 // Limits on every TOML input, checked before toml++ parses it (a deeply nested key overflows its
 // recursive parser's stack): at most kMaxTomlBytes bytes, at most kMaxTomlDepth dotted parts in a

@@ -18,6 +18,8 @@ std::string range_text(double lower, double upper, bool lower_open) {
          (std::isinf(upper) ? std::string("inf)") : number_text(upper) + "]");
 }
 
+}  // namespace
+
 std::string type_name(const toml::node& node) {
   switch (node.type()) {
     case toml::node_type::table: return "a table";
@@ -29,8 +31,6 @@ std::string type_name(const toml::node& node) {
     default: return "a date or time";
   }
 }
-
-}  // namespace
 
 std::string describe(const toml::node& node) {
   std::ostringstream out;

@@ -59,5 +59,7 @@ class TableReader {
 
 // The text of a TOML value as the user wrote it (for messages).
 std::string describe(const toml::node& node);
+// The kind of a TOML value for messages: "a string", "an integer", "a number", ...
+std::string type_name(const toml::node& node);
 
 }  // namespace autogyro::jobs
