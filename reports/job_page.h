@@ -1,0 +1,377 @@
+// The parts of the job page (reports/html_report.h) its sections share: names, labels and units
+// of the metrics, the series as plot traces, the figure helpers, the job as read from the
+// database (JobData) and the page's ReportBuilder, whose sections are defined one concern per
+// file: job_page_side_by_side, job_page_provenance, job_page_run (one flight), job_page_statistics
+// (KPIs, failures, inputs, distributions, per level), job_page_sensitivity, job_page_runs (worst
+// runs, overlays, the run list), job_page_laws; html_report.cc assembles them.
+//
+// Internal to reports/: not a public interface. Thread safety: a ReportBuilder belongs to one
+// thread; the helpers are pure.
+#pragma once
+
+#include "reports/html_report.h"
+
+#include <fmt/format.h>
+#include <algorithm>
+#include <atomic>
+#include <chrono>
+#include <cmath>
+#include <ctime>
+#include <filesystem>
+#include <fstream>
+#include <limits>
+#include <map>
+#include <nlohmann/json.hpp>
+#include <set>
+#include <thread>
+#include <tuple>
+#include <utility>
+#include "reports/comparison.h"
+#include "reports/gnuplot.h"
+#include "reports/law_notes.h"
+#include "reports/report_page.h"
+#include "reports/statistics.h"
+#include "storage/results_store.h"
+
+namespace autogyro::reports::job_page {
+
+
+namespace fs = std::filesystem;
+using storage::JobKind;
+using storage::RunRecord;
+using storage::RunStatus;
+using storage::SeriesRecord;
+
+constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
+constexpr std::size_t kMaximumHtmlRunRows = 200;
+constexpr std::size_t kMaximumPlotPoints = 4000;
+
+inline const std::vector<double> kProbabilities = {0.05, 0.5, 0.95, 0.99};
+constexpr const char* kProbabilityKeys[] = {"p5", "p50", "p95", "p99"};
+constexpr const char* kProbabilityLabels[] = {"P5", "P50", "P95", "P99"};
+
+// ---- Names, labels and units -----------------------------------------------------------------
+
+struct Quantity {
+  std::string_view name;
+  std::string_view label;
+  std::string_view unit;
+};
+
+constexpr Quantity kMainMetrics[] = {
+    {"e_zmax_rms_m", "e_zmax RMS after loop closure", "m"},
+    {"altitude_deficit_mean_m", "mean altitude deficit z_max - z", "m"},
+    {"pitch_tracking_rms_deg", "pitch tracking RMS beta - beta_ref", "deg"},
+    {"tension_max_n", "maximum tether tension", "N"},
+    {"tension_p99_n", "P99 tether tension", "N"},
+    {"time_above_tension_limit_s", "time above the tension limit", "s"},
+    {"brake_saturation_fraction", "brake saturation fraction", ""},
+    {"mu_min", "minimum advance ratio mu", ""},
+    {"mu_max", "maximum advance ratio mu", ""},
+    {"energy_harvested_j", "energy harvested by braking", "J"},
+    {"solver_rhs_evaluations", "solver RHS evaluations", ""},
+    {"solver_steps", "solver steps", ""},
+};
+constexpr std::string_view kScatterMetrics[] = {"e_zmax_rms_m", "altitude_deficit_mean_m", "tension_max_n",
+                                                "pitch_tracking_rms_deg"};
+constexpr std::string_view kLevelQuantities[] = {"e_zmax_end_m", "altitude_deficit_mean_m", "altitude_mean_m",
+                                                 "pitch_mean_deg", "pitch_at_max_estimate_end_deg"};
+
+inline bool is_main_metric(std::string_view name) {
+  return std::any_of(std::begin(kMainMetrics), std::end(kMainMetrics), [&](const Quantity& q) { return q.name == name; });
+}
+
+inline bool is_flag_or_level(std::string_view name) {
+  return name == "failed" || name.starts_with("failed_") || name.starts_with("level_");
+}
+
+inline std::string unit_from_name(std::string_view name) {
+  static constexpr std::pair<std::string_view, std::string_view> kSuffixes[] = {
+      {"_m_s", "m/s"}, {"_mps", "m/s"}, {"_rad_s", "rad/s"}, {"_nm", "N m"}, {"_deg", "deg"}, {"_rad", "rad"},
+      {"_m", "m"},     {"_n", "N"},     {"_s", "s"},         {"_j", "J"},    {"_w", "W"},     {"_hz", "Hz"}};
+  for (const auto& [suffix, unit] : kSuffixes) {
+    if (name.ends_with(suffix)) return std::string(unit);
+  }
+  return "";
+}
+
+inline std::string metric_unit(std::string_view name) {
+  for (const Quantity& q : kMainMetrics) {
+    if (q.name == name) return std::string(q.unit);
+  }
+  return unit_from_name(name);
+}
+
+inline std::string metric_label(std::string_view name) {
+  for (const Quantity& q : kMainMetrics) {
+    if (q.name == name) return std::string(q.label);
+  }
+  return std::string(name);
+}
+
+inline std::string with_unit(const std::string& label, const std::string& unit) {
+  return unit.empty() || unit == "1" ? label : label + " [" + unit + "]";
+}
+
+// ---- Text formatting -------------------------------------------------------------------------
+
+using page::csv_field;
+using page::csv_number;
+using page::display;
+using page::utc_time;
+
+inline std::string shell_quote(const std::string& word) {
+  const bool plain = !word.empty() && word.find_first_not_of("ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz"
+                                                             "0123456789_./-+:=@%,") == std::string::npos;
+  if (plain) return word;
+  std::string quoted = "'";
+  for (char c : word) {
+    if (c == '\'') quoted += "'\\''";
+    else quoted += c;
+  }
+  return quoted + "'";
+}
+
+// ---- CSV tables ------------------------------------------------------------------------------
+
+using CsvTable = page::Table;
+
+// ---- Series for plotting ---------------------------------------------------------------------
+
+struct Trace {
+  std::vector<double> t;
+  std::vector<double> y;
+};
+
+inline bool has_finite(const std::vector<double>& values) {
+  return std::any_of(values.begin(), values.end(), [](double v) { return std::isfinite(v); });
+}
+
+inline double sample_time(const SeriesRecord& series, std::size_t k) { return series.t0_s + static_cast<double>(k) * series.dt_s; }
+
+// The series as (t, y) points, at most kMaximumPlotPoints: longer series keep the minimum and the
+// maximum of each of kMaximumPlotPoints / 2 buckets, so peaks (tension!) survive.
+inline Trace trace_of(const SeriesRecord& series) {
+  Trace trace;
+  const std::size_t n = series.samples.size();
+  if (n <= kMaximumPlotPoints) {
+    for (std::size_t k = 0; k < n; ++k) {
+      trace.t.push_back(sample_time(series, k));
+      trace.y.push_back(series.samples[k]);
+    }
+    return trace;
+  }
+  const std::size_t buckets = kMaximumPlotPoints / 2;
+  for (std::size_t b = 0; b < buckets; ++b) {
+    const std::size_t begin = b * n / buckets, end = (b + 1) * n / buckets;
+    std::size_t low = n, high = n;
+    for (std::size_t k = begin; k < end; ++k) {
+      const double v = series.samples[k];
+      if (!std::isfinite(v)) continue;
+      if (low == n || v < series.samples[low]) low = k;
+      if (high == n || v > series.samples[high]) high = k;
+    }
+    if (low == n) {
+      trace.t.push_back(sample_time(series, begin));
+      trace.y.push_back(kNaN);
+      continue;
+    }
+    for (std::size_t k : {std::min(low, high), std::max(low, high)}) {
+      trace.t.push_back(sample_time(series, k));
+      trace.y.push_back(series.samples[k]);
+      if (low == high) break;
+    }
+  }
+  return trace;
+}
+
+// Linear interpolation of `series` at time t (NaN outside it).
+inline double value_at(const SeriesRecord& series, double t) {
+  if (series.samples.empty()) return kNaN;
+  const double position = (t - series.t0_s) / series.dt_s;
+  if (position < -1e-9 || position > static_cast<double>(series.samples.size() - 1) + 1e-9) return kNaN;
+  const auto below = static_cast<std::size_t>(std::clamp(std::floor(position), 0.0, static_cast<double>(series.samples.size() - 1)));
+  const std::size_t above = std::min(below + 1, series.samples.size() - 1);
+  const double fraction = std::clamp(position - static_cast<double>(below), 0.0, 1.0);
+  if (fraction == 0.0) return series.samples[below];
+  return series.samples[below] + fraction * (series.samples[above] - series.samples[below]);
+}
+
+inline Datablock trace_block(const std::string& name, const Trace& trace) {
+  Datablock block{name, {}};
+  block.rows.reserve(trace.t.size());
+  for (std::size_t k = 0; k < trace.t.size(); ++k) block.rows.push_back({trace.t[k], trace.y[k]});
+  return block;
+}
+
+// ---- Figures ---------------------------------------------------------------------------------
+
+using PlotRequest = page::Plot;
+
+struct Line {
+  std::string block;
+  std::string title;
+  std::string style;  // gnuplot style after "using 1:2", e.g. "with lines lw 1.5 lc rgb '#1f77b4'"
+};
+
+inline std::string plot_lines(const std::string& settings, const std::vector<Line>& lines) {
+  std::string commands = page::plot_preamble() + settings + "plot ";
+  for (std::size_t k = 0; k < lines.size(); ++k) {
+    if (k) commands += ", \\\n     ";
+    commands += "$" + lines[k].block + " using 1:2 " + lines[k].style + " title " + page::gnuplot_quote(lines[k].title);
+  }
+  return commands + "\n";
+}
+
+inline std::string axis_settings(const std::string& xlabel, const std::string& ylabel) {
+  return "set xlabel " + page::gnuplot_quote(xlabel) + "\nset ylabel " + page::gnuplot_quote(ylabel) + "\n";
+}
+
+inline std::string line_style(std::size_t index, double width = 1.5) {
+  return fmt::format("with lines lw {} lc rgb '{}'", width, page::colour(index));
+}
+
+// A value with its interval, as HTML.
+inline std::string value_with_interval(double value, const Interval& interval) {
+  return html_escape(display(value)) + "<span class=\"ci\">[" + html_escape(display(interval.lower)) + ", " +
+         html_escape(display(interval.upper)) + "]</span>";
+}
+
+// ---- The job as read from the database -------------------------------------------------------
+
+struct JobData {
+  storage::JobRecord job;
+  std::vector<RunRecord> runs;
+  storage::MetricTable metrics;
+  std::map<std::int64_t, std::map<std::string, double>> parameters;  // numeric sampled values
+  std::vector<std::string> parameter_names;                         // sorted
+  std::vector<std::string> metric_names;                            // sorted
+  std::int64_t finished = 0;
+
+  const RunRecord* run(std::int64_t index) const {
+    const auto found = std::lower_bound(runs.begin(), runs.end(), index,
+                                        [](const RunRecord& r, std::int64_t i) { return r.run_index < i; });
+    return found != runs.end() && found->run_index == index ? &*found : nullptr;
+  }
+
+  static bool is_finished(const RunRecord& run) { return run.status == RunStatus::kDone || run.status == RunStatus::kFailed; }
+
+  std::optional<double> metric(std::int64_t run_index, const std::string& name) const {
+    const auto per_run = metrics.find(run_index);
+    if (per_run == metrics.end()) return std::nullopt;
+    const auto value = per_run->second.find(name);
+    if (value == per_run->second.end() || !value->second || !std::isfinite(*value->second)) return std::nullopt;
+    return value->second;
+  }
+
+  // Finite values of a metric over the finished runs, by run index.
+  std::vector<std::pair<std::int64_t, double>> values(const std::string& name) const {
+    std::vector<std::pair<std::int64_t, double>> out;
+    for (const RunRecord& run : runs) {
+      if (!is_finished(run)) continue;
+      if (const auto value = metric(run.run_index, name)) out.emplace_back(run.run_index, *value);
+    }
+    return out;
+  }
+
+  std::vector<double> plain_values(const std::string& name) const {
+    std::vector<double> out;
+    for (const auto& [index, value] : values(name)) out.push_back(value);
+    return out;
+  }
+
+  bool has_metric(const std::string& name) const {
+    return std::binary_search(metric_names.begin(), metric_names.end(), name);
+  }
+};
+
+inline void collect_parameters(const std::string& prefix, const nlohmann::json& value, std::map<std::string, double>& out) {
+  if (value.is_object()) {
+    for (const auto& [key, item] : value.items()) collect_parameters(prefix.empty() ? key : prefix + "." + key, item, out);
+  } else if (value.is_number()) {
+    out[prefix] = value.get<double>();
+  } else if (value.is_boolean()) {
+    out[prefix] = value.get<bool>() ? 1.0 : 0.0;
+  }
+}
+
+inline JobData load_job(storage::ResultsReader& reader, std::int64_t job_id, const std::string& db_path) {
+  JobData data;
+  std::optional<storage::JobRecord> job = reader.job(job_id);
+  if (!job) throw ReportError(fmt::format("job {} is not in {}", job_id, db_path));
+  data.job = std::move(*job);
+  data.runs = reader.runs(job_id);
+  data.metrics = reader.metrics(job_id);
+  data.metric_names = reader.metric_names(job_id);
+  std::set<std::string> names;
+  for (const RunRecord& run : data.runs) {
+    if (JobData::is_finished(run)) ++data.finished;
+    if (run.parameters_json.empty()) continue;
+    const nlohmann::json parsed = nlohmann::json::parse(run.parameters_json, nullptr, false);
+    if (parsed.is_discarded()) continue;
+    std::map<std::string, double>& values = data.parameters[run.run_index];
+    collect_parameters("", parsed, values);
+    for (const auto& [key, value] : values) names.insert(key);
+  }
+  data.parameter_names.assign(names.begin(), names.end());
+  return data;
+}
+
+// ---- The report ------------------------------------------------------------------------------
+
+class ReportBuilder {
+ public:
+  ReportBuilder(storage::ResultsReader& reader, JobData& data, const std::string& db_path, const std::string& out_html,
+                const ReportOptions& options)
+      : reader_(reader), data_(data), db_path_(db_path), out_html_(out_html), options_(options) {}
+
+  ReportFiles build();
+
+ private:
+  // Page structure: reports/report_page.h's ReportPage, the one page builder of every report.
+  void begin_section(const std::string& id, const std::string& title) { page_.begin_section(id, title); }
+  void end_section() { page_.end_section(); }
+  void note(const std::string& text) { page_.note(text); }
+  void add_table(const CsvTable& table, const std::vector<std::vector<std::string>>& html_rows,
+                 const std::vector<std::string>& html_header, const std::vector<std::string>& column_classes,
+                 const std::string& caption) {
+    page_.table(table, html_rows, html_header, column_classes, caption);
+  }
+  void begin_figures(bool small = false) { page_.begin_figures(small); }
+  void end_figures() { page_.end_figures(); }
+  void figure(const PlotRequest& request, const std::string& caption) {
+    page_.figure(request, caption);
+  }
+
+  // Sections.
+  void side_by_side_section(const ComparisonDesign& design);
+  void provenance_section();
+  void single_run_section(std::int64_t run_index);
+  void kpi_sections();
+  void kpi_table(const std::string& id, const std::string& title, const std::vector<std::string>& metrics,
+                 const std::string& explanation);
+  void failure_section();
+  void inputs_section();
+  void distribution_section();
+  void sensitivity_section();
+  void levels_section();
+  void worst_runs_section();
+  void overlay_section();
+  void runs_section();
+  void campaign_section();
+  void laws_section(const std::vector<std::int64_t>& only_runs);
+
+  std::string replay_command(std::int64_t run_index) const;
+  std::string parameter_lines(std::int64_t run_index) const;
+  std::vector<std::string> varied_parameters() const;
+
+  storage::ResultsReader& reader_;
+  JobData& data_;
+  const std::string& db_path_;
+  const std::string& out_html_;
+  const ReportOptions& options_;
+
+  page::ReportPage page_{out_html_, options_.plot_threads};
+};
+
+}  // namespace autogyro::reports::job_page

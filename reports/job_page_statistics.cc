@@ -1,0 +1,294 @@
+// The job page's batch statistics: KPI tables, failures, inputs, distributions and the per-level table.
+#include "reports/job_page.h"
+
+namespace autogyro::reports::job_page {
+
+// ---- Batch: KPI tables -------------------------------------------------------------------------
+
+void ReportBuilder::kpi_table(const std::string& id, const std::string& title, const std::vector<std::string>& metrics,
+                              const std::string& explanation) {
+  begin_section(id, title);
+  page_.raw_html("<p>" + html_escape(explanation) + "</p>\n");
+  CsvTable table{id, {"metric", "unit", "n", "missing", "mean", "mean_ci_lower", "mean_ci_upper", "sd", "min"}, {}};
+  for (const char* key : kProbabilityKeys) {
+    for (const char* suffix : {"", "_ci_lower", "_ci_upper", "_ci_coverage"}) table.columns.push_back(std::string(key) + suffix);
+  }
+  table.columns.push_back("max");
+  table.columns.push_back("confidence");
+  std::vector<std::string> header = {"metric", "n", "mean", "sd", "min"};
+  for (const char* label : kProbabilityLabels) header.push_back(label);
+  header.push_back("max");
+  std::vector<std::vector<std::string>> html;
+  for (const std::string& name : metrics) {
+    const std::vector<double> values = data_.plain_values(name);
+    const Summary s = summarize(values, kProbabilities, options_.confidence);
+    const std::string unit = metric_unit(name);
+    std::vector<std::string> row = {name,
+                                    unit,
+                                    std::to_string(s.n),
+                                    std::to_string(data_.finished - static_cast<std::int64_t>(s.n)),
+                                    csv_number(s.mean),
+                                    csv_number(s.mean_interval.lower),
+                                    csv_number(s.mean_interval.upper),
+                                    csv_number(s.standard_deviation),
+                                    csv_number(s.minimum)};
+    const std::string label = metric_label(name) == name ? "" : "<span class=\"name\">" + html_escape(with_unit(metric_label(name), unit)) + "</span>";
+    std::vector<std::string> shown = {
+        label + "<code>" + html_escape(name) + "</code>" + (label.empty() && !unit.empty() ? html_escape(" [" + unit + "]") : ""),
+        std::to_string(s.n), value_with_interval(s.mean, s.mean_interval), html_escape(display(s.standard_deviation)),
+        html_escape(display(s.minimum))};
+    for (const QuantileEstimate& q : s.quantiles) {
+      row.push_back(csv_number(q.value));
+      row.push_back(csv_number(q.interval.lower));
+      row.push_back(csv_number(q.interval.upper));
+      row.push_back(csv_number(q.interval.confidence));
+      shown.push_back(value_with_interval(q.value, q.interval));
+    }
+    row.push_back(csv_number(s.maximum));
+    row.push_back(csv_number(options_.confidence));
+    shown.push_back(html_escape(display(s.maximum)));
+    table.rows.push_back(std::move(row));
+    html.push_back(std::move(shown));
+  }
+  add_table(table, html, header, {"text"},
+            fmt::format("{} over {} finished runs; {:g} % confidence intervals in brackets.", title, data_.finished,
+                        100 * options_.confidence));
+  end_section();
+}
+
+void ReportBuilder::kpi_sections() {
+  std::vector<std::string> main, further;
+  for (const Quantity& q : kMainMetrics) {
+    if (data_.has_metric(std::string(q.name))) main.emplace_back(q.name);
+  }
+  for (const std::string& name : data_.metric_names) {
+    if (!is_main_metric(name) && !is_flag_or_level(name)) further.push_back(name);
+  }
+  const std::string how = fmt::format(
+      "Statistics over every finished run (done or failed) with a finite value; 'missing' counts finished runs "
+      "without one. The mean's interval is Student's t; quantiles are type 7 with distribution-free "
+      "order-statistic intervals (binomial), whose exact coverage is in the CSV. A bound shown as "
+      "\u221e cannot be given by {} runs at this level: more runs are needed.",
+      data_.finished);
+  if (main.empty()) {
+    begin_section("kpi", "Key performance indicators");
+    note("No KPI metrics are stored for this job yet.");
+    end_section();
+  } else {
+    kpi_table("kpi", "Key performance indicators", main, how);
+  }
+  if (!further.empty()) kpi_table("further-metrics", "Further metrics", further, "The same statistics for every other metric.");
+}
+
+// ---- Batch: failures ----------------------------------------------------------------------------
+
+void ReportBuilder::failure_section() {
+  begin_section("failures", "Failure rates");
+  CsvTable table{"failures", {"event", "count", "trials", "rate", "wilson_lower", "wilson_upper", "confidence"}, {}};
+  std::vector<std::vector<std::string>> html;
+  auto add = [&](const std::string& event, const std::string& meaning, std::int64_t count, std::int64_t trials) {
+    const Interval interval = wilson_interval(count, trials, options_.confidence);
+    const double rate = trials > 0 ? static_cast<double>(count) / static_cast<double>(trials) : kNaN;
+    table.rows.push_back({event, std::to_string(count), std::to_string(trials), csv_number(rate), csv_number(interval.lower),
+                          csv_number(interval.upper), csv_number(options_.confidence)});
+    html.push_back({"<code>" + html_escape(event) + "</code>", html_escape(meaning), std::to_string(count),
+                    std::to_string(trials), html_escape(display(rate)),
+                    html_escape("[" + display(interval.lower) + ", " + display(interval.upper) + "]")});
+  };
+  std::int64_t failed = 0;
+  for (const RunRecord& run : data_.runs) failed += run.status == RunStatus::kFailed;
+  add("run_failed", "run status 'failed' (any reason)", failed, data_.finished);
+  for (const std::string& name : data_.metric_names) {
+    if (!name.starts_with("failed_")) continue;
+    const auto values = data_.values(name);
+    std::int64_t count = 0;
+    for (const auto& [index, value] : values) count += value > 0.5;
+    add(name, "flag " + name.substr(7) + " set", count, static_cast<std::int64_t>(values.size()));
+  }
+  if (data_.has_metric("time_above_tension_limit_s")) {
+    const auto values = data_.values("time_above_tension_limit_s");
+    std::int64_t count = 0;
+    for (const auto& [index, value] : values) count += value > 0.0;
+    add("tension_above_limit", "P(max tension > limit): time_above_tension_limit_s > 0", count,
+        static_cast<std::int64_t>(values.size()));
+  }
+  add_table(table, html, {"event", "meaning", "runs", "of", "rate", fmt::format("Wilson {:g} % CI", 100 * options_.confidence)},
+            {"text", "text"}, "Failure and constraint-violation rates with Wilson score intervals.");
+
+  std::map<std::string, std::vector<std::int64_t>> reasons;
+  for (const RunRecord& run : data_.runs) {
+    if (run.status == RunStatus::kFailed) reasons[run.failure_reason.empty() ? "(no reason stored)" : run.failure_reason].push_back(run.run_index);
+  }
+  if (!reasons.empty()) {
+    std::vector<std::pair<std::string, std::vector<std::int64_t>>> sorted(reasons.begin(), reasons.end());
+    std::stable_sort(sorted.begin(), sorted.end(), [](const auto& a, const auto& b) { return a.second.size() > b.second.size(); });
+    CsvTable reason_table{"failure-reasons", {"reason", "count", "runs"}, {}};
+    std::vector<std::vector<std::string>> rows;
+    for (const auto& [reason, indices] : sorted) {
+      std::string list;
+      for (std::size_t k = 0; k < indices.size(); ++k) {
+        if (k) list += ' ';
+        list += std::to_string(indices[k]);
+      }
+      std::string shown = list;
+      if (indices.size() > 30) {
+        shown.clear();
+        for (std::size_t k = 0; k < 30; ++k) {
+          if (k) shown += ' ';
+          shown += std::to_string(indices[k]);
+        }
+        shown += " ...";
+      }
+      reason_table.rows.push_back({reason, std::to_string(indices.size()), list});
+      rows.push_back({html_escape(reason), std::to_string(indices.size()), html_escape(shown)});
+    }
+    add_table(reason_table, rows, {"reason", "runs", "run indices"}, {"text", "", "text"}, "Why runs failed.");
+  }
+  end_section();
+}
+
+// ---- Batch: inputs -----------------------------------------------------------------------------
+
+void ReportBuilder::inputs_section() {
+  begin_section("inputs", "Sampled inputs");
+  if (data_.parameter_names.empty()) {
+    note("No sampled parameters are stored for the runs of this job (every run has the same scenario apart from its "
+         "wind seed).");
+    end_section();
+    return;
+  }
+  CsvTable table{"inputs", {"parameter", "n", "min", "mean", "max", "sd", "distinct_values"}, {}};
+  std::vector<std::vector<std::string>> html;
+  for (const std::string& name : data_.parameter_names) {
+    std::vector<double> values;
+    for (const auto& [run, parameters] : data_.parameters) {
+      if (const auto found = parameters.find(name); found != parameters.end() && std::isfinite(found->second)) values.push_back(found->second);
+    }
+    const std::set<double> distinct(values.begin(), values.end());
+    const double low = values.empty() ? kNaN : *std::min_element(values.begin(), values.end());
+    const double high = values.empty() ? kNaN : *std::max_element(values.begin(), values.end());
+    table.rows.push_back({name, std::to_string(values.size()), csv_number(low), csv_number(mean(values)), csv_number(high),
+                          csv_number(standard_deviation(values)), std::to_string(distinct.size())});
+    html.push_back({"<code>" + html_escape(name) + "</code>", std::to_string(values.size()), html_escape(display(low)),
+                    html_escape(display(mean(values))), html_escape(display(high)),
+                    html_escape(display(standard_deviation(values))), std::to_string(distinct.size())});
+  }
+  add_table(table, html, {"parameter", "n", "min", "mean", "max", "sd", "distinct"}, {"text"},
+            "The design actually used: the sampled values stored with the runs.");
+  end_section();
+}
+
+// ---- Batch: distributions ----------------------------------------------------------------------
+
+void ReportBuilder::distribution_section() {
+  begin_section("distributions", "Distributions");
+  begin_figures();
+  for (const std::string name : {"tension_max_n", "altitude_deficit_mean_m"}) {
+    const std::vector<double> values = data_.plain_values(name);
+    const std::string axis = with_unit(metric_label(name), metric_unit(name));
+    if (values.size() < 2) {
+      note(fmt::format("{}: {} finite value(s); no distribution to draw.", name, values.size()));
+      continue;
+    }
+    const Histogram bins = histogram(values, default_bin_count(values.size()));
+    PlotRequest hist;
+    Datablock block{"h", {}};
+    double highest = 0;
+    for (std::size_t k = 0; k < bins.counts.size(); ++k) {
+      block.rows.push_back({bins.bin_center(k), static_cast<double>(bins.counts[k])});
+      highest = std::max(highest, static_cast<double>(bins.counts[k]));
+    }
+    const double p50 = quantile(values, 0.5), p95 = quantile(values, 0.95);
+    hist.data = {block, Datablock{"p50", {{p50, 0}, {p50, highest * 1.05}}}, Datablock{"p95", {{p95, 0}, {p95, highest * 1.05}}}};
+    hist.commands = plot_lines(axis_settings(axis, "runs") + fmt::format("set boxwidth {} absolute\nset style fill solid 0.55 border "
+                                                                         "lc rgb '#1f4e79'\nset yrange [0:{}]\n"
+                                                                         "set key inside top right opaque box lc rgb '#bbbbbb'\n",
+                                                                         bins.bin_width * 0.92, highest * 1.4 + 0.5),
+                               {{"h", fmt::format("runs (n = {})", values.size()), "with boxes lc rgb '#1f77b4'"},
+                                {"p50", "P50 = " + display(p50), "with lines dt 2 lw 2 lc rgb '#2ca02c'"},
+                                {"p95", "P95 = " + display(p95), "with lines dt 2 lw 2 lc rgb '#d62728'"}});
+    figure(std::move(hist), fmt::format("Histogram of {} ({}) over {} runs.", metric_label(name), name, values.size()));
+
+    const std::vector<ExceedancePoint> curve = exceedance_curve(values);
+    PlotRequest exceed;
+    Datablock points{"e", {}};
+    // Every point of the upper tail (the last kMaximumPlotPoints / 2), every k-th point below it.
+    const std::size_t tail_from = curve.size() > kMaximumPlotPoints ? curve.size() - kMaximumPlotPoints / 2 : 0;
+    const std::size_t stride = tail_from > 0 ? (tail_from + kMaximumPlotPoints / 2 - 1) / (kMaximumPlotPoints / 2) : 1;
+    for (std::size_t k = 0; k < curve.size(); ++k) {
+      if (k < tail_from && k % stride != 0) continue;
+      points.rows.push_back({curve[k].value, curve[k].probability});
+    }
+    exceed.data = {points};
+    const double floor_probability = 1.0 / static_cast<double>(values.size());
+    exceed.commands = plot_lines(axis_settings(axis, "fraction of runs >= x") +
+                                     fmt::format("set logscale y\nset yrange [{}:1.15]\nset format y '%g'\nset ytics ("
+                                                 "1, 0.5, 0.2, 0.1, 0.05, 0.02, 0.01, 0.005, 0.002, 0.001, 0.0005, 0.0002, "
+                                                 "0.0001, 0.00005, 0.00002, 0.00001)\n",
+                                                 floor_probability * 0.7),
+                                 {{"e", "empirical P(X >= x)", "with fsteps lw 1.8 lc rgb '#1f77b4'"},
+                                  {"e", "", "with points pt 7 ps 0.55 lc rgb '#1f77b4'"}});
+    figure(std::move(exceed), fmt::format("Exceedance curve of {} ({}), log scale: the fraction of runs at or above each value; "
+                                          "the smallest fraction {} runs can show is 1/{} = {}.",
+                                          metric_label(name), name, values.size(), values.size(), display(floor_probability)));
+  }
+  end_figures();
+  end_section();
+}
+
+// ---- Batch: per level --------------------------------------------------------------------------
+
+void ReportBuilder::levels_section() {
+  std::map<int, std::set<std::string>> levels;  // level -> quantities
+  for (const std::string& name : data_.metric_names) {
+    if (!name.starts_with("level_")) continue;
+    const std::size_t end = name.find('_', 6);
+    if (end == std::string::npos || end == 6) continue;
+    const std::string digits = name.substr(6, end - 6);
+    if (digits.find_first_not_of("0123456789") != std::string::npos || digits.size() > 6) continue;
+    levels[std::stoi(digits)].insert(name.substr(end + 1));
+  }
+  begin_section("levels", "Per wind level");
+  if (levels.empty()) {
+    note("No per-level metrics (level_K_*) are stored for this job.");
+    end_section();
+    return;
+  }
+  CsvTable table{"levels", {"level", "mean_wind_m_s", "metric", "unit", "n", "mean", "sd", "p5", "p50", "p95", "max"}, {}};
+  std::vector<std::vector<std::string>> html;
+  for (const auto& [level, quantities] : levels) {
+    const std::string prefix = "level_" + std::to_string(level) + "_";
+    const double wind = mean(data_.plain_values(prefix + "mean_wind_m_s"));
+    std::vector<std::string> ordered;
+    for (std::string_view q : kLevelQuantities) {
+      if (quantities.count(std::string(q))) ordered.emplace_back(q);
+    }
+    for (const std::string& q : quantities) {
+      if (q != "mean_wind_m_s" && std::find(ordered.begin(), ordered.end(), q) == ordered.end()) ordered.push_back(q);
+    }
+    bool first = true;
+    for (const std::string& q : ordered) {
+      const std::vector<double> values = data_.plain_values(prefix + q);
+      std::vector<double> sorted = values;
+      std::sort(sorted.begin(), sorted.end());
+      const std::string unit = unit_from_name(q);
+      const double max = sorted.empty() ? kNaN : sorted.back();
+      table.rows.push_back({std::to_string(level), csv_number(wind), q, unit, std::to_string(values.size()),
+                            csv_number(mean(values)), csv_number(standard_deviation(values)),
+                            csv_number(quantile_sorted(sorted, 0.05)), csv_number(quantile_sorted(sorted, 0.5)),
+                            csv_number(quantile_sorted(sorted, 0.95)), csv_number(max)});
+      html.push_back({first ? std::to_string(level) : "", first ? html_escape(display(wind)) : "",
+                      "<code>" + html_escape(q) + "</code>", html_escape(unit), std::to_string(values.size()),
+                      html_escape(display(mean(values))), html_escape(display(standard_deviation(values))),
+                      html_escape(display(quantile_sorted(sorted, 0.05))), html_escape(display(quantile_sorted(sorted, 0.5))),
+                      html_escape(display(quantile_sorted(sorted, 0.95))), html_escape(display(max))});
+      first = false;
+    }
+  }
+  add_table(table, html, {"level", "mean wind [m/s]", "quantity", "unit", "n", "mean", "sd", "P5", "P50", "P95", "max"},
+            {"", "", "text", "text"},
+            "Per-level metrics over the runs (e_zmax at the level's end; averages over the settled part of each level).");
+  end_section();
+}
+
+}  // namespace autogyro::reports::job_page
