@@ -103,7 +103,27 @@ WorkerSummary run_worker(const WorkerOptions& options, const JobPreparer& prepar
   // The model cache of this worker's threads, backed by the file's equilibrium cache.
   const auto archive = StoredMaximumArchive::open(options.database_path, options.model_revision, options.busy_timeout_ms);
   core::ModelCache models({}, archive.get());
-  detail::WorkerProgress progress(err, options.job_id ? fmt::format("worker (job {})", *options.job_id) : "worker");
+  detail::WorkerProgress progress(err, !options.progress_label.empty() ? options.progress_label
+                                       : options.job_id             ? fmt::format("worker (job {})", *options.job_id)
+                                                                    : "worker");
+  // A claim: from the one job, from the listed jobs in order until the batch is full, or from any.
+  const auto claim = [&]() {
+    if (options.job_ids.empty()) return store.claim_runs(summary.worker_id, options.lease_seconds, claim_batch, options.job_id);
+    std::vector<storage::ClaimedRun> claims;
+    for (const std::int64_t job : options.job_ids) {
+      const std::int64_t room = claim_batch - static_cast<std::int64_t>(claims.size());
+      if (room <= 0) break;
+      std::vector<storage::ClaimedRun> more = store.claim_runs(summary.worker_id, options.lease_seconds, room, job);
+      claims.insert(claims.end(), std::make_move_iterator(more.begin()), std::make_move_iterator(more.end()));
+    }
+    return claims;
+  };
+  const auto remaining = [&] {
+    if (options.job_ids.empty()) return detail::remaining_runs(reader, options.job_id);
+    std::int64_t count = 0;
+    for (const std::int64_t job : options.job_ids) count += detail::remaining_runs(reader, job);
+    return count;
+  };
 
   ExecutorOptions executor;
   executor.threads = summary.threads;
@@ -118,8 +138,7 @@ WorkerSummary run_worker(const WorkerOptions& options, const JobPreparer& prepar
     while (!stopping()) {
       const auto claimed_at = SteadyClock::now();
       std::vector<storage::ClaimedRun> claims = timed(summary.storage_time_s, nullptr, [&] {
-        return retried("claiming runs",
-                       [&] { return store.claim_runs(summary.worker_id, options.lease_seconds, claim_batch, options.job_id); });
+        return retried("claiming runs", claim);
       });
       if (claims.empty()) {
         if (options.once) break;
@@ -142,7 +161,7 @@ WorkerSummary run_worker(const WorkerOptions& options, const JobPreparer& prepar
           return job->spec_text;
         });
       }
-      progress.set_remaining(detail::remaining_runs(reader, options.job_id));
+      progress.set_remaining(remaining());
       last_heartbeat = SteadyClock::now();
 
       BatchCallbacks callbacks;
@@ -152,6 +171,7 @@ WorkerSummary run_worker(const WorkerOptions& options, const JobPreparer& prepar
             timed(summary.storage_time_s, &summary.store_time_s,
                   [&] { return retried("storing results", [&] { return store.store_results(results); }); });
         detail::tally_stored(results, outcomes, after_stop, "autogyro worker", err, summary);
+        if (options.on_stored) options.on_stored(results, outcomes);
       };
       callbacks.progress = [&](const BatchProgress& batch_progress) {
         progress.update(finished_before + batch_progress.finished, failed_before + batch_progress.failed);

@@ -38,9 +38,11 @@
 
 #include <atomic>
 #include <cstdint>
+#include <functional>
 #include <iosfwd>
 #include <optional>
 #include <string>
+#include <vector>
 
 #include "batch/run_execution.h"
 
@@ -51,6 +53,8 @@ struct WorkerOptions {
   int threads = 0;                        // OpenMP threads; 0: omp_get_max_threads() (1 per rank with mpi)
   bool once = false;                      // return when nothing is pending (else poll until stopped)
   std::optional<std::int64_t> job_id;     // work on this job only
+  std::vector<std::int64_t> job_ids;      // or on these jobs only (not with mpi): claims fill up
+                                          // from them in order (a regression suite's cases)
   bool mpi = false;                       // rank 0 writes, other ranks compute (batch/mpi_worker.h)
   double lease_seconds = 60.0;            // lease of a claimed run [s] (> 0)
   double heartbeat_seconds = 0.0;         // lease renewal period [s]; 0: min(10, lease / 3)
@@ -63,6 +67,11 @@ struct WorkerOptions {
   int busy_retries = 4;                   // ... and try a store call again this often before giving up
   bool handle_signals = true;             // install the SIGINT/SIGTERM handlers
   const std::atomic<bool>* stop = nullptr;  // optional: set to stop as a signal would
+  std::string progress_label;             // "": "worker" or "worker (job N)"
+  // Optional: sees every batch of results after the store call, on the worker's thread, with the
+  // store's outcome of each (an in-process caller that keeps the records, e.g. regress).
+  std::function<void(const std::vector<storage::RunResultRecord>&, const std::vector<storage::ResultOutcome>&)>
+      on_stored;
   // The build's revision (jobs: build_git_commit()). A clean build's revision lets the worker share
   // true maxima with the other workers of the file through its equilibrium cache
   // (batch/maximum_archive.h); empty or "-dirty": each worker keeps them in memory only.

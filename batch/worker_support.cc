@@ -242,6 +242,9 @@ void validate_worker_options(const WorkerOptions& options) {
   }
   if (!(options.store_period_s >= 0)) throw std::invalid_argument(fmt::format("store period {} s: expected >= 0", options.store_period_s));
   if (options.job_id && *options.job_id < 1) throw std::invalid_argument(fmt::format("--job {}: expected a job id >= 1", *options.job_id));
+  if (!options.job_ids.empty() && (options.job_id || options.mpi)) {
+    throw std::invalid_argument("a worker's job list goes with neither one job (--job) nor --mpi");
+  }
 }
 
 double heartbeat_period_s(const WorkerOptions& options) {

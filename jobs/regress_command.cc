@@ -174,7 +174,6 @@ RunOutcome outcome_of(const storage::RunResultRecord& record) {
 struct PreparedCase {
   std::size_t index = 0;  // in the suite
   JobSpec spec;
-  batch::PreparedJob execution;  // prepared_job(spec)
   std::int64_t job_id = 0;
   std::vector<RunOutcome> outcomes;
 };
@@ -264,7 +263,7 @@ std::vector<storage::CaseSnapshot> run_suite(const Suite& suite, const RegressAr
   // Flights: every run of every scenario and job case in one batch on the threads.
   std::vector<PreparedCase> prepared;
   std::map<std::int64_t, std::size_t> by_job;
-  std::vector<storage::ClaimedRun> claims;
+  std::int64_t run_count = 0;
   for (std::size_t k = 0; k < suite.cases.size(); ++k) {
     const SuiteCase& suite_case = suite.cases[k];
     if (suite_case.kind == CaseKind::kEquilibrium) continue;
@@ -273,7 +272,6 @@ std::vector<storage::CaseSnapshot> run_suite(const Suite& suite, const RegressAr
       entry.index = k;
       const std::string text = case_job_text(suite_case, assignments);
       entry.spec = parse_job_spec(text, suite_case.path);
-      entry.execution = prepared_job(entry.spec);
       storage::JobRecord job;
       job.kind = suite_case.kind == CaseKind::kJob ? storage::JobKind::kBatch : storage::JobKind::kSimulation;
       job.name = fmt::format("regress {}/{}", suite.name, suite_case.name);
@@ -284,38 +282,35 @@ std::vector<storage::CaseSnapshot> run_suite(const Suite& suite, const RegressAr
       std::vector<storage::RunSeed> seeds;
       for (const RunDesign& design : design_runs(entry.spec)) seeds.push_back({design.seed, design.parameters_json});
       entry.job_id = store.create_job(job, static_cast<std::int64_t>(seeds.size()), seeds);
-      std::vector<storage::ClaimedRun> claimed =
-          store.claim_runs(worker_id, kLeaseSeconds, static_cast<std::int64_t>(seeds.size()), entry.job_id);
-      claims.insert(claims.end(), claimed.begin(), claimed.end());
+      run_count += static_cast<std::int64_t>(seeds.size());
       by_job[entry.job_id] = prepared.size();
       prepared.push_back(std::move(entry));
     } catch (const std::exception& error) {
       fail_case(k, error.what());
     }
   }
-  if (!claims.empty()) {
-    batch::ProgressReporter progress(err, "regress " + suite.name, static_cast<double>(claims.size()), "runs");
-    batch::BatchCallbacks callbacks;
-    callbacks.sink = [&](std::vector<storage::RunResultRecord>& results) {
+  if (run_count > 0) {
+    // The cases' jobs run in this process through the same worker as `autogyro run`, in one claim
+    // (every run of every case on the threads at once). Its model cache stays in memory (no build
+    // revision): a stored maximum would hide the cost the suite tracks.
+    batch::WorkerOptions options;
+    options.database_path = store.path();
+    options.threads = threads;
+    options.once = true;
+    for (const PreparedCase& entry : prepared) options.job_ids.push_back(entry.job_id);
+    options.lease_seconds = kLeaseSeconds;
+    options.claim_batch = run_count;
+    options.store_batch = static_cast<std::size_t>(run_count);
+    options.worker_id = worker_id;
+    options.handle_signals = false;
+    options.progress_label = "regress " + suite.name;
+    options.on_stored = [&](const std::vector<storage::RunResultRecord>& results, const std::vector<storage::ResultOutcome>&) {
       for (const storage::RunResultRecord& record : results) {
         prepared[by_job.at(record.job_id)].outcomes.push_back(outcome_of(record));
       }
-      store.store_results(results);
     };
-    callbacks.progress = [&](const batch::BatchProgress& counts) {
-      progress.update(static_cast<double>(counts.finished), counts.failed > 0 ? fmt::format("{} failed", counts.failed) : "");
-    };
-    batch::ExecutorOptions options;
-    options.threads = threads;
-    // One model cache for the suite's runs, in memory only: a stored maximum would hide the cost
-    // the suite tracks.
-    core::ModelCache models;
-    const batch::WorkFunction work = [&](const storage::ClaimedRun& claim) {
-      const PreparedCase& entry = prepared[by_job.at(claim.job_id)];
-      return batch::execute_run(entry.execution, claim.run_index, claim.seed, claim.parameters_json, models);
-    };
-    const batch::BatchSummary summary = batch::execute_batch(claims, work, callbacks, options);
-    progress.finish(fmt::format("{} runs, {} failed, on {} threads", summary.finished, summary.failed, summary.threads));
+    std::ostringstream summary_line;  // the worker's own summary: regress states its verdicts instead
+    batch::run_worker(options, job_spec_preparer(), summary_line, err);
   }
   for (PreparedCase& entry : prepared) {
     const SuiteCase& suite_case = suite.cases[entry.index];
