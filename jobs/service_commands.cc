@@ -23,10 +23,14 @@
 #include "jobs/output_files.h"
 #include "jobs/provenance.h"
 #include "jobs/scenario_file.h"
+#include "reports/csv.h"
 #include "storage/results_store.h"
 
 namespace autogyro::jobs {
 namespace {
+
+using reports::csv_field;
+using reports::csv_number;
 
 void add_database_option(CLI::App& command, std::string& path) {
   command.add_option("--db", path, "Results database (SQLite)")->capture_default_str();
@@ -78,21 +82,6 @@ nlohmann::json status_json(const storage::JobSummary& s) {
           {"spec_hash", s.job.spec_hash}, {"job_seed", s.job.job_seed}};
 }
 
-// Shortest text that reads back to the same double; "" for a missing or non-finite value.
-std::string csv_number(std::optional<double> value) {
-  if (!value || !std::isfinite(*value)) return "";
-  return fmt::format("{}", *value);
-}
-
-std::string csv_field(const std::string& text) {
-  if (text.find_first_of(",\"\n\r") == std::string::npos) return text;
-  std::string quoted = "\"";
-  for (char c : text) {
-    if (c == '"') quoted += '"';
-    quoted += c;
-  }
-  return quoted + "\"";
-}
 
 void print_metric_summary(storage::ResultsReader& reader, std::int64_t job_id, std::ostream& out) {
   std::set<std::int64_t> done;
@@ -362,7 +351,7 @@ int run_export(const ExportArguments& arguments, std::ostream& out, std::ostream
         csv << ",";
         if (run_metrics == metrics.end()) continue;
         const auto value = run_metrics->second.find(name);
-        if (value != run_metrics->second.end()) csv << csv_number(value->second);
+        if (value != run_metrics->second.end() && value->second) csv << csv_number(*value->second);
       }
       csv << "\n";
     }

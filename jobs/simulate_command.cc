@@ -15,13 +15,14 @@
 #include "core/units.h"
 #include "jobs/provenance.h"
 #include "jobs/scenario_file.h"
+#include "reports/csv.h"
 
 namespace autogyro::jobs {
 namespace {
 
 using autogyro::core::units::kDegree;
 
-std::string csv_number(double value) { return std::isfinite(value) ? fmt::format("{:.10g}", value) : std::string(); }
+using reports::csv_number;
 
 }  // namespace
 

@@ -23,7 +23,6 @@ using optimize::ConstraintSpec;
 using optimize::DecisionVariable;
 using optimize::ReferenceGains;
 using optimize::VariableScale;
-using page::csv_number;
 using page::display;
 using page::gnuplot_quote;
 

@@ -115,8 +115,6 @@ inline std::string with_unit(const std::string& label, const std::string& unit) 
 
 // ---- Text formatting -------------------------------------------------------------------------
 
-using page::csv_field;
-using page::csv_number;
 using page::display;
 using page::utc_time;
 

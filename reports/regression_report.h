@@ -15,8 +15,9 @@
 //   plots        relative difference |cur - base| / |base| per quantity (log scale; exact
 //                matches drawn at 1e-17), and cost ratios current / baseline per case
 //
-// CSV tables (header row, RFC 4180 quoting, numbers with 17 significant digits, "" when not
-// finite): provenance (source,field,value), cases (case,kind,verdict,job_id,quantities,
+// The page is built by reports/report_page's ReportPage, like every page. CSV tables in the one
+// format of reports/csv.h (header row, RFC 4180 quoting, shortest round-trip numbers, "" for
+// NaN): provenance (source,field,value), cases (case,kind,verdict,job_id,quantities,
 // worst_name,worst_relative,bitwise_identical,message), quantities (case,name,category,baseline,
 // current,difference,tolerance,verdict,note), cost (the same columns, the cost rows only).
 // The quantities and cost CSV rows are exactly the regression_quantity rows of the database.

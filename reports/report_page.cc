@@ -67,6 +67,8 @@ figcaption { font-size: 0.83rem; color: #39434e; margin-top: 0.25rem; }
 .plot-error { background: #fdecec; border-left: 4px solid #c62828; padding: 0.8rem; font-size: 0.85rem; }
 footer { color: #6b7480; font-size: 0.8rem; text-align: center; padding: 1rem; }
 @media print { body { background: #fff; } section { break-inside: avoid; border: none; } nav { display: none; } }
+.verdict { font-weight: 700; } .big { font-size: 1.6rem; }
+.pass { color: #1b7a35; } .diff { color: #b35c00; } .fail { color: #b3261e; }
 )css";
 
 
@@ -100,22 +102,6 @@ std::string display(double value) {
     return fmt::format("{:.{}f}", value, digits);
   }
   return fmt::format("{:.3e}", value);
-}
-
-std::string csv_field(const std::string& text) {
-  if (text.find_first_of(",\"\r\n") == std::string::npos) return text;
-  std::string quoted = "\"";
-  for (char c : text) {
-    if (c == '"') quoted += "\"\"";
-    else quoted += c;
-  }
-  return quoted + "\"";
-}
-
-std::string csv_number(double value) {
-  if (std::isnan(value)) return "";
-  if (std::isinf(value)) return value > 0 ? "inf" : "-inf";
-  return fmt::format("{:.17g}", value);
 }
 
 std::string gnuplot_quote(std::string_view text) {
@@ -189,16 +175,8 @@ void ReportPage::end_figures() { body_ += "</div>\n"; }
 void ReportPage::table(const Table& table, const std::vector<std::vector<std::string>>& html_rows,
                        const std::vector<std::string>& html_header, const std::vector<std::string>& column_classes,
                        const std::string& caption) {
-  std::string csv;
-  auto append_row = [&csv](const std::vector<std::string>& cells) {
-    for (std::size_t k = 0; k < cells.size(); ++k) {
-      if (k) csv += ',';
-      csv += csv_field(cells[k]);
-    }
-    csv += '\n';
-  };
-  append_row(table.columns);
-  for (const auto& row : table.rows) append_row(row);
+  std::string csv = csv_row(table.columns);
+  for (const auto& row : table.rows) csv += csv_row(row);
   const std::string path = csv_path_for(out_html_, table.name);
   write_text_file(path, csv);
   files_.csv_paths.push_back(path);
@@ -224,8 +202,9 @@ void ReportPage::table(const Table& table, const std::vector<std::vector<std::st
 
 void ReportPage::figure(Plot plot, const std::string& caption) {
   ++figure_number_;
-  body_ += fmt::format("<figure>\n<!--autogyro-figure-{}-->\n<figcaption><b>Figure {}.</b> {}</figcaption>\n</figure>\n",
-                       plots_.size(), figure_number_, html_escape(caption));
+  const std::string id = plot.id.empty() ? std::string() : fmt::format(" id=\"figure-{}\"", html_escape(plot.id));
+  body_ += fmt::format("<figure{}>\n<!--autogyro-figure-{}-->\n<figcaption><b>Figure {}.</b> {}</figcaption>\n</figure>\n",
+                       id, plots_.size(), figure_number_, html_escape(caption));
   plots_.emplace_back(std::move(plot), caption);
 }
 

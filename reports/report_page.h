@@ -18,6 +18,7 @@
 #include <utility>
 #include <vector>
 
+#include "reports/csv.h"
 #include "reports/gnuplot.h"
 #include "reports/html_report.h"
 
@@ -25,10 +26,6 @@ namespace autogyro::reports::page {
 
 // Numbers for people (4 significant digits; NaN as an en dash, infinities as the sign).
 std::string display(double value);
-// Numbers for machines: 17 significant digits, "" for NaN, "inf" / "-inf".
-std::string csv_number(double value);
-// A CSV field (RFC 4180: quoted when it holds a comma, a quote or a line break).
-std::string csv_field(const std::string& text);
 // A gnuplot string literal in single quotes (line breaks become spaces).
 std::string gnuplot_quote(std::string_view text);
 // "2026-12-13 23:10:11 UTC" for seconds since the UNIX epoch ("" if not finite).
@@ -54,6 +51,7 @@ struct Plot {
   std::string commands;  // start with plot_preamble()
   int width_px = 640;
   int height_px = 380;
+  std::string id;  // optional: the <figure>'s id is "figure-<id>"
 };
 
 class ReportPage {

@@ -183,7 +183,7 @@ TEST_F(ReportHtml, KpiCsvEqualsStatisticsOfTheStoredMetrics) {
       EXPECT_EQ(number(row.at("p50_ci_lower")), values[1]);
       EXPECT_EQ(number(row.at("p50_ci_upper")), values[8]);
     }
-    EXPECT_EQ(row.at("confidence"), "0.94999999999999996");
+    EXPECT_EQ(row.at("confidence"), "0.95");  // shortest round-trip digits (reports/csv.h)
   }
   // The further metrics table has the rest, and no flags or level metrics.
   const auto further = keyed_csv(csv_path_for(out("report.html"), "further-metrics"));
