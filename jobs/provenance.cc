@@ -1,5 +1,7 @@
 #include "jobs/provenance.h"
 
+#include <unistd.h>
+
 #include <Eigen/Core>
 #include <array>
 #include <sundials/sundials_version.h>
@@ -21,6 +23,27 @@ std::vector<std::pair<std::string, std::string>> library_versions() {
       {"SQLite", storage::sqlite_version()},
       {"Eigen", eigen},
   };
+}
+
+std::string host_name() {
+  char host[256] = {};
+  if (gethostname(host, sizeof host - 1) != 0 || host[0] == '\0') return "unknown-host";
+  return host;
+}
+
+nlohmann::json base_provenance() {
+  nlohmann::json provenance;
+  provenance["autogyro"] = build_version();
+  provenance["git_commit"] = build_git_commit();
+  nlohmann::json& libraries = provenance["libraries"];
+  for (const auto& [name, version] : library_versions()) libraries[name] = version;
+  provenance["host"] = host_name();
+#ifdef NDEBUG
+  provenance["assertions"] = false;
+#else
+  provenance["assertions"] = true;
+#endif
+  return provenance;
 }
 
 std::string version_text() {

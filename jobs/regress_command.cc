@@ -77,25 +77,9 @@ std::string read_file(const std::string& path) {
   return text.str();
 }
 
-std::string host_name() {
-  char host[256] = {};
-  if (gethostname(host, sizeof host - 1) != 0 || host[0] == '\0') return "unknown-host";
-  return host;
-}
-
 std::string provenance_json(const Suite& suite, const RegressArguments& arguments, int threads) {
-  nlohmann::json provenance;
-  provenance["autogyro"] = build_version();
-  provenance["git_commit"] = build_git_commit();
-  nlohmann::json& libraries = provenance["libraries"];
-  for (const auto& [name, version] : library_versions()) libraries[name] = version;
-  provenance["host"] = host_name();
+  nlohmann::json provenance = base_provenance();
   provenance["threads"] = threads;
-#ifdef NDEBUG
-  provenance["assertions"] = false;
-#else
-  provenance["assertions"] = true;
-#endif
   provenance["suite_file"] = suite.source;
   provenance["suite_sha256"] = suite.hash;
   provenance["set"] = arguments.assignments;

@@ -41,19 +41,8 @@ void add_job_argument(CLI::App& command, std::int64_t& job, bool required) {
   if (required) option->required();
 }
 
-std::string host_name() {
-  char host[256] = {};
-  if (gethostname(host, sizeof host - 1) != 0 || host[0] == '\0') return "unknown-host";
-  return host;
-}
-
 std::string provenance_json(const JobSpec& spec, const std::string& spec_path) {
-  nlohmann::json provenance;
-  provenance["autogyro"] = build_version();
-  provenance["git_commit"] = build_git_commit();
-  nlohmann::json& libraries = provenance["libraries"];
-  for (const auto& [name, version] : library_versions()) libraries[name] = version;
-  provenance["host"] = host_name();
+  nlohmann::json provenance = base_provenance();
   provenance["spec_file"] = spec_path;
   provenance["spec_sha256"] = spec.hash;
   return provenance.dump();

@@ -13,10 +13,7 @@ optimize::CampaignProblem campaign_problem(const CampaignSpec& spec) {
   problem.source = spec.source;
   problem.text = spec.text;
   problem.hash = spec.hash;
-  nlohmann::json provenance;
-  provenance["autogyro"] = build_version();
-  provenance["git_commit"] = build_git_commit();
-  for (const auto& [name, version] : library_versions()) provenance["libraries"][name] = version;
+  nlohmann::json provenance = base_provenance();
   provenance["spec_file"] = spec.source;
   provenance["spec_sha256"] = spec.hash;
   problem.provenance_json = provenance.dump();
