@@ -18,8 +18,6 @@
 #include <stdexcept>
 
 #include "batch/batch_executor.h"
-#include "batch/progress.h"
-#include "batch/run_execution.h"
 #include "batch/worker.h"
 #include "core/parameters.h"
 #include "core/trim.h"
