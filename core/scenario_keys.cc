@@ -414,7 +414,7 @@ Found find(const std::string& key) {
 }
 
 bool in_range(const Entry& entry, double value) {
-  return std::isfinite(value) && (entry.lower_open ? value > entry.lower : value >= entry.lower) && value <= entry.upper;
+  return ScenarioKeyRange{entry.lower, entry.upper, entry.lower_open}.contains(value);
 }
 
 // The level field an array key addresses. @throws ScenarioKeyError past the schedule's levels.

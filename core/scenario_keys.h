@@ -24,6 +24,7 @@
 // Thread safety: the registry is immutable; every function is thread-safe on distinct scenarios.
 #pragma once
 
+#include <cmath>
 #include <cstdint>
 #include <stdexcept>
 #include <string>
@@ -69,6 +70,10 @@ struct ScenarioKeyRange {
   double lower = 0.0;
   double upper = 0.0;
   bool lower_open = false;
+  // Whether a finite value lies in the range (the check of set_scenario_value()).
+  bool contains(double value) const {
+    return std::isfinite(value) && (lower_open ? value > lower : value >= lower) && value <= upper;
+  }
 };
 
 struct ScenarioKeyInfo {

@@ -174,11 +174,8 @@ DecisionVariable read_variable(TableReader& reader, const core::ClosedLoopScenar
   const auto lower = reader.optional_real("lower", -kBig, kBig);
   const auto upper = reader.optional_real("upper", -kBig, kBig);
   if (!lower || !upper) reader.refuse(lower ? "upper" : "lower", "missing", "lower and upper bounds, numbers in " + range);
-  auto inside = [&](double value) {
-    return (key_range.lower_open ? value > key_range.lower : value >= key_range.lower) && value <= key_range.upper;
-  };
-  if (!inside(*lower)) reader.refuse("lower", number_text(*lower), "a number in " + range);
-  if (!inside(*upper)) reader.refuse("upper", number_text(*upper), "a number in " + range);
+  if (!key_range.contains(*lower)) reader.refuse("lower", number_text(*lower), "a number in " + range);
+  if (!key_range.contains(*upper)) reader.refuse("upper", number_text(*upper), "a number in " + range);
   if (!(*lower < *upper)) {
     reader.refuse("upper", number_text(*upper), "a value above lower = " + number_text(*lower) + " (the range is empty or inverted)");
   }
