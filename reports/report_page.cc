@@ -69,6 +69,13 @@ footer { color: #6b7480; font-size: 0.8rem; text-align: center; padding: 1rem; }
 @media print { body { background: #fff; } section { break-inside: avoid; border: none; } nav { display: none; } }
 .verdict { font-weight: 700; } .big { font-size: 1.6rem; }
 .pass { color: #1b7a35; } .diff { color: #b35c00; } .fail { color: #b3261e; }
+section.verdict-block { border-left: 6px solid #777; padding: 0.4rem 1rem; background: #f6f7f9; }
+section.verdict-block.pass { border-color: #1b7a35; } section.verdict-block.warn { border-color: #b35c00; }
+section.verdict-block.fail { border-color: #b3261e; } section.verdict-block > * { color: #1a1a1a; }
+section.verdict-block .headline { font-size: 1.25rem; font-weight: 700; margin: 0.3rem 0; }
+section.verdict-block.pass .headline { color: #1b7a35; } section.verdict-block.warn .headline { color: #b35c00; }
+section.verdict-block.fail .headline { color: #b3261e; }
+section.verdict-block ul { margin: 0.3rem 0 0.5rem 1.2rem; padding: 0; }
 )css";
 
 
@@ -172,9 +179,42 @@ void ReportPage::raw_html(const std::string& html) { body_ += html; }
 void ReportPage::begin_figures(bool small) { body_ += small ? "<div class=\"figures small\">\n" : "<div class=\"figures\">\n"; }
 void ReportPage::end_figures() { body_ += "</div>\n"; }
 
+const char* to_string(Verdict::State state) {
+  switch (state) {
+    case Verdict::State::kPass: return "pass";
+    case Verdict::State::kWarn: return "warn";
+    case Verdict::State::kFail: return "fail";
+    case Verdict::State::kInfo: break;
+  }
+  return "info";
+}
+
+void ReportPage::verdict(const Verdict& verdict) {
+  verdict_html_ = fmt::format("<p class=\"headline\">{}</p>\n", html_escape(verdict.headline));
+  verdict_html_state_ = to_string(verdict.state);
+  if (!verdict.points.empty()) {
+    verdict_html_ += "<ul>\n";
+    for (const std::string& point : verdict.points) verdict_html_ += "<li>" + point + "</li>\n";
+    verdict_html_ += "</ul>\n";
+  }
+}
+
+void ReportPage::verdict_table(const Table& table, const std::vector<std::vector<std::string>>& html_rows,
+                               const std::vector<std::string>& html_header, const std::vector<std::string>& column_classes,
+                               const std::string& caption) {
+  verdict_tables_ += table_html(table, html_rows, html_header, column_classes, caption);
+}
+
 void ReportPage::table(const Table& table, const std::vector<std::vector<std::string>>& html_rows,
                        const std::vector<std::string>& html_header, const std::vector<std::string>& column_classes,
                        const std::string& caption) {
+  body_ += table_html(table, html_rows, html_header, column_classes, caption);
+}
+
+std::string ReportPage::table_html(const Table& table, const std::vector<std::vector<std::string>>& html_rows,
+                                   const std::vector<std::string>& html_header, const std::vector<std::string>& column_classes,
+                                   const std::string& caption) {
+  std::string html;
   std::string csv = csv_row(table.columns);
   for (const auto& row : table.rows) csv += csv_row(row);
   const std::string path = csv_path_for(out_html_, table.name);
@@ -182,22 +222,23 @@ void ReportPage::table(const Table& table, const std::vector<std::vector<std::st
   files_.csv_paths.push_back(path);
 
   ++table_number_;
-  body_ += fmt::format("<div class=\"table-wrap\"><table data-table=\"{}\">\n<caption>Table {}. {}</caption>\n<thead><tr>",
+  html += fmt::format("<div class=\"table-wrap\"><table data-table=\"{}\">\n<caption>Table {}. {}</caption>\n<thead><tr>",
                        html_escape(table.name), table_number_, html_escape(caption));
   auto class_attribute = [&](std::size_t column) {
     return column < column_classes.size() && !column_classes[column].empty() ? fmt::format(" class=\"{}\"", column_classes[column])
                                                                                : std::string();
   };
-  for (std::size_t k = 0; k < html_header.size(); ++k) body_ += fmt::format("<th{}>{}</th>", class_attribute(k), html_header[k]);
-  body_ += "</tr></thead>\n<tbody>\n";
+  for (std::size_t k = 0; k < html_header.size(); ++k) html += fmt::format("<th{}>{}</th>", class_attribute(k), html_header[k]);
+  html += "</tr></thead>\n<tbody>\n";
   for (const auto& row : html_rows) {
-    body_ += "<tr>";
-    for (std::size_t k = 0; k < row.size(); ++k) body_ += fmt::format("<td{}>{}</td>", class_attribute(k), row[k]);
-    body_ += "</tr>\n";
+    html += "<tr>";
+    for (std::size_t k = 0; k < row.size(); ++k) html += fmt::format("<td{}>{}</td>", class_attribute(k), row[k]);
+    html += "</tr>\n";
   }
-  body_ += "</tbody></table></div>\n";
+  html += "</tbody></table></div>\n";
   const std::string file = fs::path(path).filename().string();
-  body_ += fmt::format("<p class=\"csv\">Table as CSV: <a href=\"{0}\">{0}</a></p>\n", html_escape(file));
+  html += fmt::format("<p class=\"csv\">Table as CSV: <a href=\"{0}\">{0}</a></p>\n", html_escape(file));
+  return html;
 }
 
 void ReportPage::figure(Plot plot, const std::string& caption) {
@@ -248,8 +289,13 @@ ReportFiles ReportPage::write(const std::string& title, const std::string& subti
       "<meta name=\"generator\" content=\"autogyro report\">\n<title>{}</title>\n<style>{}</style>\n</head>\n<body>\n"
       "<header>\n<h1>{}</h1>\n<p>{}</p>\n</header>\n<nav>",
       html_escape(title + " - autogyro report"), style_sheet(), html_escape(title), html_escape(subtitle));
+  if (!verdict_html_.empty()) html += "<a href=\"#verdict\">Verdict</a>";
   for (const auto& [id, name] : navigation_) html += fmt::format("<a href=\"#{}\">{}</a>", html_escape(id), html_escape(name));
   html += "</nav>\n<main>\n";
+  if (!verdict_html_.empty()) {
+    html += fmt::format("<section id=\"verdict\" class=\"verdict-block {}\">\n<h2>Verdict</h2>\n{}{}</section>\n",
+                        verdict_html_state_, verdict_html_, verdict_tables_);
+  }
   // Every text in the body is escaped, so a figure marker cannot occur in it otherwise.
   const std::string marker = "<!--autogyro-figure-";
   std::size_t position = 0;

@@ -46,6 +46,18 @@ struct Table {
   std::vector<std::vector<std::string>> rows; // CSV cells (csv_number for numbers)
 };
 
+// The answer a page opens with: a one-line headline judged pass / warn / fail, then the numbers
+// behind it (each an HTML fragment, already escaped), e.g. per-level deficits with intervals or
+// the limits met or not. Rendered as <section id="verdict" class="verdict-block STATE"> ahead of
+// every other section, whatever the order of the calls.
+struct Verdict {
+  enum class State { kPass, kWarn, kFail, kInfo };
+  State state = State::kInfo;
+  std::string headline;             // plain text (escaped when written)
+  std::vector<std::string> points;  // HTML fragments, one list item each
+};
+const char* to_string(Verdict::State state);  // "pass", "warn", "fail", "info"
+
 struct Plot {
   std::vector<Datablock> data;
   std::string commands;  // start with plot_preamble()
@@ -58,6 +70,14 @@ class ReportPage {
  public:
   // @throws std::invalid_argument for an empty out_html.
   ReportPage(std::string out_html, int plot_threads = 0);
+
+  // Sets the page's verdict block (the first thing on the page); a second call replaces it.
+  // A verdict's points may be followed by a table: verdict_table() appends one to the block.
+  void verdict(const Verdict& verdict);
+  void verdict_table(const Table& table, const std::vector<std::vector<std::string>>& html_rows,
+                     const std::vector<std::string>& html_header, const std::vector<std::string>& column_classes,
+                     const std::string& caption);
+  bool has_verdict() const { return !verdict_html_.empty(); }
 
   void begin_section(const std::string& id, const std::string& title);
   void end_section();
@@ -80,6 +100,13 @@ class ReportPage {
   std::string out_html_;
   int plot_threads_ = 0;
   std::string body_;
+  std::string table_html(const Table& table, const std::vector<std::vector<std::string>>& html_rows,
+                         const std::vector<std::string>& html_header, const std::vector<std::string>& column_classes,
+                         const std::string& caption);
+
+  std::string verdict_html_;        // the verdict block's head (headline and points)
+  std::string verdict_html_state_;  // its State as text
+  std::string verdict_tables_;      // tables appended to the verdict block
   std::vector<std::pair<std::string, std::string>> navigation_;
   std::vector<std::pair<Plot, std::string>> plots_;  // (plot, caption)
   ReportFiles files_;
