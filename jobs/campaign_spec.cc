@@ -9,6 +9,9 @@
 #include <numbers>
 #include <sstream>
 
+#include <fmt/format.h>
+#include <nlohmann/json.hpp>
+
 #include "batch/seeds.h"
 #include "core/scenario_keys.h"
 #include "jobs/job_spec.h"
@@ -18,6 +21,51 @@
 
 namespace autogyro::jobs {
 namespace {
+
+// The canonical text of one parsed TOML value (see canonical_campaign_text()).
+void append_canonical(const toml::node& node, std::string& out) {
+  if (const toml::table* table = node.as_table()) {
+    // toml::table orders its keys: the text does not depend on the order they were written in.
+    std::vector<std::string_view> keys;
+    for (const auto& [key, value] : *table) keys.push_back(key.str());
+    std::sort(keys.begin(), keys.end());
+    out += '{';
+    for (std::size_t k = 0; k < keys.size(); ++k) {
+      if (k) out += ',';
+      out += nlohmann::json(std::string(keys[k])).dump();
+      out += ':';
+      append_canonical(*table->get(keys[k]), out);
+    }
+    out += '}';
+  } else if (const toml::array* array = node.as_array()) {
+    out += '[';
+    for (std::size_t k = 0; k < array->size(); ++k) {
+      if (k) out += ',';
+      append_canonical(*array->get(k), out);
+    }
+    out += ']';
+  } else if (const auto* text = node.as_string()) {
+    out += nlohmann::json(text->get()).dump();
+  } else if (const auto* integer = node.as_integer()) {
+    out += fmt::format("{}", integer->get());
+  } else if (const auto* number = node.as_floating_point()) {
+    // A number is its value: 1350 and 1350.0 are the same limit. Whole numbers print as integers.
+    const double value = number->get();
+    if (std::isfinite(value) && value == std::trunc(value) && std::abs(value) < 9007199254740992.0) {
+      out += fmt::format("{}", static_cast<std::int64_t>(value));
+    } else {
+      out += fmt::format("{}", value);
+    }
+  } else if (const auto* flag = node.as_boolean()) {
+    out += flag->get() ? "true" : "false";
+  } else {
+    std::ostringstream other;  // dates and times: toml++'s own (canonical) form
+    if (const auto* date = node.as_date()) other << date->get();
+    else if (const auto* time = node.as_time()) other << time->get();
+    else if (const auto* date_time = node.as_date_time()) other << date_time->get();
+    out += nlohmann::json(other.str()).dump();
+  }
+}
 
 constexpr std::uint64_t kWindStream = 1;        // as job specs: the wind seed of a run seed
 constexpr double kBig = 1e15;
@@ -274,12 +322,19 @@ bool is_run_metric(const std::string& name, std::size_t level_count) {
   return false;
 }
 
+std::string canonical_campaign_text(const toml::table& root) {
+  std::string text = "autogyro campaign spec, canonical form 1\n";
+  append_canonical(root, text);
+  return text;
+}
+
 CampaignSpec parse_campaign_spec(const std::string& text, const std::string& source) {
   CampaignSpec spec;
   spec.source = source;
   spec.text = text;
-  spec.hash = storage::sha256_hex(text);
+  spec.text_hash = storage::sha256_hex(text);
   const toml::table root_table = parse_toml(text, source);
+  spec.hash = storage::sha256_hex(canonical_campaign_text(root_table));
   TableReader root(root_table, "", source);
 
   // The scenario first: variables take their defaults from it.

@@ -69,10 +69,22 @@ using optimize::VariableScale;
 struct CampaignSpec : optimize::TuningOptions {
   std::string source;   // file name, for messages
   std::string text;     // the spec as submitted
-  std::string hash;     // SHA-256 of text: the same spec resumes the same campaign
+  // SHA-256 of canonical_campaign_text() of the parsed spec: the campaign's identity (the same
+  // hash resumes the same campaign). Comments, white space, the order of keys and tables and the
+  // spelling of a number (1350 or 1350.0) do not change it; any value does.
+  std::string hash;
+  // SHA-256 of text as written: the identity of campaigns stored before the canonical hash, which
+  // a campaign still resumes when no campaign has `hash` (CampaignProblem::former_hashes).
+  std::string text_hash;
   core::ClosedLoopScenario base;    // [scenario] parsed
   std::vector<std::string> scenario_tables;  // the tables [scenario] writes (jobs::written_tables())
 };
+
+// The canonical text of a parsed campaign file that CampaignSpec::hash digests: a version line,
+// then the tables as JSON with the keys sorted (at every level), arrays in order, strings
+// JSON-escaped, numbers in shortest round-trip form (whole numbers as integers), dates and times
+// as toml++ writes them.
+std::string canonical_campaign_text(const toml::table& root);
 
 // @throws SpecError naming the key, the value and what is allowed.
 CampaignSpec parse_campaign_spec(const std::string& text, const std::string& source);

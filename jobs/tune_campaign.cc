@@ -13,9 +13,11 @@ optimize::CampaignProblem campaign_problem(const CampaignSpec& spec) {
   problem.source = spec.source;
   problem.text = spec.text;
   problem.hash = spec.hash;
+  if (spec.text_hash != spec.hash) problem.former_hashes = {spec.text_hash};  // campaigns stored before the canonical hash
   nlohmann::json provenance = base_provenance();
   provenance["spec_file"] = spec.source;
-  provenance["spec_sha256"] = spec.hash;
+  provenance["spec_sha256"] = spec.hash;            // of the canonical form (jobs/campaign_spec.h)
+  provenance["spec_text_sha256"] = spec.text_hash;  // of the text as written
   problem.provenance_json = provenance.dump();
   problem.reference_gains = reference_point(spec);
   problem.scenario_for_point = [&spec](const std::vector<double>& point, std::uint64_t run_seed) {

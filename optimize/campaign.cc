@@ -71,7 +71,7 @@ bool better(const PointEvaluation& candidate, const PointEvaluation& incumbent) 
 std::string gains_text(const TuningOptions& spec, const std::vector<double>& point) {
   std::string text;
   for (std::size_t k = 0; k < spec.variables.size() && k < point.size(); ++k) {
-    text += fmt::format("{}{} = {:.6g}", k ? ", " : "", spec.variables[k].name, point[k]);
+    text += fmt::format("{}{} = {}", k ? ", " : "", spec.variables[k].name, point[k]);  // shortest round-trip
   }
   return text;
 }
@@ -183,11 +183,16 @@ class Campaign {
   double seconds_since_start() const { return std::chrono::duration<double>(Clock::now() - start_).count(); }
 
   void open_campaign() {
-    if (const auto existing = store_.find_job_by_hash(storage::JobKind::kCampaign, problem_.hash)) {
-      result_.campaign_id = *existing;
-      result_.resumed = true;
-      store_.set_campaign_done(*existing, false);
-      return;
+    std::vector<std::string> identities = {problem_.hash};
+    identities.insert(identities.end(), problem_.former_hashes.begin(), problem_.former_hashes.end());
+    for (const std::string& identity : identities) {
+      if (identity.empty()) continue;
+      if (const auto existing = store_.find_job_by_hash(storage::JobKind::kCampaign, identity)) {
+        result_.campaign_id = *existing;
+        result_.resumed = true;
+        store_.set_campaign_done(*existing, false);
+        return;
+      }
     }
     storage::JobRecord job;
     job.kind = storage::JobKind::kCampaign;
@@ -330,9 +335,20 @@ class Campaign {
     const PointEvaluation* best = stage_best_ ? &*stage_best_ : nullptr;
     if (best != nullptr) {
       detail += fmt::format(", best {:.4g} ({})", best->objective, best->feasible ? "feasible" : "infeasible");
+      // The limit the best point is judged against: in sample the limit less its margin.
+      const bool in_sample = best->stage < static_cast<std::int64_t>(spec_.stages.size());
       for (std::size_t c = 0; c < spec_.constraints.size(); ++c) {
-        detail += fmt::format(", {} {:.4g} <= {:g} {}", spec_.constraints[c].name(), best->constraint_values[c],
-                              spec_.constraints[c].limit, best->scaled_constraints[c] <= 0 ? "ok" : "VIOLATED");
+        const ConstraintSpec& constraint = spec_.constraints[c];
+        const double applied = constraint.effective_limit(in_sample);
+        const std::string margin = applied == constraint.limit
+                                       ? std::string()
+                                       : fmt::format(" (limit {} less the {} % in-sample margin)", constraint.limit,
+                                                     100 * constraint.in_sample_margin);
+        const double value = best->constraint_values[c];
+        std::string value_text = fmt::format("{:.6g}", value);
+        if (value != applied && value_text == fmt::format("{:.6g}", applied)) value_text = fmt::format("{}", value);  // no "x <= x VIOLATED"
+        detail += fmt::format(", {} {} <= {}{} {}", constraint.name(), value_text, applied, margin,
+                              best->scaled_constraints[c] <= 0 ? "ok" : "VIOLATED");
       }
     }
     detail += fmt::format(", {} from the store", result_.evaluations_reused);

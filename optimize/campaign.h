@@ -25,7 +25,8 @@
 // (in sample) and on validation_seeds fresh seeds (out of sample; stage index = stages.size()).
 //
 // Storage and resume: the campaign is the job of kind 'campaign' with the spec's hash (the same
-// spec text resumes the same campaign). Before simulating, every point is looked up by its exact
+// spec resumes the same campaign; jobs/campaign_spec.h hashes the parsed spec, so comments and
+// layout do not matter; a campaign stored under one of former_hashes resumes too). Before simulating, every point is looked up by its exact
 // gains and stage (ResultsStore::find_evaluation); single flights are looked up by gains and seed
 // across stages. The optimisers are deterministic given the objective values (NLopt's RNG is
 // seeded from the campaign seed in the optimising thread), so a resumed campaign replays the
@@ -69,6 +70,10 @@ struct CampaignProblem {
   std::string source;                      // the spec's file name, for messages
   std::string text;                        // the spec as submitted (stored with the campaign job)
   std::string hash;                        // of the spec: the same hash resumes the same campaign
+  // Identities the same campaign was stored under by earlier versions (e.g. the hash of the raw
+  // spec text): when no campaign has `hash`, the first of these found is resumed (its stored
+  // spec_hash is left as it was).
+  std::vector<std::string> former_hashes;
   std::string provenance_json;             // stored with a new campaign job
   std::vector<double> reference_gains;     // one per variable: the gains the winner is compared with
   // The scenario of one flight at a point (natural units) and run seed. May throw (an invalid

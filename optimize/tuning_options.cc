@@ -39,6 +39,17 @@ std::string ObjectiveSpec::describe() const { return statistic.describe() + " of
 
 std::string ConstraintSpec::name() const { return failure_rate() ? metric : metric + " " + statistic.describe(); }
 
+std::string ConstraintSpec::column_name() const {
+  std::string column;
+  for (const char c : name()) {
+    const bool plain = (c >= 'a' && c <= 'z') || (c >= 'A' && c <= 'Z') || (c >= '0' && c <= '9') || c == '_';
+    if (plain) column += c;
+    else if (!column.empty() && column.back() != '_') column += '_';
+  }
+  while (!column.empty() && column.back() == '_') column.pop_back();
+  return column;
+}
+
 double ConstraintSpec::effective_limit(bool in_sample) const {
   if (!in_sample) return limit;
   return limit - in_sample_margin * (limit == 0.0 ? 1.0 : std::abs(limit));

@@ -50,6 +50,9 @@ struct ConstraintSpec {
   double in_sample_margin = 0.0;
   bool failure_rate() const { return metric == "failure_rate"; }
   std::string name() const;  // "tension_max_n p95", "failure_rate"
+  // The name as a CSV column or identifier: letters, digits and '_' only ("tension_max_n_p95",
+  // "altitude_deficit_mean_m_cvar_0_75", "failure_rate").
+  std::string column_name() const;
   double effective_limit(bool in_sample) const;
   // The scaled constraint for NLopt, <= 0 when met: (value - effective limit) / |limit|
   // (value - effective limit for a limit of 0).

@@ -204,6 +204,36 @@ TEST(TuneCampaign, ImprovesOnTheSeedGainsWithTheConstraintsMetOutOfSample) {
   }
 }
 
+// The progress line judges the stage's best point against the limit that applies to it: in
+// sample the limit less its margin, and says so; gains print in shortest round-trip form.
+TEST(TuneCampaign, TheProgressLineShowsTheAppliedLimitAndTheMargin) {
+  const CampaignSpec spec = FakeSpec{}.parse();
+  storage::ResultsStore store(":memory:");
+  std::ostringstream progress;
+  optimize::CampaignOptions options = fake_options();
+  options.progress = &progress;
+  const optimize::CampaignSummary result = run_campaign(spec, store, options);
+  ASSERT_EQ(result.status, optimize::CampaignStatus::kCompleted) << result.message;
+  const std::string text = progress.str();
+  const double applied = spec.constraints[0].effective_limit(true);  // 1200 - 2 % of 1200
+  EXPECT_EQ(applied, 1176.0);
+  EXPECT_NE(text.find("<= 1176 (limit 1200 less the 2 % in-sample margin)"), std::string::npos) << text;
+  // On the validation stage (when a line of it is printed: lines come every 10 %) the plain limit
+  // applies, without a margin note.
+  if (const std::size_t validation = text.rfind("validation:"); validation != std::string::npos) {
+    const std::string last = text.substr(validation, text.find('\n', validation) - validation);
+    EXPECT_NE(last.find("<= 1200 "), std::string::npos) << last;
+    EXPECT_EQ(last.find("margin"), std::string::npos) << last;
+  }
+  // No line claims "x <= x VIOLATED" for equal printed numbers.
+  std::istringstream lines(text);
+  for (std::string line; std::getline(lines, line);) {
+    const std::size_t at = line.find(" VIOLATED");
+    if (at == std::string::npos) continue;
+    EXPECT_EQ(line.find("1176 <= 1176 "), std::string::npos) << line;
+  }
+}
+
 TEST(TuneCampaign, StagesWarmStartFromTheBestPointAndReuseItsFlights) {
   const CampaignSpec spec = FakeSpec{}.parse();
   storage::ResultsStore store(":memory:");
@@ -300,6 +330,48 @@ TEST(TuneCampaign, AnInterruptedCampaignResumesWithoutRecomputingAndReachesTheSa
   EXPECT_TRUE(third.calls.empty());
   expect_same_result(uninterrupted, again);
   EXPECT_EQ(store.job(1)->status, storage::JobStatus::kDone);
+}
+
+// A database written before the canonical hash holds the campaign under the hash of its raw
+// text: the same text still resumes it. A campaign stored under the canonical hash resumes from
+// the same spec with a comment added.
+TEST(TuneCampaign, ACampaignStoredUnderTheOldTextHashStillResumes) {
+  const CampaignSpec spec = FakeSpec{}.parse();
+  TemporaryDatabase database("old-hash.db");
+  constexpr std::int64_t kStored = 5;
+  {
+    storage::ResultsStore store(database.str());
+    optimize::CampaignProblem old_problem = campaign_problem(spec);
+    old_problem.hash = spec.text_hash;  // what earlier versions stored
+    old_problem.former_hashes.clear();
+    optimize::CampaignOptions options = fake_options();
+    options.stop_after_new_evaluations = kStored;
+    const optimize::CampaignSummary interrupted = optimize::run_campaign(old_problem, store, options);
+    ASSERT_EQ(interrupted.status, optimize::CampaignStatus::kInterrupted);
+    ASSERT_EQ(store.job(interrupted.campaign_id)->spec_hash, spec.text_hash);
+  }
+  storage::ResultsStore store(database.str());
+  const optimize::CampaignSummary resumed = run_campaign(spec, store, fake_options());
+  EXPECT_EQ(resumed.status, optimize::CampaignStatus::kCompleted);
+  EXPECT_TRUE(resumed.resumed);
+  EXPECT_EQ(resumed.campaign_id, 1);
+  EXPECT_EQ(resumed.evaluations_reused, kStored);
+  const CampaignSpec commented = parse_campaign_spec("# tuned on Thursday\n" + FakeSpec{}.text(), "fake.toml");
+  EXPECT_EQ(commented.hash, spec.hash);
+  EXPECT_NE(commented.text_hash, spec.text_hash);
+
+  // A campaign stored under the canonical hash resumes from the commented spec.
+  TemporaryDatabase fresh("new-hash.db");
+  storage::ResultsStore new_store(fresh.str());
+  optimize::CampaignOptions options = fake_options();
+  options.stop_after_new_evaluations = kStored;
+  ASSERT_EQ(run_campaign(spec, new_store, options).status, optimize::CampaignStatus::kInterrupted);
+  EXPECT_EQ(new_store.job(1)->spec_hash, spec.hash);
+  const optimize::CampaignSummary after_comment = run_campaign(commented, new_store, fake_options());
+  EXPECT_TRUE(after_comment.resumed);
+  EXPECT_EQ(after_comment.campaign_id, 1);
+  EXPECT_EQ(after_comment.evaluations_reused, kStored);
+  expect_same_result(after_comment, resumed);
 }
 
 TEST(TuneCampaign, ACancelStopsBeforeTheNextEvaluationAndKeepsWhatIsStored) {

@@ -11,6 +11,8 @@
 #include <sstream>
 
 #include "jobs/campaign_spec.h"
+#include "jobs/scenario_file.h"
+#include "storage/digest.h"
 #include "jobs/cli.h"
 #include "jobs/scenario_file.h"
 
@@ -138,6 +140,30 @@ TEST(TuneSpec, AValidSpecReadsEverySection) {
 
 // [campaign] fidelity = "reduced": training seeds fly the reduced-order model, the validation
 // seeds the full one; the default flies the full model everywhere.
+// The campaign's identity is the parsed spec: comments, white space, key and table order and the
+// spelling of a number leave it alone; every value changes it. The text hash stays the raw text's.
+TEST(TuneSpec, TheHashIsOfTheParsedSpecNotOfItsText) {
+  const CampaignSpec spec = parse_campaign_spec(kValid, "good.toml");
+  EXPECT_EQ(spec.text_hash, storage::sha256_hex(kValid));
+  EXPECT_NE(spec.hash, spec.text_hash);
+  auto hash_of = [](const std::string& text) { return parse_campaign_spec(text, "edited.toml").hash; };
+  // Same campaign.
+  EXPECT_EQ(hash_of("# a comment line\n" + kValid), spec.hash);
+  EXPECT_EQ(hash_of(edited("seed = 42", "seed   =   42   # the campaign seed")), spec.hash);
+  EXPECT_EQ(hash_of(edited("name = \"k-tuning\"\nseed = 42", "seed = 42\nname = \"k-tuning\"")), spec.hash);  // key order
+  EXPECT_EQ(hash_of(edited("limit = 1500.0", "limit = 1500")), spec.hash);  // the same number
+  EXPECT_EQ(hash_of(edited("[objective]\nmetric = \"level_2_altitude_deficit_mean_m\"\nstatistic = \"cvar\"\nalpha = 0.75\n", "") +
+                    "\n[objective]\nalpha = 0.75\nstatistic = \"cvar\"\nmetric = \"level_2_altitude_deficit_mean_m\"\n"),
+            spec.hash);  // table order
+  EXPECT_EQ(storage::sha256_hex(canonical_campaign_text(parse_toml(kValid, "good.toml"))), spec.hash);
+  // Another campaign.
+  EXPECT_NE(hash_of(edited("seed = 42", "seed = 43")), spec.hash);
+  EXPECT_NE(hash_of(edited("limit = 1500.0", "limit = 1500.5")), spec.hash);
+  EXPECT_NE(hash_of(edited("stages = [4, 8]", "stages = [8, 4]")), spec.hash);  // arrays keep their order
+  EXPECT_NE(hash_of(edited("name = \"short\"", "name = \"Short\"")), spec.hash);
+  EXPECT_NE(hash_of(edited("initial_step = 0.15", "initial_step = 0.15000000000000002")), spec.hash);  // one ulp
+}
+
 TEST(TuneSpec, ReducedFidelityTrainsOnTheReducedModelAndValidatesOnTheFullModel) {
   const std::vector<double> point = {-0.001, 0.05, 250.0, 14.5};
   const CampaignSpec full = parse_campaign_spec(kValid, "good.toml");
