@@ -11,6 +11,7 @@
 #include <stdexcept>
 
 #include "optimize/campaign.h"
+#include "reports/job_page.h"
 #include "reports/report_page.h"
 #include "reports/statistics.h"
 #include "storage/results_store.h"
@@ -116,16 +117,74 @@ std::string interval_html(double mean, const Interval& interval) {
          html_escape(display(interval.upper)) + "]</span>";
 }
 
+// A metric's unit for axis labels: "failure_rate" is a fraction of the seeds, other metrics carry
+// it in their name (reports/job_page.h).
+std::string unit_of(const std::string& metric) { return metric == "failure_rate" ? "fraction of seeds" : job_page::metric_unit(metric); }
+std::string unit_suffix(const std::string& metric) {
+  const std::string unit = unit_of(metric);
+  return unit.empty() || unit == "1" || unit == "fraction of seeds" ? std::string() : " " + unit;
+}
+
+// The per-seed differences best - reference of two evaluations on the same seeds, with the paired
+// Student-t interval of their mean (n = the seed count).
+struct PairedDifference {
+  bool available = false;
+  std::size_t n = 0;
+  double mean = kNaN;
+  Interval interval{kNaN, kNaN, 0.0};
+  bool significant() const { return std::isfinite(interval.lower) && (interval.upper < 0 || interval.lower > 0); }
+};
+PairedDifference paired_difference(const std::vector<double>& best, const std::vector<double>& reference, double confidence) {
+  PairedDifference result;
+  if (best.size() != reference.size() || best.empty()) return result;
+  std::vector<double> d;
+  for (std::size_t i = 0; i < best.size(); ++i) d.push_back(best[i] - reference[i]);
+  result.available = true;
+  result.n = d.size();
+  result.mean = mean(d);
+  result.interval = mean_interval(d, confidence);
+  return result;
+}
+
+// The y axis of a progress figure: the range of the plotted (real) values and the limits drawn,
+// padded; points off it (stand-in values of invalid evaluations or failed flights) are drawn as
+// markers at its top edge, never at their value.
+struct YAxis {
+  double low = 0.0, high = 1.0, edge = 1.0;  // the range and the off-scale markers' height
+  bool log = false;
+  std::string commands() const { return fmt::format("set yrange [{}:{}]\n", low, high) + (log ? "set logscale y\n" : ""); }
+};
+YAxis y_axis(std::vector<double> values, bool allow_log) {
+  values.erase(std::remove_if(values.begin(), values.end(), [](double v) { return !std::isfinite(v); }), values.end());
+  YAxis axis;
+  if (values.empty()) return axis;
+  const auto [low_it, high_it] = std::minmax_element(values.begin(), values.end());
+  const double low = *low_it, high = *high_it;
+  if (allow_log && low > 0 && high > 100 * low) {
+    axis.log = true;
+    axis.low = low / 1.5;
+    axis.edge = high * 1.8;
+    axis.high = high * 2.6;
+    return axis;
+  }
+  const double span = high > low ? high - low : std::max(1e-12, 0.1 * std::abs(high) + (high == 0 ? 1.0 : 0.0));
+  axis.low = low - 0.06 * span;
+  axis.edge = high + 0.1 * span;
+  axis.high = high + 0.16 * span;
+  return axis;
+}
+
 class CampaignPage {
  public:
   CampaignPage(const CampaignData& data, const std::string& db_path, const std::string& out_html, const CampaignReportOptions& options)
       : data_(data), db_path_(db_path), options_(options), page_(out_html, options.plot_threads) {}
 
   ReportFiles build() {
-    provenance();
-    progress();
+    verdict();
     best();
+    progress();
     evaluation_table();
+    provenance();  // provenance and spec last: the answer comes first
     const storage::JobRecord& job = data_.job;
     return page_.write(fmt::format("Campaign {}: {}", job.id, job.name),
                        fmt::format("tuning campaign, {} evaluations, {}; spec {}; generated {}", data_.evaluations.size(),
@@ -136,6 +195,111 @@ class CampaignPage {
 
  private:
   const optimize::TuningOptions& spec() const { return data_.spec; }
+
+  const char* reference_label() const { return spec().reference == ReferenceGains::kSeedPaper ? "seed paper" : "scenario"; }
+
+  // "best - reference mean = d [lo, hi] m (95 % paired t, n = 8): significantly lower" for a set.
+  std::string difference_point(const std::string& set, const optimize::PointEvaluation& b, const optimize::PointEvaluation* r) const {
+    const std::string metric = spec().objective.metric;
+    if (r == nullptr || r->seeds != b.seeds) {
+      return fmt::format("<b>{}</b>: no {} evaluation on the same seeds to compare with.", html_escape(set), reference_label());
+    }
+    const PairedDifference d = paired_difference(b.objective_samples, r->objective_samples, options_.confidence);
+    const std::string unit = unit_suffix(metric);
+    std::string judged;
+    if (!std::isfinite(d.interval.lower)) judged = "no interval (fewer than 2 seeds)";
+    else if (d.interval.upper < 0) judged = "<b>significantly lower</b> (better)";
+    else if (d.interval.lower > 0) judged = "<b>significantly higher</b> (worse)";
+    else judged = "not significant (the interval contains 0)";
+    return fmt::format("<b>{}</b> ({}, n = {} seeds): {}, best &minus; {} gains per seed: mean {}{} "
+                       "<span class=\"ci\">[{}, {}]{}, {:g} % paired t interval</span>: {}. Objective ({}): best {}, {} {}.",
+                       html_escape(set), html_escape(b.seed_set), d.n, code(metric), reference_label(), html_escape(display(d.mean)),
+                       html_escape(unit), html_escape(display(d.interval.lower)), html_escape(display(d.interval.upper)),
+                       html_escape(unit), 100 * options_.confidence, judged, html_escape(spec().objective.describe()),
+                       html_escape(display(b.objective) + unit), reference_label(), html_escape(display(r->objective) + unit));
+  }
+
+  // Per constraint of one evaluation: value against the applied limit, met or not.
+  std::string constraints_point(const std::string& set, const optimize::PointEvaluation& e, const std::string& who) const {
+    const bool in_sample = e.stage < data_.validation_stage();
+    std::string text = fmt::format("<b>Constraints, {} gains, {}</b>: ", html_escape(who), html_escape(set));
+    for (std::size_t c = 0; c < spec().constraints.size(); ++c) {
+      const ConstraintSpec& constraint = spec().constraints[c];
+      const double applied = constraint.effective_limit(in_sample);
+      const std::string unit = unit_suffix(constraint.metric);
+      const bool met = e.scaled_constraints[c] <= 0;
+      text += fmt::format("{}{} = {}{} &le; {}{}{} {}", c ? "; " : "", code(constraint.name()), html_escape(display(e.constraint_values[c])),
+                          html_escape(unit), html_escape(fmt::format("{}", applied)), html_escape(unit),
+                          applied != constraint.limit
+                              ? html_escape(fmt::format(" (the limit {} less the {:g} % in-sample margin)", constraint.limit,
+                                                        100 * constraint.in_sample_margin))
+                              : std::string(),
+                          met ? "met" : "<b>NOT MET</b>");
+    }
+    if (spec().constraints.empty()) text += "none";
+    return text + fmt::format("; failed flights {} of {}.", e.failures, e.seeds.size());
+  }
+
+  void verdict() {
+    page::Verdict v;
+    if (!data_.best_in_sample) {
+      v.state = page::Verdict::State::kInfo;
+      v.headline = "No answer yet: the campaign stored no evaluation of a training stage.";
+      page_.verdict(v);
+      return;
+    }
+    const optimize::PointEvaluation& best_in = data_.evaluations[*data_.best_in_sample];
+    const optimize::PointEvaluation* reference_in = data_.reference_in_sample ? &data_.evaluations[*data_.reference_in_sample] : nullptr;
+    const optimize::PointEvaluation* best_out = data_.best_validation ? &data_.evaluations[*data_.best_validation] : nullptr;
+    const optimize::PointEvaluation* reference_out =
+        data_.reference_validation ? &data_.evaluations[*data_.reference_validation] : nullptr;
+    const optimize::PointEvaluation& judged = best_out ? *best_out : best_in;
+    const optimize::PointEvaluation* judged_reference = best_out ? reference_out : reference_in;
+    const std::string where = best_out ? "out of sample" : "in sample";
+    PairedDifference d;
+    if (judged_reference && judged_reference->seeds == judged.seeds) {
+      d = paired_difference(judged.objective_samples, judged_reference->objective_samples, options_.confidence);
+    }
+    const bool met = judged.feasible;
+    const std::string metric = spec().objective.metric;
+    std::string comparison;
+    if (!d.available) comparison = fmt::format("not compared with the {} gains yet", reference_label());
+    else if (d.significant() && d.mean < 0) comparison = fmt::format("significantly better than the {} gains", reference_label());
+    else if (d.significant()) comparison = fmt::format("significantly worse than the {} gains", reference_label());
+    else comparison = fmt::format("not significantly different from the {} gains", reference_label());
+    v.headline = fmt::format("Best gains {}: {}", where, comparison);
+    if (d.available) {
+      v.headline += fmt::format(" ({} best - {} per seed: {}{}{}, {:g} % CI [{}, {}], n = {})", metric, reference_label(),
+                                d.mean > 0 ? "+" : "", display(d.mean), unit_suffix(metric), 100 * options_.confidence,
+                                display(d.interval.lower), display(d.interval.upper), d.n);
+    }
+    v.headline += fmt::format("; constraints {} {}.", met ? "met" : "NOT met", where);
+    if (!best_in.feasible) v.headline = "No feasible point found: " + v.headline;
+    if (!met || !best_in.feasible || (d.significant() && d.mean > 0)) v.state = page::Verdict::State::kFail;
+    else if (best_out && d.significant() && d.mean < 0 && data_.job.status == storage::JobStatus::kDone) v.state = page::Verdict::State::kPass;
+    else v.state = page::Verdict::State::kWarn;
+    std::string gains;
+    for (std::size_t k = 0; k < spec().variables.size(); ++k) {
+      gains += fmt::format("{}{} = {} <span class=\"ci\">({} {})</span>", k ? ", " : "", code(spec().variables[k].name),
+                           html_escape(csv_number(best_in.point[k])), reference_label(), html_escape(csv_number(data_.reference_gains[k])));
+    }
+    v.points.push_back(fmt::format("<b>Best gains</b> (evaluation {}, {}): {}.", best_in.evaluation_index, html_escape(data_.stage_name(best_in.stage)),
+                                   gains));
+    if (best_out) {
+      v.points.push_back(difference_point("Out of sample", *best_out, reference_out));
+      v.points.push_back(constraints_point("out of sample (the plain limits)", *best_out, "best"));
+      if (reference_out) v.points.push_back(constraints_point("out of sample", *reference_out, reference_label()));
+    } else {
+      v.points.push_back(spec().validation_seeds > 0 ? "<b>Out of sample</b>: not evaluated yet (the campaign has not reached its validation)."
+                                                     : "<b>Out of sample</b>: not validated (validation_seeds = 0).");
+    }
+    v.points.push_back(difference_point("In sample", best_in, reference_in));
+    v.points.push_back(constraints_point("in sample (limits less their margins)", best_in, "best"));
+    if (data_.job.status != storage::JobStatus::kDone) {
+      v.points.push_back("<b>Not finished</b>: the campaign is interrupted or still running; these are the evaluations stored so far.");
+    }
+    page_.verdict(v);
+  }
 
   void provenance() {
     const storage::JobRecord& job = data_.job;
@@ -192,15 +356,23 @@ class CampaignPage {
     page_.end_section();
   }
 
-  // Points per stage (feasible filled, infeasible open) of y(evaluation) against evaluation index.
-  void stage_points(page::Plot& plot, std::string& commands, const std::string& prefix,
-                    const std::function<double(const optimize::PointEvaluation&)>& y) const {
+  using Value = std::function<double(const optimize::PointEvaluation&)>;
+  using StandIn = std::function<bool(const optimize::PointEvaluation&)>;
+
+  // Points per stage (feasible filled, infeasible open) of y(evaluation) against evaluation index;
+  // the stand-ins (invalid evaluations, values at or above the failure value) are not drawn at
+  // their value but as triangles at the axis' top edge, in one series of their own. Returns how
+  // many were drawn so.
+  std::size_t stage_points(page::Plot& plot, std::string& commands, const std::string& prefix, const Value& y,
+                           const StandIn& stand_in, const YAxis& axis) const {
     const std::int64_t stages = data_.validation_stage() + 1;
     for (std::int64_t s = 0; s < stages; ++s) {
       for (const bool feasible : {true, false}) {
         Datablock block{fmt::format("{}s{}{}", prefix, s, feasible ? "f" : "i"), {}};
         for (const optimize::PointEvaluation& e : data_.evaluations) {
-          if (e.stage == s && e.feasible == feasible && std::isfinite(y(e))) block.rows.push_back({static_cast<double>(e.evaluation_index), y(e)});
+          if (e.stage == s && e.feasible == feasible && !stand_in(e) && std::isfinite(y(e))) {
+            block.rows.push_back({static_cast<double>(e.evaluation_index), y(e)});
+          }
         }
         if (block.rows.empty()) continue;
         commands += fmt::format("{}${} using 1:2 with points pt {} ps 0.8 lc rgb '{}' title {}", commands.empty() ? "" : ", \\\n     ",
@@ -209,6 +381,26 @@ class CampaignPage {
         plot.data.push_back(std::move(block));
       }
     }
+    Datablock off{prefix + "off", {}};
+    for (const optimize::PointEvaluation& e : data_.evaluations) {
+      if (stand_in(e) || !std::isfinite(y(e))) off.rows.push_back({static_cast<double>(e.evaluation_index), axis.edge});
+    }
+    const std::size_t count = off.rows.size();
+    if (count > 0) {
+      commands += fmt::format("{}${} using 1:2 with points pt 9 ps 1.1 lc rgb '#7b1fa2' title {}", commands.empty() ? "" : ", \\\n     ",
+                              off.name, gnuplot_quote(fmt::format("off scale: invalid point or failure stand-in ({})", count)));
+      plot.data.push_back(std::move(off));
+    }
+    return count;
+  }
+
+  // The values of the evaluations that are drawn at their value (not stand-ins).
+  std::vector<double> real_values(const Value& y, const StandIn& stand_in) const {
+    std::vector<double> values;
+    for (const optimize::PointEvaluation& e : data_.evaluations) {
+      if (!stand_in(e) && std::isfinite(y(e))) values.push_back(y(e));
+    }
+    return values;
   }
 
   void progress() {
@@ -219,11 +411,21 @@ class CampaignPage {
       return;
     }
     page_.begin_figures();
-    const std::string x_axis = "set xlabel 'evaluation index'\n";
+    const std::string x_axis = "set xlabel 'evaluation index [-]'\n";
+    const double first = static_cast<double>(data_.evaluations.front().evaluation_index);
+    const double last = static_cast<double>(data_.evaluations.back().evaluation_index);
+    const std::string x_range = last == first ? fmt::format("set xrange [{}:{}]\n", first - 1, last + 1) : "";
     {
+      const Value y = [](const optimize::PointEvaluation& e) { return e.objective; };
+      const double failure_value = spec().objective.failure_value;
+      const StandIn stand_in = [failure_value](const optimize::PointEvaluation& e) {
+        return e.status == "invalid" || e.objective >= failure_value;
+      };
+      const YAxis axis = y_axis(real_values(y, stand_in), true);
       page::Plot plot;
+      plot.id = "objective";
       std::string commands;
-      stage_points(plot, commands, "objective", [](const optimize::PointEvaluation& e) { return e.objective; });
+      const std::size_t off = stage_points(plot, commands, "objective", y, stand_in, axis);
       // The best feasible objective so far within each training stage (stages fly different seeds).
       Datablock best{"bestsofar", {}};
       for (std::int64_t s = 0; s < data_.validation_stage(); ++s) {
@@ -231,7 +433,7 @@ class CampaignPage {
         bool any = false;
         for (const optimize::PointEvaluation& e : data_.evaluations) {
           if (e.stage != s) continue;
-          if (e.feasible && (std::isnan(incumbent) || e.objective < incumbent)) incumbent = e.objective;
+          if (e.feasible && !stand_in(e) && (std::isnan(incumbent) || e.objective < incumbent)) incumbent = e.objective;
           if (std::isfinite(incumbent)) {
             best.rows.push_back({static_cast<double>(e.evaluation_index), incumbent});
             any = true;
@@ -243,39 +445,59 @@ class CampaignPage {
         commands += ", \\\n     $bestsofar using 1:2 with steps lw 2 lc rgb '#222222' title 'best feasible so far (per stage)'";
         plot.data.push_back(std::move(best));
       }
-      bool positive = true;
-      double low = std::numeric_limits<double>::infinity(), high = 0;
-      for (const optimize::PointEvaluation& e : data_.evaluations) {
-        positive = positive && e.objective > 0;
-        low = std::min(low, e.objective);
-        high = std::max(high, e.objective);
-      }
-      const bool log_y = positive && high > 100 * low;
-      plot.commands = page::plot_preamble() + x_axis + "set ylabel " + gnuplot_quote(spec().objective.describe()) + "\n" +
-                      (log_y ? "set logscale y\n" : "") + "plot " + commands + "\n";
-      page_.figure(std::move(plot), fmt::format("The objective ({}) of every evaluation against its index{}: filled points are "
-                                                "feasible, open ones infeasible; the line is the best feasible objective so far "
-                                                "within each stage (each stage flies its own seed set).",
-                                                spec().objective.describe(), log_y ? " (log scale)" : ""));
+      const std::string unit = unit_of(spec().objective.metric);
+      plot.commands = page::plot_preamble() + x_axis + x_range + "set ylabel " +
+                      gnuplot_quote(job_page::with_unit(spec().objective.describe(), unit)) + "\n" + axis.commands() + "plot " +
+                      commands + "\n";
+      page_.figure(std::move(plot),
+                   fmt::format("The objective ({}) of every evaluation against its index{}: filled points are feasible, open ones "
+                               "infeasible; the line is the best feasible objective so far within each stage (each stage flies its own "
+                               "seed set).{}",
+                               spec().objective.describe(), axis.log ? " (log scale)" : "",
+                               off ? fmt::format(" {} evaluation{} with a stand-in objective (an invalid point, or the failure value "
+                                                 "{:g}{}) {} drawn as triangles at the top edge, not at {} value.",
+                                                 off, off == 1 ? "" : "s", failure_value, unit_suffix(spec().objective.metric),
+                                                 off == 1 ? "is" : "are", off == 1 ? "its" : "their")
+                                   : ""));
     }
     for (std::size_t c = 0; c < spec().constraints.size(); ++c) {
       const ConstraintSpec& constraint = spec().constraints[c];
+      const Value y = [c](const optimize::PointEvaluation& e) { return e.constraint_values[c]; };
+      // A constraint's stand-in: an invalid point, or a statistic at or above the failure value.
+      const StandIn constraint_stand_in = [&constraint, c](const optimize::PointEvaluation& e) {
+        return e.status == "invalid" || (!constraint.failure_rate() && e.constraint_values[c] >= constraint.failure_value &&
+                                         constraint.failure_value > constraint.limit);
+      };
+      std::vector<double> values = real_values(y, constraint_stand_in);
+      values.push_back(constraint.limit);
+      values.push_back(constraint.effective_limit(true));
+      const YAxis axis = y_axis(values, false);
       page::Plot plot;
+      plot.id = "constraint-" + constraint.column_name();
       std::string commands;
-      stage_points(plot, commands, fmt::format("c{}", c), [c](const optimize::PointEvaluation& e) { return e.constraint_values[c]; });
-      const double first = static_cast<double>(data_.evaluations.front().evaluation_index);
-      const double last = static_cast<double>(data_.evaluations.back().evaluation_index);
+      const std::size_t off = stage_points(plot, commands, fmt::format("c{}", c), y, constraint_stand_in, axis);
       plot.data.push_back({"limit", {{first, constraint.limit}, {last, constraint.limit}}});
-      commands += ", \\\n     $limit using 1:2 with lines lw 2 dt 2 lc rgb '#c62828' title 'limit'";
+      commands += fmt::format(", \\\n     $limit using 1:2 with lines lw 2 dt 2 lc rgb '#c62828' title {}",
+                              gnuplot_quote(fmt::format("limit {}{}", constraint.limit, unit_suffix(constraint.metric))));
       if (constraint.effective_limit(true) != constraint.limit) {
         plot.data.push_back({"insample", {{first, constraint.effective_limit(true)}, {last, constraint.effective_limit(true)}}});
-        commands += ", \\\n     $insample using 1:2 with lines lw 1.5 dt 3 lc rgb '#e89a1c' title 'in-sample limit (margin)'";
+        commands += fmt::format(", \\\n     $insample using 1:2 with lines lw 1.5 dt 3 lc rgb '#e89a1c' title {}",
+                                gnuplot_quote(fmt::format("in-sample limit {}{} ({:g} % margin)", constraint.effective_limit(true),
+                                                          unit_suffix(constraint.metric), 100 * constraint.in_sample_margin)));
       }
-      plot.commands = page::plot_preamble() + x_axis + "set ylabel " + gnuplot_quote(constraint.name()) + "\n" +
-                      (last == first ? fmt::format("set xrange [{}:{}]\n", first - 1, last + 1) : "") + "plot " + commands + "\n";
-      page_.figure(std::move(plot), fmt::format("Constraint {} <= {:g} at every evaluation, with its limit{}.", constraint.name(),
-                                                constraint.limit,
-                                                constraint.effective_limit(true) != constraint.limit ? " and the tightened in-sample limit" : ""));
+      plot.commands = page::plot_preamble() + x_axis + x_range + "set ylabel " +
+                      gnuplot_quote(job_page::with_unit(constraint.name(), unit_of(constraint.metric))) + "\n" + axis.commands() +
+                      "plot " + commands + "\n";
+      page_.figure(std::move(plot),
+                   fmt::format("Constraint {} <= {}{} at every evaluation, with its limit{}.{}", constraint.name(), constraint.limit,
+                               unit_suffix(constraint.metric),
+                               constraint.effective_limit(true) != constraint.limit
+                                   ? fmt::format(" and the in-sample limit {} applied on the training stages", constraint.effective_limit(true))
+                                   : "",
+                               off ? fmt::format(" {} evaluation{} with a stand-in value (an invalid point, or the failure value {:g}) "
+                                                 "{} drawn as triangles at the top edge; the axis is set by the real values and the limits.",
+                                                 off, off == 1 ? "" : "s", constraint.failure_value, off == 1 ? "is" : "are")
+                                   : ""));
     }
     {
       page::Plot plot;
@@ -321,8 +543,9 @@ class CampaignPage {
         const char* scale = v.scale == VariableScale::kLog ? "log" : "linear";
         table.rows.push_back({v.name, v.scenario_key, scale, csv_number(v.lower), csv_number(v.upper), csv_number(initial[k]),
                               csv_number(reference[k]), csv_number(best.point[k]), csv_number(v.to_unit(best.point[k]))});
-        html.push_back({code(v.name), code(v.scenario_key), scale, html_escape(display(v.lower)), html_escape(display(v.upper)),
-                        html_escape(display(initial[k])), html_escape(display(reference[k])), "<b>" + html_escape(display(best.point[k])) + "</b>",
+        // Gains in shortest round-trip form: the exact values flown, as in the CSV.
+        html.push_back({code(v.name), code(v.scenario_key), scale, html_escape(csv_number(v.lower)), html_escape(csv_number(v.upper)),
+                        html_escape(csv_number(initial[k])), html_escape(csv_number(reference[k])), "<b>" + html_escape(csv_number(best.point[k])) + "</b>",
                         html_escape(display(v.to_unit(best.point[k])))});
       }
       page_.table(table, html, {"variable", "scenario key", "scale", "lower", "upper", "initial", std::string(reference_name), "best", "best (0-1)"},
@@ -360,7 +583,7 @@ class CampaignPage {
         };
         html.push_back({html_escape(set_label), code(quantity), shown(best_value, best_ci, best_met),
                         shown(reference_value, reference_ci, reference_met), shown(difference, difference_ci, ""),
-                        html_escape(std::isnan(limit) ? std::string() : fmt::format("{:g}", limit))});
+                        html_escape(std::isnan(limit) ? std::string() : fmt::format("{}", limit))});
       };
       const bool paired = r != nullptr && r->seeds == b.seeds;
       const double reference_objective = r ? r->objective : kNaN;
@@ -446,8 +669,9 @@ class CampaignPage {
     page::Plot plot;
     plot.data.push_back(std::move(points));
     plot.data.push_back({"diagonal", {{low - pad, low - pad}, {high + pad, high + pad}}});
-    plot.commands = page::plot_preamble() + "set xlabel " + gnuplot_quote(fmt::format("{}, {} gains", metric, reference_name)) +
-                    "\nset ylabel " + gnuplot_quote(fmt::format("{}, best gains", metric)) + "\n" +
+    const std::string unit = unit_of(metric);
+    plot.commands = page::plot_preamble() + "set xlabel " + gnuplot_quote(job_page::with_unit(fmt::format("{}, {} gains", metric, reference_name), unit)) +
+                    "\nset ylabel " + gnuplot_quote(job_page::with_unit(fmt::format("{}, best gains", metric), unit)) + "\n" +
                     fmt::format("set xrange [{0}:{1}]\nset yrange [{0}:{1}]\nset size square\n", low - pad, high + pad) +
                     "plot $diagonal using 1:2 with lines lw 1.5 dt 2 lc rgb '#444444' title 'y = x (no change)', \\\n"
                     "     $samples using 1:2 with points pt 7 ps 0.9 lc rgb '#1f77b4' title 'one seed'\n";
@@ -467,7 +691,7 @@ class CampaignPage {
     page::Table table{"evaluations", {"evaluation_index", "stage", "seed_set", "seed_count"}, {}};
     for (const DecisionVariable& v : spec().variables) table.columns.push_back(v.name);
     table.columns.push_back("objective");
-    for (const ConstraintSpec& c : spec().constraints) table.columns.push_back(c.name());
+    for (const ConstraintSpec& c : spec().constraints) table.columns.push_back(c.column_name());  // "tension_max_n_p95"
     for (const std::string column : {"feasible", "violation", "failures", "status", "message", "wall_time_s"}) table.columns.push_back(column);
     std::vector<std::vector<std::string>> html;
     for (std::size_t k = 0; k < data_.evaluations.size(); ++k) {
@@ -478,7 +702,7 @@ class CampaignPage {
       for (std::size_t v = 0; v < spec().variables.size(); ++v) {
         row.push_back(csv_number(e.point[v]));
         gains += fmt::format("{}<span class=\"kv\"><code>{}</code> = {}</span>", v ? "<br>" : "", html_escape(spec().variables[v].name),
-                             html_escape(display(e.point[v])));
+                             html_escape(csv_number(e.point[v])));
       }
       row.push_back(csv_number(e.objective));
       std::string constraints;

@@ -3,9 +3,23 @@
 // a campaign. Self-contained HTML (inline CSS, gnuplot SVG figures, no script) with every table
 // also as CSV beside it (<stem>-<table>.csv, reports/report_page.h).
 //
-// The page, by <section id="...">, with its CSV tables:
-//   provenance   the campaign job, evaluation and flight counts, wall times, the provenance stored
-//                at creation (git commit, library versions), the spec text.      provenance.csv
+// The page, by <section id="...">, with its CSV tables, in this order:
+//   verdict      first (page::ReportPage::verdict()): the best gains against the reference out of
+//                sample and in sample - the paired per-seed difference of the objective metric
+//                with its Student-t interval and n, significant or not - and every constraint
+//                against the limit applied to it (in sample the limit less its margin), met or
+//                not. pass: significantly better out of sample, constraints met, campaign done;
+//                fail: a constraint not met (or no feasible point), or significantly worse; warn
+//                otherwise; info before any training evaluation.
+//   best, progress, evaluations (below), then
+//   provenance   last: the campaign job, evaluation and flight counts, wall times, the provenance
+//                stored at creation (git commit, library versions), the spec text. provenance.csv
+//
+// Figures: axis labels carry units; stand-in values (an invalid evaluation, a statistic at or
+// above its failure value) are drawn as triangles at the top edge of the axis, which the real
+// points and the limits set, never at their value. Gains print in shortest round-trip form; the
+// evaluations.csv constraint columns are ConstraintSpec::column_name() ("tension_max_n_p95").
+//
 //   progress     the objective against evaluation index (marked by stage and feasibility, with the
 //                best feasible objective so far in each stage), each constraint's statistic
 //                against evaluation index with its limit (and the in-sample limit when a margin

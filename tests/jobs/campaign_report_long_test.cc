@@ -136,7 +136,9 @@ in_sample_margin = 0.02
   EXPECT_EQ(dom.exit_status, 0) << dom.log;
   EXPECT_NE(dom.output.find("</html>"), std::string::npos) << "no DOM dumped:\n" << dom.log;
   EXPECT_EQ(count_of(dom.output, "<svg"), static_cast<std::size_t>(files.figure_count)) << "figures missing from the DOM";
-  EXPECT_EQ(count_of(dom.output, "<figure>"), static_cast<std::size_t>(files.figure_count));
+  EXPECT_EQ(count_of(dom.output, "<figure"), static_cast<std::size_t>(files.figure_count));
+  EXPECT_NE(dom.output.find("<section id=\"verdict\""), std::string::npos) << "no verdict block";
+  EXPECT_LT(dom.output.find("<section id=\"verdict\""), dom.output.find("<section id=\"best\""));
   EXPECT_EQ(dom.log.find("CONSOLE"), std::string::npos) << dom.log;
   EXPECT_EQ(dom.log.find("Uncaught"), std::string::npos) << dom.log;
   EXPECT_EQ(dom.log.find("ERR_"), std::string::npos) << "a resource failed to load:\n" << dom.log;

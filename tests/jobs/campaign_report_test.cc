@@ -1,6 +1,7 @@
 // `autogyro report` on a tuning campaign: a small campaign flown on a cheap analytic simulator,
 // then the page and its CSV tables checked against the database and against what run_campaign()
 // returned (the best point, the in-sample and out-of-sample comparison).
+#include <fmt/format.h>
 #include <gtest/gtest.h>
 #include <unistd.h>
 
@@ -12,6 +13,7 @@
 
 #include "core/turbulent_wind.h"
 #include "reports/campaign_report.h"
+#include "reports/report_page.h"
 #include "jobs/campaign_spec.h"
 #include "jobs/cli.h"
 #include "jobs/tune_campaign.h"
@@ -183,7 +185,7 @@ TEST_F(CampaignReport, TablesMatchTheDatabaseAndTheCampaignResult) {
     const auto& row = evaluations[k];
     EXPECT_EQ(std::stoll(row.at("evaluation_index")), stored[k].evaluation_index);
     EXPECT_EQ(number(row.at("objective")), stored[k].objective) << k;
-    EXPECT_EQ(number(row.at("tension_max_n p95")), stored[k].constraints[0].value) << k;
+    EXPECT_EQ(number(row.at("tension_max_n_p95")), stored[k].constraints[0].value) << k;
     EXPECT_EQ(number(row.at("failure_rate")), stored[k].constraints[1].value) << k;
     EXPECT_EQ(row.at("feasible"), stored[k].feasible ? "1" : "0") << k;
     EXPECT_EQ(row.at("status"), stored[k].status);
@@ -259,8 +261,30 @@ TEST_F(CampaignReport, TablesMatchTheDatabaseAndTheCampaignResult) {
   EXPECT_NEAR(number(out_mean.at("best_ci_upper")), mean + half_width, 1e-8);
   EXPECT_NEAR(number(out_mean.at("best_ci_lower")), mean - half_width, 1e-8);
 
-  // The page: every section, and figures: objective, two constraints, variables, the scatter.
+  // The page opens with its answer: the verdict block, ahead of every section, with the paired
+  // out-of-sample difference of the validation samples (recomputed above) and the constraints.
   const std::string html = read_text(page);
+  const std::size_t verdict = html.find("<section id=\"verdict\" class=\"verdict-block pass\"");
+  ASSERT_NE(verdict, std::string::npos) << "better out of sample, significantly, constraints met: pass";
+  const std::string block = html.substr(verdict, html.find("</section>", verdict) - verdict);
+  for (const char* section : {"best", "progress", "evaluations", "provenance"}) {
+    EXPECT_LT(verdict, html.find(std::string("<section id=\"") + section + "\">")) << section;
+  }
+  EXPECT_LT(html.find("<section id=\"evaluations\">"), html.find("<section id=\"provenance\">"));  // provenance last
+  EXPECT_NE(block.find("Best gains out of sample: significantly better than the seed paper gains"), std::string::npos) << block;
+  EXPECT_NE(block.find(fmt::format("n = {}", result.best_validation.seeds.size())), std::string::npos) << block;
+  EXPECT_NE(block.find("constraints met out of sample"), std::string::npos) << block;
+  EXPECT_NE(block.find(reports::page::display(v.difference.mean)), std::string::npos) << block;
+  // In sample the tension is judged against the limit less its margin, said so.
+  EXPECT_NE(block.find("&le; 1372 N (the limit 1400 less the 2 % in-sample margin)"), std::string::npos) << block;
+  // Gains in shortest round-trip form (the reference k1 = -0.0003 exactly).
+  EXPECT_NE(block.find("seed paper -0.0003)"), std::string::npos) << block;
+  EXPECT_EQ(html.find("-0.00029999999999999992"), std::string::npos);
+  // Units on the axes.
+  EXPECT_NE(html.find("mean of altitude_deficit_mean_m [m]"), std::string::npos);
+  EXPECT_NE(html.find("tension_max_n p95 [N]"), std::string::npos);
+
+  // The page: every section, and figures: objective, two constraints, variables, the scatter.
   for (const char* section : {"provenance", "progress", "best", "evaluations"}) {
     EXPECT_NE(html.find(std::string("<section id=\"") + section + "\">"), std::string::npos) << section;
   }
@@ -269,6 +293,50 @@ TEST_F(CampaignReport, TablesMatchTheDatabaseAndTheCampaignResult) {
   EXPECT_EQ(html.find("<script"), std::string::npos);
   EXPECT_NE(html.find("provenance.git_commit"), std::string::npos);
   EXPECT_NE(html.find("best feasible so far"), std::string::npos);
+}
+
+// Failed evaluations carry stand-in values (every flight of the reference gains fails here: the
+// objective is the failure value 1000 m, the P95 tension 10 x 1400 N): they are drawn as
+// off-scale markers, and the axes are set by the real points and the limits, not stretched to the
+// stand-ins.
+TEST_F(CampaignReport, StandInValuesAreDrawnOffScaleNotAtTheirValue) {
+  optimize::CampaignSummary result;
+  {
+    storage::ResultsStore store(database_);
+    optimize::CampaignOptions options;
+    options.threads = 2;
+    options.simulator = [](const core::ClosedLoopScenario& scenario) {
+      if (scenario.supervisor.adaptive.k1 == -0.0003) throw std::runtime_error("blow-up at the reference gains");
+      return bowl_flight(scenario);
+    };
+    result = run_campaign(spec_, store, options);
+  }
+  ASSERT_EQ(result.status, optimize::CampaignStatus::kCompleted) << result.message;
+  ASSERT_EQ(result.reference_validation.objective, 1000.0);
+  ASSERT_EQ(result.reference_validation.constraint_values[0], 14000.0);
+  const fs::path page = directory_ / "stand-ins.html";
+  std::string err;
+  ASSERT_EQ(report(result.campaign_id, page, &err), 0) << err;
+  const std::string html = read_text(page);
+  auto figure = [&](const std::string& id) {
+    const std::size_t begin = html.find("id=\"figure-" + id + "\"");
+    EXPECT_NE(begin, std::string::npos) << id;
+    return begin == std::string::npos ? std::string() : html.substr(begin, html.find("</figure>", begin) - begin);
+  };
+  const std::string objective = figure("objective");
+  EXPECT_NE(objective.find("off scale: invalid point or failure stand-in ("), std::string::npos);
+  EXPECT_EQ(objective.find(">1000<"), std::string::npos) << "the axis reaches the stand-in";
+  EXPECT_EQ(objective.find(">1000</tspan>"), std::string::npos) << "the axis reaches the stand-in";
+  const std::string tension = figure("constraint-tension_max_n_p95");
+  EXPECT_NE(tension.find("off scale: invalid point or failure stand-in ("), std::string::npos);
+  EXPECT_NE(tension.find("limit 1400 N"), std::string::npos);
+  EXPECT_NE(tension.find("in-sample limit 1372 N (2 % margin)"), std::string::npos);
+  for (const char* tick : {">14000<", ">12000<", ">10000<", ">14000</tspan>", ">12000</tspan>", ">10000</tspan>"}) {
+    EXPECT_EQ(tension.find(tick), std::string::npos) << tick;
+  }
+  // The verdict: best significantly better than a reference whose every flight failed.
+  EXPECT_NE(html.find("Constraints, seed paper gains, out of sample</b>: <code>tension_max_n p95</code> = 14000 N &le; 1400 N <b>NOT MET</b>"),
+            std::string::npos);
 }
 
 TEST_F(CampaignReport, AnInterruptedCampaignShowsWhatIsStored) {
