@@ -346,7 +346,10 @@ void print_verdict(const storage::CaseVerdict& verdict, std::ostream& out) {
   if (!verdict.worst_name.empty()) worst = fmt::format(", worst: {} rel {:.2g}", verdict.worst_name, verdict.worst_relative);
   out << fmt::format("{:<5} {}  ({} quantities{}{})\n", verdict.verdict, verdict.name, results, worst,
                      verdict.bitwise_identical ? ", bitwise identical" : "");
-  if (verdict.verdict == "PASS") return;
+  if (verdict.verdict == "PASS") {
+    if (verdict.message.rfind(kFailsAsBaseline, 0) == 0) out << "      " << verdict.message << "\n";  // flagged
+    return;
+  }
   out << "      " << verdict.message << "\n";
   std::vector<const storage::ComparedQuantity*> offenders;
   for (const storage::ComparedQuantity& quantity : verdict.quantities) {

@@ -304,6 +304,12 @@ storage::CaseVerdict compare_case(const SuiteCase& suite_case, const storage::Ca
                                   joined(names));
   } else {
     verdict.verdict = "PASS";
+    // A PASS that is no success: its runs fail now exactly as they failed in the baseline (every
+    // failed run failed there too). Flagged in the message, which reports and the console show.
+    if (current.failed_count > 0) {
+      verdict.message = fmt::format("{} ({} of {} run(s) failed now and in the baseline (run {}): {})", kFailsAsBaseline,
+                                    current.failed_count, current.run_count, joined(current.failed_runs), current.message);
+    }
   }
   return verdict;
 }

@@ -27,6 +27,8 @@
 
 namespace autogyro::jobs {
 
+inline constexpr const char* kFailsAsBaseline = "fails as baseline";
+
 // One run as the comparison sees it.
 struct RunOutcome {
   std::int64_t run_index = 0;
@@ -48,6 +50,9 @@ storage::CaseSnapshot snapshot_runs(const std::string& name, CaseKind kind, std:
 
 // Compares a case with the baseline's (nullptr: the baseline lacks it). `confidence` is the level
 // of the Welch and Newcombe intervals. The verdict's baseline and current snapshots are filled.
+// A PASS whose runs failed (each failed run failed in the baseline too, or it would not pass) has
+// a message starting with kFailsAsBaseline, e.g. "fails as baseline (1 of 1 run(s) failed now and
+// in the baseline (run 0): ground strike at 12 s)".
 storage::CaseVerdict compare_case(const SuiteCase& suite_case, const storage::CaseSnapshot* baseline,
                                   const storage::CaseSnapshot& current, double confidence);
 

@@ -297,6 +297,33 @@ TEST(RegressCompare, BatchMeansPassInsideTheWelchIntervalAndDiffOutside) {
   EXPECT_EQ(compare_case(suite_case, &base, empty, 0.99).verdict, "FAIL");
 }
 
+// A flight that fails now exactly as in the baseline passes (nothing differs), but its message
+// says so; a new failure is a FAIL, and a run that succeeds is not flagged.
+TEST(RegressCompare, APassWhoseRunsFailAsInTheBaselineIsFlagged) {
+  SuiteCase suite_case;
+  suite_case.name = "crash";
+  suite_case.kind = CaseKind::kScenario;
+  storage::CaseSnapshot base;
+  base.name = "crash";
+  base.kind = "scenario";
+  base.run_count = 1;
+  base.failed_count = 1;
+  base.failed_runs = {0};
+  base.message = "ground strike at 12 s";
+  base.quantities = {{"altitude_final_m", 0.0, 0.0, 1}};
+  const storage::CaseVerdict same = compare_case(suite_case, &base, base, 0.99);
+  EXPECT_EQ(same.verdict, "PASS");
+  EXPECT_EQ(same.message.rfind(kFailsAsBaseline, 0), 0u) << same.message;
+  EXPECT_NE(same.message.find("1 of 1 run(s) failed now and in the baseline (run 0): ground strike at 12 s"), std::string::npos)
+      << same.message;
+  storage::CaseSnapshot flying = base;
+  flying.failed_count = 0;
+  flying.failed_runs.clear();
+  flying.message.clear();
+  EXPECT_EQ(compare_case(suite_case, &flying, flying, 0.99).message, "");
+  EXPECT_EQ(compare_case(suite_case, &flying, base, 0.99).verdict, "FAIL");  // a new failure
+}
+
 TEST(RegressSuite, ToleranceLookupPrefersExactThenLongestGlobThenSuite) {
   const fs::path dir = fs::temp_directory_path() / ("autogyro-regress-suite-" + std::to_string(::getpid()));
   fs::create_directories(dir);

@@ -58,6 +58,7 @@ TEST(RegressionReportBrowser, PageRendersOfflineWithBothFigures) {
   EXPECT_EQ(occurrences(dom, "<svg"), 2u);
   EXPECT_NE(dom.find("id=\"figure-relative-differences\""), std::string::npos);
   EXPECT_NE(dom.find("id=\"figure-cost-ratios\""), std::string::npos);
+  EXPECT_NE(dom.find("<section id=\"verdict\" class=\"verdict-block fail\""), std::string::npos) << "no verdict block";
   EXPECT_EQ(log.find("CONSOLE"), std::string::npos) << log;
   EXPECT_EQ(log.find("Uncaught"), std::string::npos) << log;
   EXPECT_EQ(log.find("ERR_"), std::string::npos) << log;

@@ -98,18 +98,86 @@ TEST(RegressionReport, CsvTablesAreTheDatabaseRowsAndEveryFigureIsDrawn) {
   const auto cases = read_csv(csv_path_for(html, "cases"));
   ASSERT_EQ(cases.size(), stored.cases.size() + 1);
   EXPECT_EQ(cases[2][2], "DIFF");
+  EXPECT_EQ(cases[0][8], "fails_as_baseline");
 
   std::ifstream in(html);
   std::stringstream text;
   text << in.rdbuf();
   const std::string page = text.str();
-  for (const char* section : {"id=\"summary\"", "id=\"provenance\"", "id=\"cases\"", "id=\"quantities\"", "id=\"cost\"",
+  for (const char* section : {"id=\"verdict\"", "id=\"provenance\"", "id=\"cases\"", "id=\"quantities\"", "id=\"cost\"",
                               "id=\"figure-relative-differences\"", "id=\"figure-cost-ratios\""}) {
     EXPECT_NE(page.find(section), std::string::npos) << section;
   }
   EXPECT_EQ(page.find("<script"), std::string::npos);
   EXPECT_EQ(page.find("src=\"http"), std::string::npos);
   EXPECT_EQ(page.find("<link"), std::string::npos);
+  fs::remove_all(dir);
+}
+
+// The section of the figure with this id (its <figure> element).
+std::string figure_of(const std::string& page, const std::string& id) {
+  const std::size_t begin = page.find("id=\"figure-" + id + "\"");
+  if (begin == std::string::npos) return "";
+  return page.substr(begin, page.find("</figure>", begin) - begin);
+}
+
+// A PASS whose runs failed as they did in the baseline is marked, in the verdict (which warns)
+// and in the cases table; exact zeros are drawn as "identical" on a floor line with the
+// tolerance; the cost figure names its cases.
+TEST(RegressionReport, APassThatFailsAsItsBaselineIsFlaggedAndExactZerosAreDrawnApart) {
+  const fs::path dir = fs::temp_directory_path() / ("autogyro-regression-flag-" + std::to_string(::getpid()));
+  fs::remove_all(dir);
+  fs::create_directories(dir);
+  storage::RegressionRecord regression = testing::sample_regression();
+  regression.cases.resize(1);  // the passing flight
+  storage::CaseVerdict crashing{"crashing-flight", "scenario", "PASS",
+                                "fails as baseline (1 of 1 run(s) failed now and in the baseline (run 0): ground strike at 12 s)",
+                                3, "altitude_final_m", 0.0, true, {}, {}, {}};
+  crashing.quantities = {{"altitude_final_m", "result", 0.0, 0.0, 0.0, 1e-12, "PASS", ""},
+                         {"steps", "cost", 100, 100, 0, 2, "PASS", "ratio 1"},
+                         {"wall_time_s", "cost", 0.1, 0.1, 0, 1.3, "PASS", "ratio 1"}};
+  regression.cases.push_back(crashing);
+  regression.verdict = "PASS";
+  regression.pass_count = 2;
+  regression.diff_count = regression.fail_count = 0;
+  storage::RegressionRecord stored;
+  {
+    storage::ResultsStore store((dir / "r.db").string());
+    stored = *storage::find_regression(store.database(), storage::store_regression(store, regression));
+  }
+  EXPECT_FALSE(fails_as_baseline(stored.cases[0]));
+  EXPECT_TRUE(fails_as_baseline(stored.cases[1]));
+  const std::string html = (dir / "flag.html").string();
+  const RegressionReportFiles files = write_regression_report(stored, html);
+  EXPECT_TRUE(files.warnings.empty()) << files.warnings.front();
+  std::ifstream in(html);
+  std::stringstream text;
+  text << in.rdbuf();
+  const std::string page = text.str();
+  const std::size_t verdict = page.find("<section id=\"verdict\" class=\"verdict-block warn\"");
+  ASSERT_NE(verdict, std::string::npos) << "a PASS with a flagged case warns";
+  const std::size_t verdict_end = page.find("</section>", verdict);
+  const std::string block = page.substr(verdict, verdict_end - verdict);
+  EXPECT_NE(block.find("1 PASS fails as its baseline"), std::string::npos) << block;
+  EXPECT_NE(block.find("crashing-flight"), std::string::npos) << block;
+  EXPECT_LT(verdict, page.find("id=\"cases\""));
+  const auto cases = read_csv(csv_path_for(html, "cases"));
+  ASSERT_EQ(cases.size(), 3u);
+  EXPECT_EQ(cases[1][8], "0");
+  EXPECT_EQ(cases[2][8], "1");
+  EXPECT_EQ(cases[2][2], "PASS");
+
+  // Exact zeros (energy_harvested_j, altitude_final_m) on the labelled floor; the tolerance drawn.
+  const std::string relative = figure_of(page, "relative-differences");
+  ASSERT_FALSE(relative.empty());
+  EXPECT_NE(relative.find("identical (2)"), std::string::npos);
+  EXPECT_NE(relative.find("floor: difference exactly 0"), std::string::npos);
+  EXPECT_NE(relative.find("tolerance"), std::string::npos);
+  EXPECT_NE(relative.find("crashing-flight"), std::string::npos);  // case names on the axis
+  const std::string cost = figure_of(page, "cost-ratios");
+  EXPECT_NE(cost.find("crashing-flight"), std::string::npos);
+  EXPECT_NE(cost.find("allowed increase"), std::string::npos);
+  EXPECT_NE(cost.find("current / baseline [-]"), std::string::npos);
   fs::remove_all(dir);
 }
 
