@@ -12,6 +12,7 @@ add_library(autogyro_jobs
   regress_compare.cc
   regress_command.cc
   report_command.cc
+  compare_command.cc
   equilibrium_command.cc
   provenance.cc
   service_commands.cc

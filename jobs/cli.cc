@@ -7,6 +7,7 @@
 #include <ostream>
 
 #include "core/parameters.h"
+#include "jobs/compare_command.h"
 #include "jobs/equilibrium_command.h"
 #include "jobs/provenance.h"
 #include "jobs/regress_command.h"
@@ -72,6 +73,10 @@ int run_cli(const std::vector<std::string>& arguments, std::ostream& out, std::o
   ReportArguments report;
   add_report_options(*app.add_subcommand("report", "Write a self-contained HTML report of a job, with its tables as CSV"), report);
   actions["report"] = [&] { return run_report(report, out, err); };
+
+  CompareArguments compare;
+  add_compare_options(*app.add_subcommand("compare", "Compare two jobs flown over the same design: paired differences per KPI, a page"), compare);
+  actions["compare"] = [&] { return run_compare(compare, out, err); };
 
   RegressArguments regress;
   add_regress_options(*app.add_subcommand("regress", "Run a regression suite against a baseline: PASS, DIFF or FAIL per case, a report page"), regress);

@@ -1,0 +1,42 @@
+// `autogyro compare JOB_A JOB_B [--db FILE] --out FILE.html [--confidence C]`: the paired
+// comparison page of two jobs flown over the same design (reports/job_comparison.h), e.g. the
+// seed law's job (A) against a tracking law's job (B). The limits drawn on the distributions come
+// from each job's stored spec ([scenario.metrics] tension_limit_n, mu_min, mu_max). Prints the
+// page's headline, one line per KPI and the paths written.
+//
+// Exit codes: 0 the page was written; 2 for jobs whose designs differ (the message names the run
+// count, seed or parameter that differs and both values), a missing job or database, the same job
+// twice, or an output that cannot be written, with the reason on stderr.
+//
+// Thread safety: run_compare() is a plain function; it opens its own read-only connection.
+#pragma once
+
+#include <cstdint>
+#include <iosfwd>
+#include <string>
+#include <vector>
+
+#include "reports/job_comparison.h"
+
+namespace CLI {
+class App;
+}
+
+namespace autogyro::jobs {
+
+struct CompareArguments {
+  std::int64_t job_a = 0;
+  std::int64_t job_b = 0;
+  std::string database_path = "autogyro.db";
+  std::string out_html;
+  double confidence = 0.95;
+};
+
+void add_compare_options(CLI::App& command, CompareArguments& arguments);
+int run_compare(const CompareArguments& arguments, std::ostream& out, std::ostream& err);
+
+// The limits of a stored job spec's [scenario.metrics] for the KPIs they bound, labelled with
+// `who` ("A", "B"); none when the text is not a job spec this program reads.
+std::vector<reports::KpiLimit> limits_of_spec(const std::string& spec_text, const std::string& who);
+
+}  // namespace autogyro::jobs
