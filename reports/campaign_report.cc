@@ -212,7 +212,7 @@ class CampaignPage {
     else if (d.interval.lower > 0) judged = "<b>significantly higher</b> (worse)";
     else judged = "not significant (the interval contains 0)";
     return fmt::format("<b>{}</b> ({}, n = {} seeds): {}, best &minus; {} gains per seed: mean {}{} "
-                       "<span class=\"ci\">[{}, {}]{}, {:g} % paired t interval</span>: {}. Objective ({}): best {}, {} {}.",
+                       "[{}, {}]{} ({:g} % paired t interval): {}. Objective ({}): best {}, {} {}.",
                        html_escape(set), html_escape(b.seed_set), d.n, code(metric), reference_label(), html_escape(display(d.mean)),
                        html_escape(unit), html_escape(display(d.interval.lower)), html_escape(display(d.interval.upper)),
                        html_escape(unit), 100 * options_.confidence, judged, html_escape(spec().objective.describe()),
@@ -280,7 +280,7 @@ class CampaignPage {
     else v.state = page::Verdict::State::kWarn;
     std::string gains;
     for (std::size_t k = 0; k < spec().variables.size(); ++k) {
-      gains += fmt::format("{}{} = {} <span class=\"ci\">({} {})</span>", k ? ", " : "", code(spec().variables[k].name),
+      gains += fmt::format("{}{} = {} ({} {})", k ? ", " : "", code(spec().variables[k].name),
                            html_escape(csv_number(best_in.point[k])), reference_label(), html_escape(csv_number(data_.reference_gains[k])));
     }
     v.points.push_back(fmt::format("<b>Best gains</b> (evaluation {}, {}): {}.", best_in.evaluation_index, html_escape(data_.stage_name(best_in.stage)),

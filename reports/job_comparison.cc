@@ -53,7 +53,7 @@ nlohmann::json parameters_of(const storage::RunRecord& run) {
 
 // -1: less is better; +1: more is better; 0: no preferred direction.
 int direction_of(const std::string& kpi) {
-  for (const char* lower : {"deficit", "error", "rms", "tension", "time_above", "saturation", "failed"}) {
+  for (const char* lower : {"deficit", "rms", "tension", "time_above", "saturation", "failed"}) {  // not signed errors
     if (kpi.find(lower) != std::string::npos) return -1;
   }
   if (kpi.find("energy_harvested") != std::string::npos) return +1;
@@ -254,7 +254,7 @@ class ComparisonPage {
     result_.headline = v.headline;
     for (const KpiComparison& c : result_.kpis) {
       if (!c.significant) continue;
-      v.points.push_back(fmt::format("<b>{}</b> on {}: B &minus; A = {} <span class=\"ci\">[{}, {}]</span> (n = {}; A {}, B {}).",
+      v.points.push_back(fmt::format("<b>{}</b> on {}: B &minus; A = {} [{}, {}] (n = {}; A {}, B {}).",
                                      html_escape(c.judgement), code(c.kpi), html_escape(with_unit_value(c.mean_difference, c.unit)),
                                      html_escape(display(c.ci_lower)), html_escape(display(c.ci_upper)), c.n,
                                      html_escape(with_unit_value(c.mean_a, c.unit)), html_escape(with_unit_value(c.mean_b, c.unit))));

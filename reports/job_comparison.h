@@ -19,7 +19,7 @@
 //                sample (equal in every run), those only one job samples, failed runs.
 //   provenance   last: both jobs' identity, status, spec hash, stored provenance and spec text.
 //
-// Direction: a KPI whose name says less is better (deficits, errors, RMS, tension, time above a
+// Direction: a KPI whose name says less is better (deficits, RMS values, tension, time above a
 // limit, saturation) is "better" when B - A is significantly below 0; energy_harvested_j when
 // above; other KPIs (mu_min, ...) have no preferred direction: the page says higher or lower.
 //

@@ -138,8 +138,12 @@ TEST_F(Compare, DesignsThatDifferAreRefusedNamingWhatDiffers) {
     a = add_job(store, "seed", 12, same);
     fewer = add_job(store, "short", 10, same);
     other_parameter = add_job(store, "moved", 12, same, [](std::int64_t i) {
-      return i == 6 ? std::string(R"({"wind.turbulence.intensity": 0.5, "controller.adaptive.k1": -0.0003, "model.tether_length_m": 1000})")
-                    : reports::testing::parameters_json(i);
+      if (i != 6) return reports::testing::parameters_json(i);
+      std::ostringstream json;  // run 6 with another turbulence intensity, the rest as in A
+      json.precision(17);
+      json << "{\"wind.turbulence.intensity\": 0.5, \"controller.adaptive.k1\": " << reports::testing::adaptive_k1(6)
+           << ", \"model.tether_length_m\": 1000}";
+      return json.str();
     });
     other_seed = add_job(store, "reseeded", 12, same, nullptr, 1);
   }
