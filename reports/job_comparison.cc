@@ -358,6 +358,7 @@ class ComparisonPage {
       auto ecdf = [&](const std::string& name, std::vector<double> values, const char* colour, const std::string& title) {
         std::sort(values.begin(), values.end());
         Datablock block{name, {}};
+        if (!values.empty()) block.rows.push_back({values.front(), 0.0});  // the step up from 0
         for (std::size_t i = 0; i < values.size(); ++i) {
           block.rows.push_back({values[i], static_cast<double>(i + 1) / static_cast<double>(values.size())});
           low = std::min(low, values[i]);
