@@ -60,18 +60,19 @@ const std::vector<std::pair<std::string, std::string>>& series_channels() {
 }
 
 core::ClosedLoopRun execute_flight(const PreparedJob& job, std::uint64_t seed, const std::string& parameters_json,
-                                   core::ModelCache& cache) {
-  return core::run_closed_loop(job.scenario_for_run(seed, parameters_json), cache);
+                                   core::ModelCache& cache, const std::function<void(double)>& progress) {
+  return core::run_closed_loop(job.scenario_for_run(seed, parameters_json), cache, progress);
 }
 
 storage::RunResultRecord execute_run(const PreparedJob& job, std::int64_t run_index, std::uint64_t seed,
-                                     const std::string& parameters_json, core::ModelCache& cache) noexcept {
+                                     const std::string& parameters_json, core::ModelCache& cache,
+                                     const std::function<void(double)>& progress) noexcept {
   storage::RunResultRecord record;
   record.run_index = run_index;
   const auto start = std::chrono::steady_clock::now();
   try {
     const core::ClosedLoopScenario scenario = job.scenario_for_run(seed, parameters_json);
-    const core::ClosedLoopRun run = core::run_closed_loop(scenario, cache);
+    const core::ClosedLoopRun run = core::run_closed_loop(scenario, cache, progress);
     for (const auto& [name, value] : run.metrics.values) record.metrics.push_back({name, value});
     record.failed = run.metrics.failed();
     for (const std::string& reason : run.metrics.failure_reasons) {

@@ -42,12 +42,14 @@ using JobPreparer = std::function<PreparedJob(std::int64_t job_id, const std::st
 // `cache` is the caller's model cache (core/model_cache.h: the worker's, shared by its threads);
 // the result does not depend on what it holds.
 // The record's job_id, worker_id and attempt are left for the caller (result_for(claim)).
+// `progress`, when given, sees the simulated time as core::run_closed_loop reports it (replay).
 storage::RunResultRecord execute_run(const PreparedJob& job, std::int64_t run_index, std::uint64_t seed,
-                                     const std::string& parameters_json, core::ModelCache& cache) noexcept;
+                                     const std::string& parameters_json, core::ModelCache& cache,
+                                     const std::function<void(double)>& progress = {}) noexcept;
 
 // The same flight with its full ClosedLoopRun (for replay, which writes the files of simulate).
 core::ClosedLoopRun execute_flight(const PreparedJob& job, std::uint64_t seed, const std::string& parameters_json,
-                                   core::ModelCache& cache);
+                                   core::ModelCache& cache, const std::function<void(double)>& progress = {});
 
 // Channels stored per run: name, unit, and how each is read from a sample.
 const std::vector<std::pair<std::string, std::string>>& series_channels();

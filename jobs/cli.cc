@@ -6,6 +6,7 @@
 #include <map>
 #include <ostream>
 
+#include "batch/progress.h"
 #include "core/parameters.h"
 #include "jobs/equilibrium_command.h"
 #include "jobs/provenance.h"
@@ -23,6 +24,9 @@ int run_cli(const std::vector<std::string>& arguments, std::ostream& out, std::o
   app.set_help_all_flag("--help-all", "Show help for every subcommand");
   bool show_version = false;
   app.add_flag("--version", show_version, "Print the version, git commit and library versions");
+  bool quiet = false;  // before or after the command: `autogyro --quiet run ...`, `autogyro run ... --quiet`
+  app.add_flag("--quiet,-q", quiet, "No progress lines or bars on stderr (results, notes and errors are still printed)");
+  app.fallthrough();
 
   std::map<std::string, std::function<int()>> actions;
 
@@ -91,6 +95,7 @@ int run_cli(const std::vector<std::string>& arguments, std::ostream& out, std::o
     return 2;
   }
 
+  batch::set_progress_quiet(quiet);
   if (show_version) {
     out << version_text();
     return 0;

@@ -9,6 +9,7 @@
 #include <optional>
 #include <ostream>
 
+#include "batch/progress.h"
 #include "batch/run_execution.h"
 #include "jobs/cli_checks.h"
 #include "jobs/job_spec.h"
@@ -65,12 +66,26 @@ int run_replay(const ReplayArguments& arguments, std::ostream& out, std::ostream
   std::optional<core::ClosedLoopScenario> scenario;
   std::optional<core::ClosedLoopRun> run;
   core::ModelCache models;  // the two flights below share their maxima
+  // Progress over both flights (the files' flight, then the stored record's), in simulated seconds.
+  std::optional<batch::ProgressReporter> progress;
+  double duration_s = 0;
+  const auto first_flight = [&](double time_s) { progress->update(time_s, batch::flight_stage(time_s, duration_s)); };
+  const auto second_flight = [&](double time_s) {
+    progress->update(duration_s + time_s, time_s < 0.985 * duration_s ? "second flight: rebuilding the stored record"
+                                                                      : batch::flight_stage(time_s, duration_s));
+  };
   try {
     scenario = scenario_for_run(spec, stored->seed, stored->parameters_json);
-    run = core::run_closed_loop(*scenario, models);
+    duration_s = scenario->duration_s;
+    batch::ProgressOptions progress_options;
+    progress_options.setup = batch::kReferenceSetup;
+    progress.emplace(err, fmt::format("replay job {} run {}", arguments.job_id, arguments.run_index), 2 * duration_s,
+                     "s simulated", progress_options);
+    run = core::run_closed_loop(*scenario, models, first_flight);
   } catch (const std::exception&) {
     // The flight cannot start (for example no equilibrium at the mean wind). A worker stored
     // such a run as failed with the reason execute_run() gives: compare that.
+    if (progress) progress->finish("the flight cannot start");
     const storage::RunResultRecord rerun = batch::execute_run(prepared_job(spec), arguments.run_index, stored->seed, stored->parameters_json, models);
     const bool stored_failed = stored->status == storage::RunStatus::kFailed;
     if (stored_failed && stored->failure_reason == rerun.failure_reason) {
@@ -87,7 +102,10 @@ int run_replay(const ReplayArguments& arguments, std::ostream& out, std::ostream
   write_metrics_json((std::filesystem::path(arguments.out_dir) / "metrics.json").string(), *scenario, *run);
 
   // The stored record of the same run, rebuilt exactly as a worker builds it.
-  const storage::RunResultRecord rerun = batch::execute_run(prepared_job(spec), arguments.run_index, stored->seed, stored->parameters_json, models);
+  const storage::RunResultRecord rerun =
+      batch::execute_run(prepared_job(spec), arguments.run_index, stored->seed, stored->parameters_json, models, second_flight);
+  progress->update(2 * duration_s);
+  progress->finish("two flights");
   const storage::MetricTable table = reader.metrics(arguments.job_id);
   int differences = 0, compared = 0;
   const auto row = table.find(arguments.run_index);

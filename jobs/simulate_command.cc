@@ -116,8 +116,11 @@ int run_simulate(const SimulateArguments& arguments, std::ostream& out, std::ost
   std::filesystem::create_directories(arguments.out_dir, error);
   if (error) throw std::invalid_argument("--out: cannot create '" + arguments.out_dir + "': " + error.message());
 
-  batch::ProgressReporter progress(err, "simulate " + scenario.name, scenario.duration_s, "s simulated");
-  const core::ClosedLoopRun run = core::run_closed_loop(scenario, [&](double time_s) { progress.update(time_s); });
+  batch::ProgressOptions progress_options;
+  progress_options.setup = batch::kReferenceSetup;
+  batch::ProgressReporter progress(err, "simulate " + scenario.name, scenario.duration_s, "s simulated", progress_options);
+  const core::ClosedLoopRun run = core::run_closed_loop(
+      scenario, [&](double time_s) { progress.update(time_s, batch::flight_stage(time_s, scenario.duration_s)); });
   progress.update(run.simulation.end_time_s);
   progress.finish(fmt::format("{:.0f} simulated s per wall s",
                               run.simulation.end_time_s / std::max(run.simulation.wall_time_s, 1e-9)));
