@@ -213,6 +213,21 @@ class Coordinator {
       });
     }
     if (claims.empty()) {
+      // --once waits (the rank stays waiting, served again every poll period) while other
+      // workers hold runs of its scope: they finish, or their leases expire and are claimed here.
+      if (!stopping_ && options_.once) {
+        const std::vector<storage::LeaseRecord> others = add_time(
+            summary_.storage_time_s, [&] { return detail::leases_held_elsewhere(reader_, options_, summary_.worker_id); });
+        if (!others.empty()) {
+          if (!waiting_said_) {
+            err_ << "autogyro worker --mpi: nothing pending; waiting for "
+                 << detail::describe_leases_waited_for(others, storage::wall_clock_seconds())
+                 << " to finish, or for their leases to expire, then running them here (Ctrl-C to stop)\n";
+            waiting_said_ = true;
+          }
+          return;
+        }
+      }
       if (stopping_ || options_.once) {
         MPI_Send(nullptr, 0, MPI_BYTE, source, kStopTag, MPI_COMM_WORLD);
         rank.waiting = false;
@@ -222,6 +237,7 @@ class Coordinator {
       return;
     }
     ++summary_.batches;
+    waiting_said_ = false;
     std::vector<wire::WorkItem> items;
     for (storage::ClaimedRun& claim : claims) {
       wire::WorkItem item;
@@ -262,6 +278,7 @@ class Coordinator {
   storage::ResultsReader& reader_;
   std::vector<RankState> ranks_;
   detail::WorkerProgress progress_;
+  bool waiting_said_ = false;  // the --once wait for other workers' leases was announced
   std::ostream& err_;
   WorkerSummary summary_;
   std::map<std::int64_t, std::string> spec_texts_;
@@ -292,8 +309,11 @@ WorkerSummary run_mpi_worker(const WorkerOptions& options, const JobPreparer& pr
   if (rank == 0) {
     try {
       detail::require_existing_database(options.database_path);
-      store.emplace(options.database_path);
-      reader.emplace(options.database_path);
+      storage::StoreOptions store_options;
+      store_options.busy_timeout_ms = options.busy_timeout_ms;
+      store_options.owner_is_gone = detail::lease_owner_is_gone;  // a dead worker of this host: its runs at once
+      store.emplace(options.database_path, store_options);
+      reader.emplace(options.database_path, options.busy_timeout_ms);
       if (options.job_id && !reader->job_summary(*options.job_id)) {
         throw std::invalid_argument(fmt::format("no job {} in '{}'", *options.job_id, options.database_path));
       }

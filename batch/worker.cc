@@ -3,7 +3,9 @@
 #include <fmt/format.h>
 #include <unistd.h>
 
+#include <cerrno>
 #include <chrono>
+#include <csignal>
 #include <cstdio>
 #include <ostream>
 #include <random>
@@ -39,12 +41,47 @@ auto timed(double& total_s, double* also_s, Call&& call) {
 
 }  // namespace
 
-std::string make_worker_id() {
+std::string this_host_name() {
   char host[256] = {};
-  if (gethostname(host, sizeof host - 1) != 0 || host[0] == '\0') std::snprintf(host, sizeof host, "unknown-host");
+  if (gethostname(host, sizeof host - 1) != 0 || host[0] == '\0') return "unknown-host";
+  return host;
+}
+
+std::string make_worker_id() {
   std::random_device entropy;
   const std::uint32_t tag = entropy();
-  return fmt::format("{}:{}:{:08x}", host, static_cast<long>(getpid()), tag);
+  return fmt::format("{}:{}:{:08x}", this_host_name(), static_cast<long>(getpid()), tag);
+}
+
+std::optional<WorkerIdentity> parse_worker_id(const std::string& worker_id) {
+  const std::size_t tag = worker_id.rfind(':');
+  if (tag == std::string::npos || tag == 0) return std::nullopt;
+  const std::size_t pid_start = worker_id.rfind(':', tag - 1);
+  if (pid_start == std::string::npos || pid_start == 0) return std::nullopt;
+  const std::string digits = worker_id.substr(pid_start + 1, tag - pid_start - 1);
+  if (digits.empty() || digits.size() > 9 || digits.find_first_not_of("0123456789") != std::string::npos) return std::nullopt;
+  WorkerIdentity identity;
+  identity.host = worker_id.substr(0, pid_start);
+  identity.pid = std::stol(digits);
+  if (identity.pid <= 0) return std::nullopt;
+  return identity;
+}
+
+LeaseOwnerState lease_owner_state(const std::string& lease_owner) {
+  const std::optional<WorkerIdentity> identity = parse_worker_id(lease_owner);
+  if (!identity || identity->host != this_host_name()) return LeaseOwnerState::kUnknown;
+  if (identity->pid == static_cast<long>(getpid())) return LeaseOwnerState::kAlive;
+  if (::kill(static_cast<pid_t>(identity->pid), 0) == 0) return LeaseOwnerState::kAlive;
+  return errno == ESRCH ? LeaseOwnerState::kGone : LeaseOwnerState::kAlive;  // EPERM: exists, not ours
+}
+
+std::string_view to_string(LeaseOwnerState state) {
+  switch (state) {
+    case LeaseOwnerState::kAlive: return "alive";
+    case LeaseOwnerState::kGone: return "dead";
+    case LeaseOwnerState::kUnknown: return "unknown";
+  }
+  return "unknown";
 }
 
 bool stop_signal_received() { return detail::stop_flag().load(); }
@@ -133,7 +170,7 @@ WorkerSummary run_worker(const WorkerOptions& options, const JobPreparer& prepar
 
   std::int64_t finished_before = 0, failed_before = 0;
   auto last_heartbeat = SteadyClock::now();
-  bool idle_said = false;
+  bool idle_said = false, waiting_said = false;
   try {
     while (!stopping()) {
       const auto claimed_at = SteadyClock::now();
@@ -141,7 +178,23 @@ WorkerSummary run_worker(const WorkerOptions& options, const JobPreparer& prepar
         return retried("claiming runs", claim);
       });
       if (claims.empty()) {
-        if (options.once) break;
+        if (options.once) {
+          // --once finishes its scope: runs other workers hold are waited for, until their results
+          // arrive or their leases expire (a dead owner on this host: at once) and a claim takes them.
+          const std::vector<storage::LeaseRecord> others = timed(summary.storage_time_s, nullptr, [&] {
+            return retried("reading leases", [&] { return detail::leases_held_elsewhere(reader, options, summary.worker_id); });
+          });
+          if (others.empty()) break;
+          if (!waiting_said) {
+            err << "autogyro worker: nothing pending; waiting for "
+                << detail::describe_leases_waited_for(others, storage::wall_clock_seconds())
+                << " to finish, or for their leases to expire, then running them here (Ctrl-C to stop)\n";
+            waiting_said = true;
+          }
+          const auto until = SteadyClock::now() + std::chrono::duration<double>(options.poll_seconds);
+          while (SteadyClock::now() < until && !stopping()) std::this_thread::sleep_for(std::chrono::milliseconds(50));
+          continue;
+        }
         if (!idle_said) {
           progress.finish(fmt::format("{} failed; nothing pending", failed_before));
           err << "autogyro worker: nothing pending; checking every " << options.poll_seconds << " s (Ctrl-C to stop)\n";
@@ -151,7 +204,7 @@ WorkerSummary run_worker(const WorkerOptions& options, const JobPreparer& prepar
         while (SteadyClock::now() < until && !stopping()) std::this_thread::sleep_for(std::chrono::milliseconds(50));
         continue;
       }
-      idle_said = false;
+      idle_said = waiting_said = false;
       ++summary.batches;
       for (const storage::ClaimedRun& claim : claims) {
         if (specs.contains(claim.job_id)) continue;

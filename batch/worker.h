@@ -42,6 +42,7 @@
 #include <iosfwd>
 #include <optional>
 #include <string>
+#include <string_view>
 #include <vector>
 
 #include "batch/run_execution.h"
@@ -104,6 +105,26 @@ WorkerSummary run_worker(const WorkerOptions& options, const JobPreparer& prepar
 
 // "host:pid:8 hex digits".
 std::string make_worker_id();
+
+// A worker id split into its host and pid; nullopt for a name not of make_worker_id()'s form.
+struct WorkerIdentity {
+  std::string host;
+  long pid = 0;
+};
+std::optional<WorkerIdentity> parse_worker_id(const std::string& worker_id);
+
+// Whether the worker holding a lease is alive, as far as this process can tell at once:
+//   kAlive    it runs on this host and a process with its pid exists (kill(pid, 0) succeeds or
+//             fails with EPERM), or it is this process;
+//   kGone     it ran on this host and no process with its pid exists (ESRCH): dead now, and the
+//             next claim requeues its runs without waiting for the lease to expire;
+//   kUnknown  another host or a name of another form: only its lease expiry tells.
+// A pid reused by another process reads as alive (the lease expiry then decides).
+enum class LeaseOwnerState { kAlive, kGone, kUnknown };
+LeaseOwnerState lease_owner_state(const std::string& lease_owner);
+std::string_view to_string(LeaseOwnerState state);  // "alive", "dead", "unknown"
+// This host's name as worker ids carry it.
+std::string this_host_name();
 
 // The summary as one line: "6 runs done, 0 failed in 12.3 s (29.3 runs/min on 2 threads); storage
 // 0.05 % of the time (0.002 s storing results)", plus refusals and interruption when there were any.

@@ -115,18 +115,7 @@ void SpecCache::prepare(std::int64_t job_id, const std::function<std::optional<s
 }
 
 bool lease_owner_is_gone(const std::string& lease_owner) {
-  const std::size_t tag = lease_owner.rfind(':');
-  if (tag == std::string::npos || tag == 0) return false;
-  const std::size_t pid_start = lease_owner.rfind(':', tag - 1);
-  if (pid_start == std::string::npos) return false;
-  const std::string host = lease_owner.substr(0, pid_start);
-  const std::string digits = lease_owner.substr(pid_start + 1, tag - pid_start - 1);
-  if (digits.empty() || digits.size() > 9 || digits.find_first_not_of("0123456789") != std::string::npos) return false;
-  const long pid = std::stol(digits);
-  char this_host[256] = {};
-  if (gethostname(this_host, sizeof this_host - 1) != 0 || host != this_host) return false;
-  if (pid <= 0 || pid == static_cast<long>(getpid())) return false;
-  return ::kill(static_cast<pid_t>(pid), 0) != 0 && errno == ESRCH;
+  return lease_owner_state(lease_owner) == LeaseOwnerState::kGone;
 }
 
 const SpecCache::Entry& SpecCache::find(std::int64_t job_id) const { return entries_.at(job_id); }
@@ -169,7 +158,11 @@ void WorkerProgress::set_remaining(std::int64_t remaining) {
   if (reporter_) reporter_->finish(fmt::format("{} failed; more work arrived", failed_));
   base_ = finished_;
   total_ = remaining;
-  reporter_ = std::make_unique<ProgressReporter>(stream_, label_, static_cast<double>(total_), "runs");
+  ProgressOptions options;
+  // The first runs of a worker compute the trims and true maxima its model cache then shares.
+  if (!announced_setup_) options.setup = kReferenceSetup;
+  announced_setup_ = true;
+  reporter_ = std::make_unique<ProgressReporter>(stream_, label_, static_cast<double>(total_), "runs", std::move(options));
 }
 
 void WorkerProgress::update(std::int64_t finished, std::int64_t failed) {
@@ -211,6 +204,41 @@ std::int64_t remaining_runs(storage::ResultsReader& reader, std::optional<std::i
     if (summary.job.status == storage::JobStatus::kActive) remaining += summary.pending + summary.running;
   }
   return remaining;
+}
+
+std::vector<storage::LeaseRecord> leases_held_elsewhere(storage::ResultsReader& reader, const WorkerOptions& options,
+                                                        const std::string& worker_id) {
+  std::vector<std::int64_t> scope;
+  if (options.job_id) {
+    scope.push_back(*options.job_id);
+  } else if (!options.job_ids.empty()) {
+    scope = options.job_ids;
+  } else {
+    for (const storage::JobSummary& summary : reader.job_summaries()) {
+      if (summary.job.status == storage::JobStatus::kActive && summary.running > 0) scope.push_back(summary.job.id);
+    }
+  }
+  std::vector<storage::LeaseRecord> leases;
+  for (const std::int64_t job : scope) {
+    for (storage::LeaseRecord& lease : reader.leases(job)) {
+      if (lease.lease_owner != worker_id) leases.push_back(std::move(lease));
+    }
+  }
+  return leases;
+}
+
+std::string describe_leases_waited_for(const std::vector<storage::LeaseRecord>& leases, double now_s) {
+  std::string text = fmt::format("{} run{} leased by other workers (", leases.size(), leases.size() == 1 ? "" : "s");
+  const std::size_t shown = std::min<std::size_t>(leases.size(), 3);
+  for (std::size_t k = 0; k < shown; ++k) {
+    const storage::LeaseRecord& lease = leases[k];
+    const double left = lease.lease_expires_at - now_s;
+    text += fmt::format("{}job {} run {} by {}, {}, lease {}", k == 0 ? "" : "; ", lease.job_id, lease.run_index,
+                        lease.lease_owner, to_string(lease_owner_state(lease.lease_owner)),
+                        left >= 0 ? fmt::format("expires in {:.0f} s", left) : fmt::format("expired {:.0f} s ago", -left));
+  }
+  if (leases.size() > shown) text += fmt::format("; {} more", leases.size() - shown);
+  return text + ")";
 }
 
 void require_existing_database(const std::string& path) {

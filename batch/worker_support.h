@@ -100,7 +100,8 @@ storage::RunResultRecord execute_claim(const SpecCache& specs, core::ModelCache&
 WorkFunction execute_claim_function(const SpecCache& specs, core::ModelCache& cache);
 
 // Progress of a worker over its life: runs finished (done and failed) out of the runs left in its
-// scope. A new ProgressReporter (bar, rate, ETA) starts when more work than expected appears.
+// scope. A new ProgressReporter (bar, rate, ETA) starts when more work than expected appears. The
+// first bar's 0 % line announces the set-up (reference equilibria); its ETA excludes it.
 class WorkerProgress {
  public:
   WorkerProgress(std::ostream& stream, std::string label);
@@ -113,6 +114,7 @@ class WorkerProgress {
   std::string label_;
   std::unique_ptr<ProgressReporter> reporter_;
   std::int64_t total_ = 0, base_ = 0, finished_ = 0, failed_ = 0;  // base_: finished before this bar
+  bool announced_setup_ = false;  // the first bar names the set-up (its 0 % line)
 };
 
 // Tallies what store_results() answered for `results` into `summary`: run time, done or failed
@@ -123,6 +125,15 @@ void tally_stored(const std::vector<storage::RunResultRecord>& results, const st
 
 // Runs left (pending + running) in the worker's scope: one job or every active job.
 std::int64_t remaining_runs(storage::ResultsReader& reader, std::optional<std::int64_t> job_id);
+
+// The leases that workers other than `worker_id` hold on runs of the worker's scope
+// (options.job_id, options.job_ids, or every active job), by (job, run).
+std::vector<storage::LeaseRecord> leases_held_elsewhere(storage::ResultsReader& reader, const WorkerOptions& options,
+                                                        const std::string& worker_id);
+
+// What a --once worker waits for, as one line: "2 runs leased by other workers (job 1 run 3 by
+// host:42:0abc, alive, lease expires in 40 s; ...)". `now_s` on the store's clock.
+std::string describe_leases_waited_for(const std::vector<storage::LeaseRecord>& leases, double now_s);
 
 // @throws std::invalid_argument naming the path if no file exists there (a worker, status, ...
 // never creates a database; only submit and run do).

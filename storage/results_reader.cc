@@ -1,5 +1,7 @@
 // ResultsReader: the read-only connection reports and status commands read through.
+#include <optional>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "storage/results_store.h"
@@ -119,6 +121,61 @@ MetricTable ResultsReader::metrics(std::int64_t job_id) {
     table[select.column_int(0)][select.column_text(1)] = column_optional_double(select, 2);
   }
   return table;
+}
+
+std::vector<LeaseRecord> ResultsReader::leases(std::optional<std::int64_t> job_id) {
+  Statement select(database_, std::string("SELECT job_id, run_index, lease_owner, lease_expires_at, started_at, attempts "
+                                          "FROM run WHERE status = 'running'") +
+                                  (job_id ? " AND job_id = ?1" : "") + " ORDER BY job_id, run_index");
+  if (job_id) select.bind(1, *job_id);
+  std::vector<LeaseRecord> leases;
+  while (select.step()) {
+    LeaseRecord lease;
+    lease.job_id = select.column_int(0);
+    lease.run_index = select.column_int(1);
+    lease.lease_owner = select.column_text(2);
+    lease.lease_expires_at = select.column_double(3);
+    lease.started_at = column_optional_double(select, 4);
+    lease.attempts = select.column_int(5);
+    leases.push_back(std::move(lease));
+  }
+  return leases;
+}
+
+JobTiming ResultsReader::job_timing(std::int64_t job_id) {
+  // simulated_s is read only from solver_json objects (json_valid guards a corrupt text).
+  Statement select(database_, R"sql(
+      SELECT min(started_at),
+             min(CASE WHEN status IN ('done', 'failed') THEN finished_at END),
+             max(CASE WHEN status IN ('done', 'failed') THEN finished_at END),
+             count(CASE WHEN status IN ('done', 'failed') AND finished_at IS NOT NULL THEN 1 END),
+             total(CASE WHEN status IN ('done', 'failed') THEN wall_time_s END),
+             total(CASE WHEN status IN ('done', 'failed') AND json_valid(solver_json)
+                        THEN json_extract(solver_json, '$.simulated_s') END),
+             count(CASE WHEN status IN ('done', 'failed') AND json_valid(solver_json)
+                        THEN json_extract(solver_json, '$.simulated_s') END)
+      FROM run WHERE job_id = ?1)sql");
+  select.bind(1, job_id);
+  JobTiming timing;
+  if (!select.step()) return timing;
+  timing.first_started_at = column_optional_double(select, 0);
+  timing.first_finished_at = column_optional_double(select, 1);
+  timing.last_finished_at = column_optional_double(select, 2);
+  timing.finished = select.column_int(3);
+  timing.run_wall_time_s = select.column_double(4);
+  timing.simulated_s = select.column_double(5);
+  timing.simulated_runs = select.column_int(6);
+  return timing;
+}
+
+std::vector<std::pair<std::string, std::int64_t>> ResultsReader::failure_reasons(std::int64_t job_id) {
+  Statement select(database_,
+                   "SELECT coalesce(failure_reason, ''), count(*) AS n FROM run WHERE job_id = ?1 AND status = 'failed' "
+                   "GROUP BY 1 ORDER BY n DESC, 1");
+  select.bind(1, job_id);
+  std::vector<std::pair<std::string, std::int64_t>> reasons;
+  while (select.step()) reasons.emplace_back(select.column_text(0), select.column_int(1));
+  return reasons;
 }
 
 std::vector<std::string> ResultsReader::metric_names(std::int64_t job_id) {

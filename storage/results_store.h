@@ -372,6 +372,27 @@ struct RunRecord {
   std::string solver_json;
 };
 
+// The lease of a running run (ResultsReader::leases()).
+struct LeaseRecord {
+  std::int64_t job_id = 0;
+  std::int64_t run_index = 0;
+  std::string lease_owner;          // the worker id ("host:pid:tag", batch::make_worker_id())
+  double lease_expires_at = 0.0;    // store clock [s]
+  std::optional<double> started_at; // of this claim
+  std::int64_t attempts = 0;        // this claim's attempt
+};
+
+// The times and totals of a job's runs as stored (ResultsReader::job_timing()).
+struct JobTiming {
+  std::optional<double> first_started_at;   // earliest start of a run's (last) claim [store clock s]
+  std::optional<double> first_finished_at;  // earliest result stored
+  std::optional<double> last_finished_at;   // latest result stored
+  std::int64_t finished = 0;                // runs 'done' or 'failed' with a finish time
+  double run_wall_time_s = 0.0;             // sum of the finished runs' compute times [s]
+  double simulated_s = 0.0;                 // sum of their simulated times (solver_json simulated_s) [s]
+  std::int64_t simulated_runs = 0;          // finished runs whose solver_json has simulated_s
+};
+
 // run_index -> metric name -> value (nullopt: stored NULL, i.e. not finite). Runs without metrics
 // are absent. Metrics of failed runs (partial results) are included; runs() tells their status.
 using MetricTable = std::map<std::int64_t, std::map<std::string, std::optional<double>>>;
@@ -405,6 +426,13 @@ class ResultsReader {
   // @throws StorageError if the stored dtype is not 'f64le' or the BLOB is not 8 * sample_count bytes.
   std::optional<SeriesRecord> series(std::int64_t job_id, std::int64_t run_index,
                                      const std::string& channel);
+
+  // The leases of the running runs of one job (or of every job), by (job_id, run_index).
+  std::vector<LeaseRecord> leases(std::optional<std::int64_t> job_id = std::nullopt);
+  // The job's run times and totals (all zero / nullopt for a job with no run started or no job).
+  JobTiming job_timing(std::int64_t job_id);
+  // The failed runs' reasons with their counts, most frequent first (then by reason).
+  std::vector<std::pair<std::string, std::int64_t>> failure_reasons(std::int64_t job_id);
 
   // The evaluations of a tuning campaign by index, with constraints (and runs if with_runs).
   std::vector<CampaignEvaluationRecord> campaign_evaluations(std::int64_t job_id, bool with_runs = false);
