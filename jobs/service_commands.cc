@@ -5,6 +5,7 @@
 
 #include <CLI/CLI.hpp>
 #include <algorithm>
+#include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
@@ -14,12 +15,15 @@
 #include <ostream>
 #include <set>
 #include <stdexcept>
+#include <thread>
 
 #include "batch/worker.h"
+#include "batch/progress.h"
 #include "batch/worker_support.h"
 #include "jobs/build_info.h"
 #include "jobs/cli_checks.h"
 #include "jobs/job_spec.h"
+#include "jobs/job_status.h"
 #include "jobs/output_files.h"
 #include "jobs/provenance.h"
 #include "jobs/scenario_file.h"
@@ -62,15 +66,6 @@ std::string status_line(const storage::JobSummary& s) {
                      s.job.name, storage::to_string(s.job.kind), storage::to_string(s.job.status), s.job.run_count, s.pending,
                      s.running, s.done, s.failed, s.cancelled);
 }
-
-nlohmann::json status_json(const storage::JobSummary& s) {
-  return {{"id", s.job.id},           {"name", s.job.name},         {"kind", storage::to_string(s.job.kind)},
-          {"status", storage::to_string(s.job.status)},             {"runs", s.job.run_count},
-          {"pending", s.pending},     {"running", s.running},       {"done", s.done},
-          {"failed", s.failed},       {"cancelled", s.cancelled},   {"created_at", s.job.created_at},
-          {"spec_hash", s.job.spec_hash}, {"job_seed", s.job.job_seed}};
-}
-
 
 void print_metric_summary(storage::ResultsReader& reader, std::int64_t job_id, std::ostream& out) {
   std::set<std::int64_t> done;
@@ -129,6 +124,15 @@ void add_status_options(CLI::App& command, StatusArguments& arguments) {
   add_job_argument(command, arguments.job, false);
   add_database_option(command, arguments.database_path);
   command.add_flag("--json", arguments.json, "Print JSON instead of a table");
+  command
+      .add_option("--watch", arguments.watch_text,
+                  "Refresh every SECONDS (default 2) until every job shown is finished (exit 0) or Ctrl-C (exit 130)")
+      ->expected(0, 1)
+      ->type_name("[SECONDS]");
+  command.parse_complete_callback([&arguments, &command] {
+    arguments.watch = command.get_option("--watch")->count() > 0;
+    arguments.redraw = isatty(STDOUT_FILENO) != 0 && !batch::running_in_ci();
+  });
 }
 
 void add_cancel_options(CLI::App& command, JobArguments& arguments) {
@@ -208,33 +212,81 @@ int run_worker_command(const WorkerArguments& arguments, std::ostream& out, std:
   return 0;
 }
 
+namespace {
+
+// A job is finished when none of its runs is pending or running (a campaign: when it is no longer active).
+bool finished(const storage::JobSummary& job) {
+  if (job.job.kind == storage::JobKind::kCampaign) return job.job.status != storage::JobStatus::kActive;
+  return job.pending + job.running == 0;
+}
+
+// The jobs asked for, as they are now.
+std::vector<storage::JobSummary> selected_jobs(const StatusArguments& arguments, storage::ResultsReader& reader) {
+  if (arguments.job > 0) return {require_job(reader, arguments.job, arguments.database_path)};
+  return reader.job_summaries();
+}
+
+// One status: the table of counts, then each job's times, throughput, ETA, failures and leases.
+std::string status_text(const StatusArguments& arguments, const std::vector<storage::JobSummary>& jobs,
+                        storage::ResultsReader& reader, double now_s) {
+  if (arguments.json) {
+    nlohmann::json document = {{"database", arguments.database_path}, {"now_utc", iso8601_utc(now_s)}, {"jobs", nlohmann::json::array()}};
+    for (const storage::JobSummary& job : jobs) document["jobs"].push_back(job_status_json(job_status(reader, job, now_s)));
+    return document.dump(2) + "\n";
+  }
+  if (jobs.empty()) return "no jobs in '" + arguments.database_path + "'\n";
+  std::string text = fmt::format("{:>5}  {:<24} {:<10} {:<9} {:>7} {:>8} {:>8} {:>7} {:>7} {:>9}\n", "id", "name", "kind", "status",
+                                 "runs", "pending", "running", "done", "failed", "cancelled");
+  for (const storage::JobSummary& s : jobs) {
+    text += fmt::format("{:>5}  {:<24} {:<10} {:<9} {:>7} {:>8} {:>8} {:>7} {:>7} {:>9}\n", s.job.id, s.job.name,
+                        storage::to_string(s.job.kind), storage::to_string(s.job.status), s.job.run_count, s.pending, s.running,
+                        s.done, s.failed, s.cancelled);
+  }
+  for (const storage::JobSummary& job : jobs) text += "\n" + format_job_status(job_status(reader, job, now_s));
+  return text;
+}
+
+}  // namespace
+
 int run_status(const StatusArguments& arguments, std::ostream& out, std::ostream&) {
   batch::detail::require_existing_database(arguments.database_path);
+  double period_s = arguments.watch_seconds;
+  if (!arguments.watch_text.empty()) {
+    std::size_t used = 0;
+    try {
+      period_s = std::stod(arguments.watch_text, &used);
+    } catch (const std::exception&) {
+      used = 0;
+    }
+    if (used != arguments.watch_text.size() || !std::isfinite(period_s) || period_s < 0.1 || period_s > 86400) {
+      throw std::invalid_argument(
+          fmt::format("--watch '{}': expected a refresh period in seconds from 0.1 to 86400", arguments.watch_text));
+    }
+  }
   storage::ResultsReader reader(arguments.database_path);
-  std::vector<storage::JobSummary> jobs;
-  if (arguments.job > 0) {
-    jobs.push_back(require_job(reader, arguments.job, arguments.database_path));
-  } else {
-    jobs = reader.job_summaries();
-  }
-  if (arguments.json) {
-    nlohmann::json document = {{"database", arguments.database_path}, {"jobs", nlohmann::json::array()}};
-    for (const storage::JobSummary& job : jobs) document["jobs"].push_back(status_json(job));
-    out << document.dump(2) << "\n";
+  if (!arguments.watch) {
+    out << status_text(arguments, selected_jobs(arguments, reader), reader, storage::wall_clock_seconds());
     return 0;
   }
-  if (jobs.empty()) {
-    out << "no jobs in '" << arguments.database_path << "'\n";
-    return 0;
+  // --watch: Ctrl-C stops it (130); every job finished ends it (0).
+  batch::detail::SignalGuard signals(true, "autogyro status: stopped");
+  for (;;) {
+    const double now_s = storage::wall_clock_seconds();
+    const std::vector<storage::JobSummary> jobs = selected_jobs(arguments, reader);
+    const std::string text = status_text(arguments, jobs, reader, now_s);
+    if (arguments.redraw) {
+      out << "\x1b[H\x1b[2J" << text << fmt::format("\n(every {} s; Ctrl-C to stop)\n", period_s) << std::flush;
+    } else {
+      out << "==== autogyro status at " << iso8601_utc(now_s) << " ====\n" << text << std::flush;
+    }
+    if (std::all_of(jobs.begin(), jobs.end(), finished)) return 0;
+    const auto until = std::chrono::steady_clock::now() + std::chrono::duration<double>(period_s);
+    while (std::chrono::steady_clock::now() < until) {
+      if (batch::detail::stop_flag().load()) return 130;
+      std::this_thread::sleep_for(std::chrono::milliseconds(50));
+    }
+    if (batch::detail::stop_flag().load()) return 130;
   }
-  out << fmt::format("{:>5}  {:<24} {:<10} {:<9} {:>7} {:>8} {:>8} {:>7} {:>7} {:>9}\n", "id", "name", "kind", "status", "runs",
-                     "pending", "running", "done", "failed", "cancelled");
-  for (const storage::JobSummary& s : jobs) {
-    out << fmt::format("{:>5}  {:<24} {:<10} {:<9} {:>7} {:>8} {:>8} {:>7} {:>7} {:>9}\n", s.job.id, s.job.name,
-                       storage::to_string(s.job.kind), storage::to_string(s.job.status), s.job.run_count, s.pending, s.running,
-                       s.done, s.failed, s.cancelled);
-  }
-  return 0;
 }
 
 int run_cancel(const JobArguments& arguments, std::ostream& out, std::ostream&) {

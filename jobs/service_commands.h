@@ -3,7 +3,11 @@
 //   autogyro submit SPEC.toml [--db FILE]                 store a job and its run designs, print its id
 //   autogyro worker [--db FILE] [--threads N] [--once] [--job ID] [--mpi]
 //                                                         claim and execute pending runs (batch/worker.h)
-//   autogyro status [JOB] [--db FILE] [--json]            run counts per job
+//   autogyro status [JOB] [--db FILE] [--json] [--watch [SECONDS]]
+//                                                         per job: run counts, start and finish times,
+//                                                         throughput, ETA, failure reasons, the running
+//                                                         runs' leases and whether their workers live
+//                                                         (jobs/job_status.h)
 //   autogyro cancel JOB [--db FILE]                       pending runs -> cancelled
 //   autogyro resume JOB [--db FILE]                       cancelled and failed runs -> pending
 //   autogyro run SPEC.toml [--db FILE] [--threads N]      submit + worker --job ID --once + summary
@@ -18,7 +22,12 @@
 // an unwritable CSV path. Bad input changes nothing already stored: a spec is validated before
 // the database is opened, a store operation is one transaction, and the CSV is written to a
 // temporary file renamed into place. `run` interrupted by Ctrl-C exits 130 (runs in flight are
-// stored; `autogyro worker --job ID` continues).
+// stored; `autogyro worker --job ID` continues), and so does `status --watch` (which exits 0 once
+// every job shown is finished). A worker's Ctrl-C is its normal stop: the runs in flight are
+// stored, the claimed ones released, and it exits 0 (1 with failed runs).
+// `worker --once` (and `run`) finish their scope: runs leased by other workers are waited for until
+// their results arrive or their leases expire (at once for a dead worker of this host) and are
+// then run here, so they do not exit with runs left 'running'.
 //
 // The run functions throw std::invalid_argument / SpecError / StorageError for bad input; the CLI
 // (jobs/cli.cc) prints "autogyro <command>: <message>" and exits 2.
@@ -55,6 +64,10 @@ struct StatusArguments {
   std::int64_t job = 0;        // 0: every job
   std::string database_path = kDefaultDatabase;
   bool json = false;
+  bool watch = false;          // --watch [SECONDS]: redraw until every job is finished or Ctrl-C
+  double watch_seconds = 2;    // refresh period [s]
+  std::string watch_text;      // the option's text as given ("" for the default)
+  bool redraw = false;         // set by the CLI: stdout is a terminal and CI is not set (clear and redraw)
 };
 
 struct JobArguments {          // cancel, resume

@@ -376,12 +376,36 @@ TEST(Reliability, TheLeasesOfADeadWorkerOnThisHostAreRequeuedAtOnce) {
     storage::ResultsStore store(db);
     ASSERT_EQ(store.claim_runs(dead, 3600, 2).size(), 2u);
   }
+  // status sees it dead now, not when its hour-long lease expires.
+  const CliOutcome status = cli({"status", "1", "--db", db});
+  EXPECT_NE(status.out.find("run 0: " + dead + " (attempt 1"), std::string::npos) << status.out;
+  EXPECT_NE(status.out.find("DEAD (no such process on this host"), std::string::npos) << status.out;
   // A worker finds the dead worker's runs at once, long before their one-hour lease expires.
   const CliOutcome outcome = cli({"worker", "--once", "--db", db});
   EXPECT_EQ(outcome.exit_code, 0) << outcome.err;
   storage::ResultsReader reader(db);
   EXPECT_EQ(reader.job_summary(1)->done, 2);
   for (const storage::RunRecord& run : reader.runs(1)) EXPECT_EQ(run.attempts, 2);
+}
+
+TEST(Reliability, WorkerOnceWaitsForTheExpiredLeaseOfAnotherHostsWorkerAndRunsItsRun) {
+  const std::string dir = fresh_directory("other-host-lease");
+  const std::string db = submitted(dir, 2);
+  {
+    storage::ResultsStore store(db);
+    ASSERT_EQ(store.claim_runs("elsewhere:4242:0badf00d", 2.0, 1).size(), 1u);  // run 0, a 2 s lease nobody renews
+  }
+  // Another host's worker cannot be checked: the lease expiry decides. Before, --once ran run 1
+  // and exited with run 0 left 'running'.
+  const CliOutcome outcome = cli({"worker", "--once", "--threads", "1", "--db", db});
+  EXPECT_EQ(outcome.exit_code, 0) << outcome.err;
+  EXPECT_NE(outcome.err.find("waiting for 1 run leased by other workers (job 1 run 0 by elsewhere:4242:0badf00d, unknown"),
+            std::string::npos)
+      << outcome.err;
+  storage::ResultsReader reader(db);
+  EXPECT_EQ(reader.job_summary(1)->done, 2);
+  EXPECT_EQ(reader.job_summary(1)->running, 0);
+  EXPECT_EQ(reader.runs(1).at(0).attempts, 2) << "claimed again after the lease expired";
 }
 
 TEST(Reliability, ASecondSigtermReleasesTheClaimedRuns) {
