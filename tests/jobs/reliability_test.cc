@@ -393,19 +393,20 @@ TEST(Reliability, WorkerOnceWaitsForTheExpiredLeaseOfAnotherHostsWorkerAndRunsIt
   const std::string db = submitted(dir, 2);
   {
     storage::ResultsStore store(db);
-    ASSERT_EQ(store.claim_runs("elsewhere:4242:0badf00d", 2.0, 1).size(), 1u);  // run 0, a 2 s lease nobody renews
+    ASSERT_EQ(store.claim_runs("elsewhere:4242:0badf00d", 2.0, 2).size(), 2u);  // both runs, a 2 s lease nobody renews
   }
-  // Another host's worker cannot be checked: the lease expiry decides. Before, --once ran run 1
-  // and exited with run 0 left 'running'.
+  // Another host's worker cannot be checked: the lease expiry decides. Before, --once found
+  // nothing pending and exited at once with both runs left 'running'.
   const CliOutcome outcome = cli({"worker", "--once", "--threads", "1", "--db", db});
   EXPECT_EQ(outcome.exit_code, 0) << outcome.err;
-  EXPECT_NE(outcome.err.find("waiting for 1 run leased by other workers (job 1 run 0 by elsewhere:4242:0badf00d, unknown"),
+  EXPECT_NE(outcome.err.find("waiting for 2 runs leased by other workers (job 1 run 0 by elsewhere:4242:0badf00d, unknown, "
+                             "lease expires in"),
             std::string::npos)
       << outcome.err;
   storage::ResultsReader reader(db);
   EXPECT_EQ(reader.job_summary(1)->done, 2);
   EXPECT_EQ(reader.job_summary(1)->running, 0);
-  EXPECT_EQ(reader.runs(1).at(0).attempts, 2) << "claimed again after the lease expired";
+  for (const storage::RunRecord& run : reader.runs(1)) EXPECT_EQ(run.attempts, 2) << "claimed again after the lease expired";
 }
 
 TEST(Reliability, ASecondSigtermReleasesTheClaimedRuns) {
