@@ -15,6 +15,7 @@ add_library(autogyro_jobs
   equilibrium_command.cc
   provenance.cc
   service_commands.cc
+  export_command.cc
   campaign_spec.cc
   tune_campaign.cc
   tune_command.cc

@@ -8,6 +8,7 @@
 
 #include "core/parameters.h"
 #include "jobs/equilibrium_command.h"
+#include "jobs/export_command.h"
 #include "jobs/provenance.h"
 #include "jobs/regress_command.h"
 #include "jobs/replay_command.h"

@@ -7,7 +7,7 @@
 //   autogyro cancel JOB [--db FILE]                       pending runs -> cancelled
 //   autogyro resume JOB [--db FILE]                       cancelled and failed runs -> pending
 //   autogyro run SPEC.toml [--db FILE] [--threads N]      submit + worker --job ID --once + summary
-//   autogyro export JOB --csv FILE [--db FILE]            one CSV row per run
+//   (autogyro export: jobs/export_command.h)
 //
 // The default database is ./autogyro.db. Only submit and run create a database; the others
 // refuse a path where no file exists.
@@ -70,19 +70,12 @@ struct RunArguments {
   bool accept_failures = false;  // exit 0 although runs of the job failed
 };
 
-struct ExportArguments {
-  std::int64_t job = 0;
-  std::string csv_path;
-  std::string database_path = kDefaultDatabase;
-};
-
 void add_submit_options(CLI::App& command, SubmitArguments& arguments);
 void add_worker_options(CLI::App& command, WorkerArguments& arguments);
 void add_status_options(CLI::App& command, StatusArguments& arguments);
 void add_cancel_options(CLI::App& command, JobArguments& arguments);
 void add_resume_options(CLI::App& command, JobArguments& arguments);
 void add_run_options(CLI::App& command, RunArguments& arguments);
-void add_export_options(CLI::App& command, ExportArguments& arguments);
 
 // Each returns the exit code and writes results to `out`, progress and notes to `err`.
 int run_submit(const SubmitArguments& arguments, std::ostream& out, std::ostream& err);
@@ -91,7 +84,6 @@ int run_status(const StatusArguments& arguments, std::ostream& out, std::ostream
 int run_cancel(const JobArguments& arguments, std::ostream& out, std::ostream& err);
 int run_resume(const JobArguments& arguments, std::ostream& out, std::ostream& err);
 int run_run(const RunArguments& arguments, std::ostream& out, std::ostream& err);
-int run_export(const ExportArguments& arguments, std::ostream& out, std::ostream& err);
 
 // Parses and validates the spec file, then creates the job with its run designs and provenance
 // (program version, git commit, library versions, host). Returns the job id.
