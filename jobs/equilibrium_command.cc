@@ -154,9 +154,9 @@ int run_equilibrium(const EquilibriumArguments& arguments, std::ostream& out, st
   }
 
   if (csv) {
-    csv << "wind_mps,beta_deg,feasible,mu,rotor_speed_rad_s,inflow_m_s,thrust_n,h_force_n,tension_n,anchor_tension_n,"
+    csv << "wind_m_s,beta_deg,feasible,mu,rotor_speed_rad_s,inflow_m_s,thrust_n,h_force_n,tension_n,anchor_tension_n,"
            "x_m,z_m,coning_deg,a1_deg,b1_deg";
-    if (time_march) csv << ",method,settled,trim_mu,trim_z_m,trim_x_m,trim_tension_n,brake_torque_1_nm,brake_torque_2_nm,simulated_s";
+    if (time_march) csv << ",method,settled,trim_mu,trim_z_m,trim_x_m,trim_tension_n,brake_torque_1_n_m,brake_torque_2_n_m,simulated_s";
     csv << ",reason\n";
     for (const auto& wind_rows : map) {
       for (const MapRow& row : wind_rows) {
@@ -185,7 +185,7 @@ int run_equilibrium(const EquilibriumArguments& arguments, std::ostream& out, st
   out << fmt::format("Equilibrium map ({}), tether {:.0f} m, chord {:.4g} m, blade pitch {:.3g} deg\n",
                      time_march ? "time-marched full model, PI hold" : "quasi-static trim", parameters.tether_length,
                      parameters.chord, parameters.blade_pitch / kDegree);
-  out << fmt::format("{:>9} {:>14} {:>11} {:>10} {:>11} {:>8} {:>10}\n", "wind_mps", "beta_zmax_deg", "z_max_m",
+  out << fmt::format("{:>9} {:>14} {:>11} {:>10} {:>11} {:>8} {:>10}\n", "wind_m_s", "beta_zmax_deg", "z_max_m",
                      "x_m", "tension_n", "mu", "feasible");
   for (std::size_t w = 0; w < winds.size(); ++w) {
     const MapRow* best = nullptr;

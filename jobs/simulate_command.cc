@@ -41,7 +41,7 @@ void write_timeseries_csv(const std::string& path, const core::ClosedLoopRun& ru
   std::ofstream csv(path);
   if (!csv) throw std::runtime_error("cannot write " + path);
   csv << "t_s,x_m,z_m,beta_deg,beta_ref_deg,rotor_speed_1_rad_s,rotor_speed_2_rad_s,mu_1,mu_2,thrust_1_n,thrust_2_n,"
-         "tension_n,u_1_nm,u_2_nm,a_hat,b_hat,c_hat,beta_zmax_deg,e_zmax_m,wind_mps,mean_wind_mps,z_max_true_m,"
+         "tension_n,u_1_n_m,u_2_n_m,a_hat,b_hat,c_hat,beta_zmax_deg,e_zmax_m,wind_m_s,mean_wind_m_s,z_max_true_m,"
          "beta_zmax_true_deg,power_1_w,power_2_w\n";
   const auto& samples = run.simulation.samples;
   for (std::size_t k = 0; k < samples.size(); ++k) {
@@ -84,14 +84,14 @@ void write_metrics_json(const std::string& path, const core::ClosedLoopScenario&
                                   {"b_hat", run.initial_estimate.b},
                                   {"c_hat", run.initial_estimate.c},
                                   {"beta_zmax_deg", run.initial_estimate.pitch_at_vertex() / kDegree}};
-  document["start"] = {{"wind_mps", run.start.wind_speed_m_s},   {"beta_deg", run.start.pitch_rad / kDegree},
+  document["start"] = {{"wind_m_s", run.start.wind_speed_m_s},   {"beta_deg", run.start.pitch_rad / kDegree},
                        {"z_m", run.start.z_m},                    {"x_m", run.start.x_m},
                        {"mu", run.start.advance_ratio},          {"rotor_speed_rad_s", run.start.rotor_speed_rad_s}};
   for (std::size_t k = 0; k < run.levels.size(); ++k) {
     const core::AltitudeMaximum& top = run.level_maxima[std::min(k, run.level_maxima.size() - 1)];
     document["levels"].push_back({{"start_s", run.levels[k].start_s},
                                   {"end_s", run.levels[k].end_s},
-                                  {"mean_wind_mps", run.levels[k].mean_speed_m_s},
+                                  {"mean_wind_m_s", run.levels[k].mean_speed_m_s},
                                   {"z_max_true_m", top.altitude_m},
                                   {"beta_zmax_true_deg", top.pitch_rad / kDegree}});
   }

@@ -87,7 +87,7 @@ inline bool is_flag_or_level(std::string_view name) {
 
 inline std::string unit_from_name(std::string_view name) {
   static constexpr std::pair<std::string_view, std::string_view> kSuffixes[] = {
-      {"_m_s", "m/s"}, {"_mps", "m/s"}, {"_rad_s", "rad/s"}, {"_nm", "N m"}, {"_deg", "deg"}, {"_rad", "rad"},
+      {"_m_s", "m/s"}, {"_mps", "m/s"}, {"_rad_s", "rad/s"}, {"_n_m", "N m"}, {"_deg", "deg"}, {"_rad", "rad"},
       {"_m", "m"},     {"_n", "N"},     {"_s", "s"},         {"_j", "J"},    {"_w", "W"},     {"_hz", "Hz"}};
   for (const auto& [suffix, unit] : kSuffixes) {
     if (name.ends_with(suffix)) return std::string(unit);

@@ -54,7 +54,7 @@ void ReportBuilder::single_run_section(std::int64_t run_index) {
       Datablock levels{"levels", {}};
       std::string labels;
       const SeriesRecord* z_true = usable("z_max_true_m");
-      const SeriesRecord* mean_wind = usable("mean_wind_mps");
+      const SeriesRecord* mean_wind = usable("mean_wind_m_s");
       std::vector<std::pair<double, double>> level_maxima;  // (mean wind, z_max)
       for (int level = 1; level < 100 && z_true != nullptr && mean_wind != nullptr; ++level) {
         const auto wind = data_.metric(run_index, "level_" + std::to_string(level) + "_mean_wind_m_s");
@@ -113,7 +113,7 @@ void ReportBuilder::single_run_section(std::int64_t run_index) {
     const std::vector<SeriesFigure> figures = {
         {{{"beta_zmax_deg", "estimated beta|zmax"}}, "estimated beta|zmax", "deg",
          "Estimated pitch angle of maximum altitude, beta|zmax - seed Fig. 6(b)."},
-        {{{"wind_mps", "wind speed"}, {"mean_wind_mps", "mean wind speed"}}, "wind speed", "m/s",
+        {{{"wind_m_s", "wind speed"}, {"mean_wind_m_s", "mean wind speed"}}, "wind speed", "m/s",
          "Wind speed at the vehicle and the mean wind of the schedule - seed Fig. 6(c)."},
         {{{"a_hat", "a_hat"}}, "a_hat", "m/rad^2", "Estimated coefficient a_hat of z = -a beta^2 + b beta + c - seed Fig. 6(d)."},
         {{{"b_hat", "b_hat"}}, "b_hat", "m/rad", "Estimated coefficient b_hat - seed Fig. 6(e)."},
@@ -124,7 +124,7 @@ void ReportBuilder::single_run_section(std::int64_t run_index) {
          "Altitude and the true maximum altitude at the current mean wind - seed Fig. 7(a).", true},
         {{{"beta_deg", "pitch beta"}, {"beta_ref_deg", "reference beta_ref"}}, "pitch angle", "deg",
          "Pitch angle and its reference - seed Fig. 7(b).", true},
-        {{{"u_1_nm", "u_1 (rotor 1)"}, {"u_2_nm", "u_2 (rotor 2)"}}, "braking torque", "N m",
+        {{{"u_1_n_m", "u_1 (rotor 1)"}, {"u_2_n_m", "u_2 (rotor 2)"}}, "braking torque", "N m",
          "Regenerative braking torques, the control inputs - seed Fig. 7(c)."},
         {{{"thrust_1_n", "rotor 1"}, {"thrust_2_n", "rotor 2"}}, "rotor thrust", "N", "Rotor thrusts - seed Fig. 7(d)."},
         {{{"tension_n", "tether tension"}}, "tether tension", "N", "Tether tension at the vehicle."},

@@ -83,7 +83,7 @@ void ReportBuilder::overlay_section() {
   const Overlay overlays[] = {
       {"z_m", "altitude z [m]", "Altitude of the worst and median runs."},
       {"tension_n", "tether tension [N]", "Tether tension of the worst and median runs."},
-      {"wind_mps", "wind speed [m/s]", "Wind at the vehicle in the worst and median runs."},
+      {"wind_m_s", "wind speed [m/s]", "Wind at the vehicle in the worst and median runs."},
   };
   std::string legend;
   for (const Chosen& c : chosen) legend += fmt::format("{}run {}: {}", legend.empty() ? "" : "; ", c.run, c.role);

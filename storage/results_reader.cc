@@ -1,9 +1,13 @@
 // ResultsReader: the read-only connection reports and status commands read through.
+#include <algorithm>
+#include <functional>
+#include <optional>
 #include <string>
 #include <vector>
 
 #include "storage/results_store.h"
 #include "storage/series_codec.h"
+#include "storage/series_names.h"
 #include "storage/store_rows.h"
 
 namespace autogyro::storage {
@@ -144,7 +148,8 @@ std::vector<std::string> ResultsReader::series_channels(std::int64_t job_id, std
                    "SELECT channel FROM series WHERE job_id = ?1 AND run_index = ?2 ORDER BY channel");
   select.bind(1, job_id).bind(2, run_index);
   std::vector<std::string> channels;
-  while (select.step()) channels.push_back(select.column_text(0));
+  while (select.step()) channels.push_back(current_series_name(select.column_text(0)));
+  std::sort(channels.begin(), channels.end());  // a legacy name may sort elsewhere than its rename
   return channels;
 }
 
@@ -152,8 +157,10 @@ std::optional<SeriesRecord> ResultsReader::series(std::int64_t job_id, std::int6
                                                   const std::string& channel) {
   Statement select(database_,
                    "SELECT unit, t0, dt, sample_count, dtype, data FROM series "
-                   "WHERE job_id = ?1 AND run_index = ?2 AND channel = ?3");
-  select.bind(1, job_id).bind(2, run_index).bind(3, std::string_view(channel));
+                   "WHERE job_id = ?1 AND run_index = ?2 AND channel IN (?3, ?4) ORDER BY channel = ?3 DESC LIMIT 1");
+  // A file written before the rename of a channel holds it under its legacy name (series_names.h).
+  const std::string legacy = legacy_series_name(channel).value_or(channel);
+  select.bind(1, job_id).bind(2, run_index).bind(3, std::string_view(channel)).bind(4, std::string_view(legacy));
   if (!select.step()) return std::nullopt;
   const std::string what = run_name(database_.path(), job_id, run_index) + " channel '" + channel + "'";
   if (select.column_text(4) != "f64le") {
@@ -166,6 +173,44 @@ std::optional<SeriesRecord> ResultsReader::series(std::int64_t job_id, std::int6
   series.dt_s = select.column_double(2);
   series.samples = decode_f64le(select.column_blob(5), select.column_int(3), what);
   return series;
+}
+
+void ResultsReader::for_each_series(std::int64_t job_id, std::optional<std::int64_t> run_index,
+                                    const std::function<void(std::int64_t, const SeriesRecord&)>& visit) {
+  Statement select(database_,
+                   "SELECT run_index, channel, unit, t0, dt, sample_count, dtype, data FROM series "
+                   "WHERE job_id = ?1 AND (?2 IS NULL OR run_index = ?2) ORDER BY run_index, channel");
+  select.bind(1, job_id);
+  if (run_index) select.bind(2, *run_index);
+  // Sorted by current name within a run: a legacy name may sort elsewhere than its rename.
+  std::vector<SeriesRecord> run_series;
+  std::int64_t current_run = -1;
+  auto flush = [&] {
+    std::sort(run_series.begin(), run_series.end(),
+              [](const SeriesRecord& a, const SeriesRecord& b) { return a.channel < b.channel; });
+    for (const SeriesRecord& series : run_series) visit(current_run, series);
+    run_series.clear();
+  };
+  while (select.step()) {
+    const std::int64_t run = select.column_int(0);
+    if (run != current_run) {
+      flush();
+      current_run = run;
+    }
+    const std::string stored = select.column_text(1);
+    const std::string what = run_name(database_.path(), job_id, run) + " channel '" + stored + "'";
+    if (select.column_text(6) != "f64le") {
+      throw StorageError(what + ": unknown series dtype '" + select.column_text(6) + "'");
+    }
+    SeriesRecord series;
+    series.channel = current_series_name(stored);
+    series.unit = select.column_text(2);
+    series.t0_s = select.column_double(3);
+    series.dt_s = select.column_double(4);
+    series.samples = decode_f64le(select.column_blob(7), select.column_int(5), what);
+    run_series.push_back(std::move(series));
+  }
+  flush();
 }
 
 }  // namespace autogyro::storage

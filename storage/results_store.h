@@ -400,11 +400,21 @@ class ResultsReader {
   // One metric over the runs that have it: (run_index, value), by run index.
   std::vector<std::pair<std::int64_t, std::optional<double>>> metric_values(std::int64_t job_id,
                                                                             const std::string& name);
-  std::vector<std::string> series_channels(std::int64_t job_id, std::int64_t run_index);  // sorted
-  // The series decoded, or nullopt if the run has no such channel.
+  // The run's channels, sorted, under their current names: a legacy name stored by an older
+  // autogyro ("wind_mps") reads as its rename ("wind_m_s"; storage/series_names.h).
+  std::vector<std::string> series_channels(std::int64_t job_id, std::int64_t run_index);
+  // The series decoded (channel: the current name asked for, also when the file holds the legacy
+  // spelling), or nullopt if the run has no such channel.
   // @throws StorageError if the stored dtype is not 'f64le' or the BLOB is not 8 * sample_count bytes.
   std::optional<SeriesRecord> series(std::int64_t job_id, std::int64_t run_index,
                                      const std::string& channel);
+
+  // Every stored series of the job (of one run if run_index is given), decoded, in (run index,
+  // channel) order, handed to `visit` one at a time (a job's series need not fit in memory at
+  // once). Channels carry their current names, as series_channels().
+  // @throws StorageError as series(); whatever `visit` throws propagates.
+  void for_each_series(std::int64_t job_id, std::optional<std::int64_t> run_index,
+                       const std::function<void(std::int64_t run_index, const SeriesRecord& series)>& visit);
 
   // The evaluations of a tuning campaign by index, with constraints (and runs if with_runs).
   std::vector<CampaignEvaluationRecord> campaign_evaluations(std::int64_t job_id, bool with_runs = false);

@@ -75,7 +75,7 @@ TEST(CliEquilibrium, WritesOneRowPerPointAndTheMaximumTable) {
   while (std::fgets(line, sizeof line, file) != nullptr) lines.emplace_back(line);
   std::fclose(file);
   ASSERT_EQ(lines.size(), 7u);  // header + 6 points
-  EXPECT_EQ(lines[0].rfind("wind_mps,beta_deg,feasible,mu,rotor_speed_rad_s", 0), 0u) << lines[0];
+  EXPECT_EQ(lines[0].rfind("wind_m_s,beta_deg,feasible,mu,rotor_speed_rad_s", 0), 0u) << lines[0];
   // beta = 2 deg cannot carry the weight at 10 m/s: a row with feasible = 0 and the reason.
   EXPECT_EQ(lines[1].rfind("10,2,0,", 0), 0u) << lines[1];
   EXPECT_NE(lines[1].find("weight"), std::string::npos) << lines[1];
@@ -142,8 +142,8 @@ TEST(CliSimulate, WritesTheTimeSeriesAndMetrics) {
   while (std::fgets(line, sizeof line, csv) != nullptr) ++rows;
   std::fclose(csv);
   for (const char* column : {"t_s", "x_m", "z_m", "beta_deg", "beta_ref_deg", "rotor_speed_1_rad_s", "rotor_speed_2_rad_s",
-                             "mu_1", "mu_2", "thrust_1_n", "thrust_2_n", "tension_n", "u_1_nm", "u_2_nm", "a_hat", "b_hat",
-                             "c_hat", "beta_zmax_deg", "e_zmax_m", "wind_mps"}) {
+                             "mu_1", "mu_2", "thrust_1_n", "thrust_2_n", "tension_n", "u_1_n_m", "u_2_n_m", "a_hat", "b_hat",
+                             "c_hat", "beta_zmax_deg", "e_zmax_m", "wind_m_s"}) {
     EXPECT_NE(std::string(header).find(column), std::string::npos) << column;
   }
   EXPECT_EQ(rows, 61);  // 0..60 s at the default 1 s record period

@@ -94,10 +94,10 @@ inline std::vector<storage::SeriesRecord> run_series(std::int64_t i) {
     add("beta_deg", "deg", beta);
     add("beta_ref_deg", "deg", beta + 0.2 * std::sin(0.01 * t));
     add("tension_n", "N", 900.0 + 30.0 * mean_wind + 80.0 * std::sin(0.07 * t + phase));
-    add("u_1_nm", "N m", std::min(0.0, s));
-    add("u_2_nm", "N m", std::min(0.0, -s));
-    add("wind_mps", "m/s", mean_wind + 1.2 * std::sin(0.05 * t + phase) + 0.5 * std::sin(0.31 * t));
-    add("mean_wind_mps", "m/s", mean_wind);
+    add("u_1_n_m", "N m", std::min(0.0, s));
+    add("u_2_n_m", "N m", std::min(0.0, -s));
+    add("wind_m_s", "m/s", mean_wind + 1.2 * std::sin(0.05 * t + phase) + 0.5 * std::sin(0.31 * t));
+    add("mean_wind_m_s", "m/s", mean_wind);
     add("rotor_speed_1_rad_s", "rad/s", 28.0 + 1.5 * mean_wind + std::sin(0.04 * t));
     add("rotor_speed_2_rad_s", "rad/s", 27.5 + 1.5 * mean_wind + std::sin(0.04 * t + 0.5));
     add("mu_1", "1", 0.25 + 0.02 * std::sin(0.05 * t));
