@@ -1,8 +1,10 @@
 #include "core/scenario_keys.h"
 
+#include <algorithm>
 #include <cmath>
 #include <limits>
 #include <sstream>
+#include <vector>
 
 #include "core/parameters.h"
 #include "core/units.h"
@@ -191,9 +193,9 @@ const std::vector<Entry>& entries() {
              [](S& s, std::size_t k) { s.braking.law = k == 0 ? BrakingLaw::kSeed : BrakingLaw::kCommandSign; }),
       number("controller.pi.kp2", "PI proportional gain", -1e6, 1e6, false, [](S& s) -> double& { return s.braking.proportional_nm_per_rad; }),
       number("controller.pi.ki2", "PI integral gain", -1e6, 1e6, false, [](S& s) -> double& { return s.braking.integral_nm_per_rad_s; }),
-      number("controller.pi.torque_min_nm", "lower brake torque bound", -1000, 0, false,
+      number("controller.pi.torque_min_n_m", "lower brake torque bound", -1000, 0, false,
              [](S& s) -> double& { return s.braking.torque_min_nm; }),
-      number("controller.pi.torque_max_nm", "upper brake torque bound", -1000, 0, false,
+      number("controller.pi.torque_max_n_m", "upper brake torque bound", -1000, 0, false,
              [](S& s) -> double& { return s.braking.torque_max_nm; }),
       // [controller.adaptive]
       number("controller.adaptive.k1", "estimator gain k1", -10, 10, false, [](S& s) -> double& { return s.supervisor.adaptive.k1; }),
@@ -392,7 +394,8 @@ std::string_view parameter_name(const std::string& key) {
   return std::string_view(key).substr(6);
 }
 
-Found find(const std::string& key) {
+Found find(const std::string& given) {
+  const std::string key = renamed_scenario_key(given).value_or(given);
   long index = -1;
   const std::string path = parse_key(key, index);
   if (is_model_key(key)) {
@@ -410,7 +413,24 @@ Found find(const std::string& key) {
       return {&entry, index};
     }
   }
-  bad_key(ScenarioKeyError::Reason::kUnknownKey, key, "unknown scenario key '" + key + "'");
+  const std::optional<std::string> near = nearest_scenario_key(key);
+  bad_key(ScenarioKeyError::Reason::kUnknownKey, key,
+          "unknown scenario key '" + key + "'" + (near ? "; did you mean '" + *near + "'?" : std::string()));
+}
+
+// Optimal string alignment distance: Levenshtein with swaps of adjacent characters.
+std::size_t edit_distance(const std::string& a, const std::string& b) {
+  std::vector<std::vector<std::size_t>> d(a.size() + 1, std::vector<std::size_t>(b.size() + 1));
+  for (std::size_t i = 0; i <= a.size(); ++i) d[i][0] = i;
+  for (std::size_t j = 0; j <= b.size(); ++j) d[0][j] = j;
+  for (std::size_t i = 1; i <= a.size(); ++i) {
+    for (std::size_t j = 1; j <= b.size(); ++j) {
+      const std::size_t cost = a[i - 1] == b[j - 1] ? 0 : 1;
+      d[i][j] = std::min({d[i - 1][j] + 1, d[i][j - 1] + 1, d[i - 1][j - 1] + cost});
+      if (i > 1 && j > 1 && a[i - 1] == b[j - 2] && a[i - 2] == b[j - 1]) d[i][j] = std::min(d[i][j], d[i - 2][j - 2] + 1);
+    }
+  }
+  return d[a.size()][b.size()];
 }
 
 bool in_range(const Entry& entry, double value) {
@@ -574,6 +594,41 @@ void check_scenario(const ClosedLoopScenario& scenario) {
                                 " is not allowed: expected a value above mu_min = " +
                                 number_text(scenario.metrics.advance_ratio_min));
   }
+}
+
+std::optional<std::string> renamed_scenario_key(const std::string& key) {
+  static const std::pair<const char*, const char*> kRenamed[] = {
+      {"controller.pi.torque_min_nm", "controller.pi.torque_min_n_m"},
+      {"controller.pi.torque_max_nm", "controller.pi.torque_max_n_m"},
+  };
+  for (const auto& [old_key, new_key] : kRenamed) {
+    if (key == old_key) return std::string(new_key);
+  }
+  return std::nullopt;
+}
+
+std::optional<std::string> nearest_name(const std::string& name, const std::vector<std::string>& candidates) {
+  std::optional<std::string> best;
+  std::size_t best_distance = std::max<std::size_t>(1, name.size() / 3) + 1;
+  for (const std::string& candidate : candidates) {
+    if (candidate == name) return std::nullopt;
+    const std::size_t distance = edit_distance(name, candidate);
+    if (distance < best_distance && distance < name.size() && distance < candidate.size()) {
+      best = candidate;
+      best_distance = distance;
+    }
+  }
+  return best;
+}
+
+std::optional<std::string> nearest_scenario_key(const std::string& key) {
+  std::vector<std::string> names;
+  for (const Entry& entry : entries()) {
+    const std::string name(entry.name);
+    names.push_back(entry.array == Array::kNone ? name : name.substr(0, name.size() - 3));
+  }
+  for (const ParameterInfo& parameter : parameter_catalogue()) names.push_back("model." + parameter.name);
+  return nearest_name(key.substr(0, key.find('[')), names);
 }
 
 }  // namespace autogyro::core

@@ -26,6 +26,7 @@
 
 #include <cmath>
 #include <cstdint>
+#include <optional>
 #include <stdexcept>
 #include <string>
 #include <string_view>
@@ -111,6 +112,21 @@ double get_scenario_value(const ClosedLoopScenario& scenario, const std::string&
 // table it reads, as it always has, so that a scenario's bits do not depend on which defaults were
 // written out. @throws ScenarioKeyError for an unknown key.
 void round_trip_user_units(ClosedLoopScenario& scenario, const std::string& key);
+
+// The current spelling of a deprecated scenario key ("controller.pi.torque_min_nm" ->
+// "controller.pi.torque_min_n_m": "_nm" read as nanometres; issue 14), or nullopt for any other
+// key. The setters and scenario_key_info() accept a deprecated key as its current one; the TOML
+// readers accept it too and warn once per use.
+std::optional<std::string> renamed_scenario_key(const std::string& key);
+
+// For "did you mean": the candidate nearest to `name` by edit distance (insertions, deletions,
+// substitutions and swaps of adjacent characters, each 1), if it is near enough to be a likely
+// typo: at most max(1, length / 3) edits (and fewer than the length of either). Ties go to the
+// first candidate listed. nullopt when nothing is near or `name` is itself a candidate.
+std::optional<std::string> nearest_name(const std::string& name, const std::vector<std::string>& candidates);
+
+// nearest_name() over every scenario key (array keys as "wind.speeds_m_s") and model.* parameter.
+std::optional<std::string> nearest_scenario_key(const std::string& key);
 
 // Every check that holds between keys after they are set: validate(scenario), the adaptive gains
 // in any controller mode, and metrics.mu_min < metrics.mu_max.

@@ -230,7 +230,7 @@ ConstraintSpec read_constraint(TableReader& reader, std::size_t level_count) {
     if (constraint.metric.rfind("brak", 0) == 0) {
       reader.refuse("metric", "\"" + constraint.metric + "\"",
                     "a run metric: braking within its bounds is a property of the model (the PI law saturates u1, u2 "
-                    "to [torque_min_nm, torque_max_nm]); constrain \"brake_saturation_fraction\" to limit the time "
+                    "to [torque_min_n_m, torque_max_n_m]); constrain \"brake_saturation_fraction\" to limit the time "
                     "on the bound");
     }
     reader.refuse("metric", "\"" + constraint.metric + "\"", "\"failure_rate\" or a run metric: " + known_metrics_text(level_count));
@@ -280,6 +280,7 @@ CampaignSpec parse_campaign_spec(const std::string& text, const std::string& sou
   spec.text = text;
   spec.hash = storage::sha256_hex(text);
   const toml::table root_table = parse_toml(text, source);
+  if (std::optional<std::string> hint = file_kind_hint(root_table, source, SpecFileKind::kCampaign)) throw SpecError(*hint);
   TableReader root(root_table, "", source);
 
   // The scenario first: variables take their defaults from it.

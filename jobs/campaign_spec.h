@@ -30,7 +30,7 @@
 //                [0, 1] (the fraction of seeds whose flight failed); in_sample_margin (a fraction
 //                of |limit| kept free in sample, default 0). Every statistic is minimised
 //                or bounded above. Braking within its bounds is not a constraint: the PI law
-//                saturates u1, u2 to [torque_min_nm, torque_max_nm] (a property of the model);
+//                saturates u1, u2 to [torque_min_n_m, torque_max_n_m] (a property of the model);
 //                constrain "brake_saturation_fraction" to limit how often it sits on the bound.
 //
 // Every evaluated point is applied by writing the gains into the scenario table at their dotted

@@ -4,9 +4,11 @@
 #include <exception>
 #include <functional>
 #include <map>
+#include <optional>
 #include <ostream>
 
 #include "core/parameters.h"
+#include "core/scenario_keys.h"
 #include "jobs/equilibrium_command.h"
 #include "jobs/export_command.h"
 #include "jobs/provenance.h"
@@ -58,7 +60,7 @@ int run_cli(const std::vector<std::string>& arguments, std::ostream& out, std::o
   add_run_options(*app.add_subcommand("run", "Submit a job spec and work it to the end here, then summarise"), run);
   actions["run"] = [&] { return run_run(run, out, err); };
   ExportArguments export_arguments;
-  add_export_options(*app.add_subcommand("export", "Write a job's runs (parameters and metrics) as CSV"), export_arguments);
+  add_export_options(*app.add_subcommand("export", "Write a job's runs (or a campaign's evaluations) as CSV or JSON, and its stored series as long-format CSV"), export_arguments);
   actions["export"] = [&] { return run_export(export_arguments, out, err); };
 
   TuneArguments tune;
@@ -78,6 +80,19 @@ int run_cli(const std::vector<std::string>& arguments, std::ostream& out, std::o
   add_regress_options(*app.add_subcommand("regress", "Run a regression suite against a baseline: PASS, DIFF or FAIL per case, a report page"), regress);
   actions["regress"] = [&] { return run_regress(regress, out, err); };
 
+  // An unknown command: say so with the nearest one ("did you mean"), not CLI11's "arguments were
+  // not expected".
+  if (!arguments.empty() && !arguments.front().empty() && arguments.front().front() != '-' &&
+      actions.count(arguments.front()) == 0) {
+    std::vector<std::string> commands;
+    for (const auto& [name, action] : actions) commands.push_back(name);
+    const std::optional<std::string> near = core::nearest_name(arguments.front(), commands);
+    std::string list;
+    for (const std::string& name : commands) list += (list.empty() ? "" : ", ") + name;
+    err << "autogyro: unknown command '" << arguments.front() << "'" << (near ? "; did you mean '" + *near + "'?" : std::string())
+        << "\nThe commands: " << list << ". Run 'autogyro --help' for what each does.\n";
+    return 2;
+  }
   std::vector<std::string> reversed(arguments.rbegin(), arguments.rend());
   try {
     app.parse(reversed);

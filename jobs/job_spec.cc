@@ -202,6 +202,7 @@ JobSpec parse_job_spec(const std::string& text, const std::string& source) {
   spec.text = text;
   spec.hash = storage::sha256_hex(text);
   const toml::table root_table = parse_toml(text, source);
+  if (std::optional<std::string> hint = file_kind_hint(root_table, source, SpecFileKind::kJob)) throw SpecError(*hint);
   TableReader root(root_table, "", source);
   if (auto job = root.table("job")) {
     spec.name = job->optional_text("name").value_or("");

@@ -4,6 +4,7 @@
 #include <cmath>
 #include <filesystem>
 #include <fstream>
+#include <optional>
 #include <sstream>
 
 #include "core/scenario_keys.h"
@@ -30,8 +31,9 @@ void checked(const TableReader& reader, const std::string& table, Check check) {
 // registry (core/scenario_keys.h) holds its range and member; this reader only maps the TOML
 // node's type. A *_deg key absent from a table that is read keeps its default as the reader has
 // always produced it (degrees and back, round_trip_user_units).
-void map_key(TableReader& table, const std::string& prefix, const std::string& leaf, core::ClosedLoopScenario& scenario) {
-  const std::string key = prefix + leaf;
+void map_key(TableReader& table, const std::string& prefix, const std::string& leaf, core::ClosedLoopScenario& scenario,
+             const std::string& registry_key = "") {
+  const std::string key = registry_key.empty() ? prefix + leaf : registry_key;
   const core::ScenarioKeyInfo& info = core::scenario_key_info(key);
   const toml::node* node = table.node(leaf);
   if (node == nullptr) {
@@ -67,6 +69,25 @@ void map_key(TableReader& table, const std::string& prefix, const std::string& l
 void map_keys(TableReader& table, const std::string& prefix, std::initializer_list<const char*> leaves,
               core::ClosedLoopScenario& scenario) {
   for (const char* leaf : leaves) map_key(table, prefix, leaf, scenario);
+}
+
+// map_key() for a key renamed in issue 14 (core::renamed_scenario_key()): the current spelling
+// `leaf`, or the deprecated `old_leaf` with a one-line warning (same member, same value, so old
+// files give identical results); both at once is refused.
+void map_renamed_key(TableReader& table, const std::string& prefix, const std::string& old_leaf, const std::string& leaf,
+                     core::ClosedLoopScenario& scenario) {
+  if (!table.has(old_leaf)) {
+    map_key(table, prefix, leaf, scenario);
+    return;
+  }
+  const toml::node* old_node = table.node(old_leaf);
+  table.node(leaf);  // the current spelling is what "allowed here" lists
+  if (table.has(leaf)) {
+    table.refuse(old_leaf, describe(*old_node), "either " + leaf + " or its deprecated spelling " + old_leaf + ", not both");
+  }
+  table.warn(old_leaf, table.key_path(old_leaf) + " is deprecated (\"_nm\" reads as nanometres); write " + table.key_path(leaf) +
+                           " (the same value in N m)");
+  map_key(table, prefix, old_leaf, scenario, prefix + leaf);
 }
 
 // "key[k]", appended piece by piece: GCC 12 at -O3 warns (-Wrestrict, a false positive) on
@@ -186,7 +207,9 @@ void read_controller(TableReader& root, core::ClosedLoopScenario& scenario) {
                   "a value above min_pitch_reference_deg = " + std::to_string(supervisor.min_reference_rad / kDegree));
   }
   if (auto pi = table->table("pi")) {
-    map_keys(*pi, "controller.pi.", {"law", "kp2", "ki2", "torque_min_nm", "torque_max_nm"}, scenario);
+    map_keys(*pi, "controller.pi.", {"law", "kp2", "ki2"}, scenario);
+    map_renamed_key(*pi, "controller.pi.", "torque_min_nm", "torque_min_n_m", scenario);
+    map_renamed_key(*pi, "controller.pi.", "torque_max_nm", "torque_max_n_m", scenario);
     pi->finish();
     checked(root, "controller.pi", [&] { core::validate(scenario.braking); });
   }
@@ -376,8 +399,38 @@ toml::table parse_toml_file(const std::string& path) {
   return parse_toml(text, path);
 }
 
+std::optional<std::string> file_kind_hint(const toml::table& root, const std::string& source, SpecFileKind expected) {
+  auto has = [&](const char* key) { return root.contains(key); };
+  SpecFileKind kind = SpecFileKind::kScenario;
+  if (has("campaign") || has("variable") || has("objective")) {
+    kind = SpecFileKind::kCampaign;
+  } else if (has("suite") || has("case")) {
+    kind = SpecFileKind::kSuite;
+  } else if (has("job") || has("vary") || (root.get("scenario") != nullptr && root.get("scenario")->is_table())) {
+    kind = SpecFileKind::kJob;
+  } else if (!(has("duration_s") || has("wind") || has("controller") || has("model") || has("integrator") || has("metrics") ||
+               has("fidelity"))) {
+    return std::nullopt;  // nothing to tell by: the reader's own message says what is wrong
+  }
+  if (kind == expected) return std::nullopt;
+  switch (kind) {
+    case SpecFileKind::kScenario:
+      return source + ": this is a scenario file (one flight); use autogyro simulate " + source +
+             " --out DIR (a job spec for run and submit has [job] and [scenario] tables)";
+    case SpecFileKind::kJob:
+      return source + ": this is a job spec (a batch of runs: [job], [scenario], [[vary]]); use autogyro run " + source +
+             " (or autogyro submit " + source + ")";
+    case SpecFileKind::kCampaign:
+      return source + ": this is a tuning campaign spec ([campaign], [[variable]]); use autogyro tune " + source;
+    case SpecFileKind::kSuite:
+      return source + ": this is a regression suite ([suite], [[case]]); use autogyro regress " + source + " --baseline NAME";
+  }
+  return std::nullopt;
+}
+
 core::ClosedLoopScenario load_scenario_file(const std::string& path) {
   const toml::table table = parse_toml_file(path);
+  if (std::optional<std::string> hint = file_kind_hint(table, path, SpecFileKind::kScenario)) throw SpecError(*hint);
   TableReader reader(table, "", path);
   core::ClosedLoopScenario scenario = read_scenario(reader);
   reader.finish();
@@ -436,8 +489,11 @@ std::string scenario_error_message(const std::exception& error, const std::strin
   if (const auto* key = dynamic_cast<const core::ScenarioKeyError*>(&error)) {
     switch (key->reason()) {
       case core::ScenarioKeyError::Reason::kNotAllowed: return source + ": scenario." + key->what();
-      case core::ScenarioKeyError::Reason::kUnknownKey:
-        return source + ": unknown key 'scenario." + key->key() + "' (examples/seed-paper.toml shows every key)";
+      case core::ScenarioKeyError::Reason::kUnknownKey: {
+        const std::optional<std::string> near = core::nearest_scenario_key(key->key());
+        return source + ": unknown key 'scenario." + key->key() + "'" + (near ? "; did you mean '" + *near + "'?" : std::string()) +
+               " (examples/seed-paper.toml shows every key)";
+      }
       case core::ScenarioKeyError::Reason::kBadKey: return source + ": scenario key '" + key->key() + "': " + key->what();
     }
   }

@@ -11,6 +11,7 @@
 #pragma once
 
 #include <cstddef>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -29,6 +30,14 @@ core::ClosedLoopScenario read_scenario(TableReader& reader);
 
 // Reads a scenario file. @throws SpecError (also for a file that is missing or not TOML).
 core::ClosedLoopScenario load_scenario_file(const std::string& path);
+
+// The kinds of TOML file the commands take, for the hint when one is given to the wrong command.
+enum class SpecFileKind { kScenario, kJob, kCampaign, kSuite };
+// "FILE: this is a scenario file (one flight); use autogyro simulate FILE ..." when the root
+// table's keys say the file is of another kind than `expected` ([job]/[[vary]]/[scenario]: a job
+// spec; [campaign]/[[variable]]: a campaign; [suite]/[[case]]: a regression suite; duration_s,
+// [wind], [controller], ...: a scenario), nullopt when it is of that kind or nothing tells.
+std::optional<std::string> file_kind_hint(const toml::table& root, const std::string& source, SpecFileKind expected);
 
 // Reads a scenario table held apart from its file (a job's or campaign's [scenario]); every key is
 // checked as in a scenario file. @throws SpecError.

@@ -1,7 +1,10 @@
 #include "jobs/toml_reader.h"
 
 #include <cmath>
+#include <iostream>
 #include <sstream>
+
+#include "core/scenario_keys.h"
 
 namespace autogyro::jobs {
 namespace {
@@ -56,10 +59,33 @@ std::string describe(const toml::node& node) {
 TableReader::TableReader(const toml::table& table, std::string path, std::string source)
     : table_(&table), path_(std::move(path)), source_(std::move(source)) {}
 
+std::string where(const std::string& source, const toml::node& node) {
+  const toml::source_region& region = node.source();
+  if (region.begin.line == 0) return source;
+  return source + ":" + std::to_string(region.begin.line) + ":" + std::to_string(region.begin.column);
+}
+
 std::string TableReader::key_path(const std::string& key) const { return path_.empty() ? key : path_ + "." + key; }
 
+std::string TableReader::where(const std::string& key) const {
+  const std::size_t bracket = key.find('[');
+  const toml::node* found = table_->get(key.substr(0, bracket));
+  if (found != nullptr && bracket != std::string::npos) {
+    const std::string digits = key.substr(bracket + 1, key.find(']', bracket) - bracket - 1);
+    const auto* array = found->as_array();
+    const bool index = !digits.empty() && digits.size() < 10 && digits.find_first_not_of("0123456789") == std::string::npos;
+    const toml::node* item = array != nullptr && index ? array->get(std::stoul(digits)) : nullptr;
+    if (item != nullptr) found = item;
+  }
+  return jobs::where(source_, found != nullptr ? *found : *table_);
+}
+
 void TableReader::refuse(const std::string& key, const std::string& value, const std::string& allowed) const {
-  throw SpecError(source_ + ": " + key_path(key) + " = " + value + " is not allowed: expected " + allowed);
+  throw SpecError(where(key) + ": " + key_path(key) + " = " + value + " is not allowed: expected " + allowed);
+}
+
+void TableReader::warn(const std::string& key, const std::string& text) const {
+  std::cerr << where(key) << ": warning: " << text << "\n";
 }
 
 bool TableReader::has(const std::string& key) const { return table_->contains(key); }
@@ -171,9 +197,16 @@ void TableReader::finish(const std::vector<std::string>& also_allowed) {
     for (const std::string& extra : also_allowed) allowed_anyway = allowed_anyway || extra == name;
     if (allowed_anyway) continue;
     std::string known;
-    for (const std::string& k : read_) known += (known.empty() ? "" : ", ") + k;
-    for (const std::string& k : also_allowed) known += (known.empty() ? "" : ", ") + k;
-    throw SpecError(source_ + ": unknown key '" + key_path(name) + "'" +
+    std::vector<std::string> candidates(read_.begin(), read_.end());
+    candidates.insert(candidates.end(), also_allowed.begin(), also_allowed.end());
+    for (const std::string& k : candidates) known += (known.empty() ? "" : ", ") + k;
+    const std::optional<std::string> near = core::nearest_name(name, candidates);
+    const toml::source_region& at = key.source();
+    const std::string position =
+        at.begin.line == 0 ? jobs::where(source_, value)
+                           : source_ + ":" + std::to_string(at.begin.line) + ":" + std::to_string(at.begin.column);
+    throw SpecError(position + ": unknown key '" + key_path(name) + "'" +
+                    (near ? "; did you mean '" + key_path(*near) + "'?" : std::string()) +
                     (known.empty() ? std::string() : "; allowed here: " + known));
   }
 }

@@ -1,6 +1,8 @@
 // Strict, typed reading of TOML tables for scenario, job and campaign files: every value is read
 // through a TableReader, which knows the table's path; finish() refuses keys nobody read.
-// Every error names the file, the key path, the value, and what is allowed.
+// Every error names the file with the line and column of the value (or of the table when the key
+// is missing): "FILE:LINE:COLUMN: key = value is not allowed: expected ...", the key path, the
+// value, and what is allowed; an unknown key also the nearest allowed one ("did you mean").
 //
 // Thread safety: a TableReader is a short-lived view used by one thread.
 #pragma once
@@ -48,6 +50,11 @@ class TableReader {
 
   [[noreturn]] void refuse(const std::string& key, const std::string& value, const std::string& allowed) const;
   std::string key_path(const std::string& key) const;
+  // "FILE:LINE:COLUMN" of a key's value ("name[k]" addresses an array element), or of this table
+  // when the key is absent; "FILE" alone when toml++ knows no position.
+  std::string where(const std::string& key) const;
+  // A one-line warning on stderr at the key's position: "FILE:LINE:COLUMN: warning: <text>".
+  void warn(const std::string& key, const std::string& text) const;
   const std::string& source() const { return source_; }
 
  private:
@@ -56,6 +63,9 @@ class TableReader {
   std::string source_;
   std::set<std::string> read_;
 };
+
+// "FILE:LINE:COLUMN" of a node (its source position), "FILE" without one.
+std::string where(const std::string& source, const toml::node& node);
 
 // The text of a TOML value as the user wrote it (for messages).
 std::string describe(const toml::node& node);
