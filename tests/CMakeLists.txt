@@ -50,3 +50,14 @@ autogyro_add_module_tests(reports autogyro_reports)
 autogyro_add_module_tests(jobs autogyro_jobs)
 add_dependencies(jobs_tests autogyro)
 add_dependencies(batch_long_tests autogyro)
+
+# examples/read_results.py (Python's standard library only) against `autogyro export` on a small
+# database the real binary builds: two 20 s flights, a few seconds.
+find_package(Python3 COMPONENTS Interpreter)
+if(Python3_Interpreter_FOUND)
+  add_test(NAME ReadResults.MatchesExport
+           COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/examples/read_results_test.py
+                   $<TARGET_FILE:autogyro> ${PROJECT_SOURCE_DIR}/examples/read_results.py
+                   ${CMAKE_CURRENT_BINARY_DIR}/read-results-test)
+  set_tests_properties(ReadResults.MatchesExport PROPERTIES LABELS quick)
+endif()
