@@ -34,7 +34,7 @@ std::string known_jobs(const std::vector<storage::JobSummary>& jobs) {
     list += fmt::format("{}{} '{}' ({})", k > 0 ? ", " : "", jobs[k].job.id, jobs[k].job.name, storage::to_string(jobs[k].job.kind));
   }
   if (shown < jobs.size()) list += fmt::format(", ... ({} jobs, ids {}..{})", jobs.size(), jobs.front().job.id, jobs.back().job.id);
-  return "it holds job" + std::string(jobs.size() == 1 ? " " : "s ") + list;
+  return fmt::format("it holds job{} {}", jobs.size() == 1 ? "" : "s", list);
 }
 
 // The job's summary, or std::invalid_argument naming the job, the database and the jobs it holds.

@@ -206,7 +206,7 @@ void TableReader::finish(const std::vector<std::string>& also_allowed) {
         at.begin.line == 0 ? jobs::where(source_, value)
                            : source_ + ":" + std::to_string(at.begin.line) + ":" + std::to_string(at.begin.column);
     throw SpecError(position + ": unknown key '" + key_path(name) + "'" +
-                    (near ? "; did you mean '" + key_path(*near) + "'?" : std::string()) +
+                    (near ? std::string("; did you mean '").append(key_path(*near)).append("'?") : std::string()) +
                     (known.empty() ? std::string() : "; allowed here: " + known));
   }
 }

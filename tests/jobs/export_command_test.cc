@@ -2,10 +2,12 @@
 // flown by the real worker, and a campaign written through the store), and the refusals that name
 // the job and what it has.
 #include <gtest/gtest.h>
+#include <unistd.h>
 
 #include <cmath>
 #include <filesystem>
 #include <nlohmann/json.hpp>
+#include <sqlite3.h>
 
 #include "storage/results_store.h"
 #include "tests/support/csv.h"
@@ -20,7 +22,8 @@ using test_support::parse_csv;
 // A results file with one tiny job of two 20 s runs (series every 5 s), flown once per process.
 const std::string& flown_database() {
   static const std::string db = [] {
-    const std::string dir = fresh_directory("export-flown");
+    // Per process: CTest runs each test in its own process, in parallel.
+    const std::string dir = fresh_directory(fmt::format("export-flown-{}", ::getpid()));
     write_text(dir + "/tiny.toml", tiny_spec(2, 20.0));
     const CliOutcome run = cli({"run", dir + "/tiny.toml", "--db", dir + "/R.db", "--threads", "1"});
     EXPECT_EQ(run.exit_code, 0) << run.out << run.err;
@@ -145,10 +148,42 @@ TEST(Export, RunsCsvKeepsItsColumnsAndAFailedRunItsReason) {
             (std::vector<std::string>{"run_index", "seed", "status", "failure_reason"}));
   storage::ResultsReader reader(db);
   const std::size_t tension = column(rows[0], "tension_max_n");
-  for (std::int64_t run = 0; run < 2; ++run) {
-    const auto values = reader.metric_values(1, "tension_max_n");
-    EXPECT_EQ(std::stod(rows[static_cast<std::size_t>(run) + 1][tension]), *values[static_cast<std::size_t>(run)].second);
+  const auto values = reader.metric_values(1, "tension_max_n");
+  ASSERT_EQ(values.size(), 2u);
+  for (std::size_t run = 0; run < 2; ++run) {
+    ASSERT_TRUE(values[run].second.has_value());
+    EXPECT_EQ(std::stod(rows[run + 1][tension]), *values[run].second);
   }
+}
+
+// A file written before issue 14's renames holds wind_mps, mean_wind_mps, u_1_nm, u_2_nm: replay
+// compares every series of the rerun against them, and export writes them under the new names.
+TEST(Export, AFileWithLegacySeriesNamesReplaysAndExportsUnderTheCurrentNames) {
+  const std::string dir = fresh_directory("export-legacy");
+  const std::string db = dir + "/old.db";
+  std::filesystem::copy_file(flown_database(), db);
+  sqlite3* connection = nullptr;
+  ASSERT_EQ(sqlite3_open(db.c_str(), &connection), SQLITE_OK);
+  const char* rename =
+      "UPDATE series SET channel = CASE channel WHEN 'wind_m_s' THEN 'wind_mps' WHEN 'mean_wind_m_s' THEN 'mean_wind_mps' "
+      "WHEN 'u_1_n_m' THEN 'u_1_nm' WHEN 'u_2_n_m' THEN 'u_2_nm' END "
+      "WHERE channel IN ('wind_m_s', 'mean_wind_m_s', 'u_1_n_m', 'u_2_n_m')";
+  ASSERT_EQ(sqlite3_exec(connection, rename, nullptr, nullptr, nullptr), SQLITE_OK);
+  EXPECT_EQ(sqlite3_changes(connection), 8);  // 4 channels x 2 runs
+  sqlite3_close(connection);
+
+  std::size_t channels = 0;
+  {
+    storage::ResultsReader reader(db);
+    channels = reader.series_channels(1, 0).size();
+  }
+  const CliOutcome replay = cli({"replay", "1", "0", "--db", db, "--out", dir + "/replay"});
+  EXPECT_EQ(replay.exit_code, 0) << replay.out << replay.err;
+  EXPECT_NE(replay.out.find(fmt::format("{} series compared: reproduced exactly", channels)), std::string::npos) << replay.out;
+
+  ASSERT_EQ(cli({"export", "1", "--db", db, "--series", dir + "/old.csv"}).exit_code, 0);
+  ASSERT_EQ(cli({"export", "1", "--db", flown_database(), "--series", dir + "/new.csv"}).exit_code, 0);
+  EXPECT_EQ(read_text(dir + "/old.csv"), read_text(dir + "/new.csv"));
 }
 
 // A campaign of three evaluations (two training stages, one validation) written through the store.

@@ -223,25 +223,26 @@ TEST(ScenarioKeysReader, EveryRegistryKeyIsReadFromItsTable) {
 }
 
 TEST(ScenarioKeysReader, TheReadersRangeMessagesAreTheRegistrys) {
-  for (const auto& [text, key, value] : std::vector<std::tuple<std::string, std::string, double>>{
-           {"[controller]\nhold_pitch_deg = 50", "controller.hold_pitch_deg", 50},
-           {"[wind.turbulence]\nintensity = 0", "wind.turbulence.intensity", 0},
-           {"[controller.tracking]\nphase_deg = -91.5", "controller.tracking.phase_deg", -91.5},
-           {"duration_s = 1e9", "duration_s", 1e9},
+  // The message starts with the value's line and column.
+  for (const auto& [text, key, value, where] : std::vector<std::tuple<std::string, std::string, double, std::string>>{
+           {"[controller]\nhold_pitch_deg = 50", "controller.hold_pitch_deg", 50, "2:18"},
+           {"[wind.turbulence]\nintensity = 0", "wind.turbulence.intensity", 0, "2:13"},
+           {"[controller.tracking]\nphase_deg = -91.5", "controller.tracking.phase_deg", -91.5, "2:13"},
+           {"duration_s = 1e9", "duration_s", 1e9, "1:14"},
        }) {
     std::string expected;
     try {
       core::check_scenario_value(key, value);
     } catch (const core::ScenarioKeyError& error) {
-      expected = std::string("test.toml: ") + error.what();
+      expected = "test.toml:" + where + ": " + error.what();
     }
     ASSERT_FALSE(expected.empty()) << key;
     EXPECT_EQ(error_of(text), expected);
   }
   EXPECT_EQ(error_of("[wind]\nspeeds_m_s = [8, 61]\nchange_times_s = [100]"),
-            "test.toml: wind.speeds_m_s[1] = 61 is not allowed: expected a number in [0, 60]");
+            "test.toml:2:18: wind.speeds_m_s[1] = 61 is not allowed: expected a number in [0, 60]");
   EXPECT_EQ(error_of("[wind.turbulence]\ndryden_severity = 2.5"),
-            "test.toml: wind.turbulence.dryden_severity = 2.5 is not allowed: expected a whole number in [1, 7], not a number");
+            "test.toml:2:19: wind.turbulence.dryden_severity = 2.5 is not allowed: expected a whole number in [1, 7], not a number");
 }
 
 // Sampled values and campaign points were applied by writing them into the scenario's TOML and

@@ -157,8 +157,8 @@ TEST(DeprecatedKeys, TheOldTorqueSpellingIsReadAsTheNewWithAWarning) {
 TEST(ExampleFlights, TheRegressionCopyOfTheSeedFlightDiffersOnlyInItsMuCheck) {
   toml::table seed = parse_toml_file(AUTOGYRO_SOURCE_DIR "/examples/seed-paper.toml");
   toml::table copy = parse_toml_file(AUTOGYRO_SOURCE_DIR "/examples/regression/seed-paper-mu-0.1.toml");
-  EXPECT_EQ(seed["metrics"]["mu_min"].value<double>(), 0.09);
-  EXPECT_EQ(copy["metrics"]["mu_min"].value<double>(), 0.1);
+  EXPECT_EQ(seed["metrics"]["mu_min"].value_or(-1.0), 0.09);
+  EXPECT_EQ(copy["metrics"]["mu_min"].value_or(-1.0), 0.1);
   seed["metrics"].as_table()->erase("mu_min");
   copy["metrics"].as_table()->erase("mu_min");
   EXPECT_TRUE(seed == copy);
