@@ -17,6 +17,7 @@ add_library(autogyro_jobs
   provenance.cc
   service_commands.cc
   job_status.cc
+  export_command.cc
   campaign_spec.cc
   tune_campaign.cc
   tune_command.cc
