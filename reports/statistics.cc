@@ -324,10 +324,16 @@ RankCorrelation spearman(std::span<const double> x, std::span<const double> y) {
     std::sort(sorted.begin(), sorted.end());
     return std::adjacent_find(sorted.begin(), sorted.end()) == sorted.end();
   };
-  if (x.size() >= 3 && x.size() <= core::statistics::kExactSpearmanMaxN && untied(rx) && untied(ry)) {
+  const bool no_ties = untied(rx) && untied(ry);
+  if (x.size() >= 3 && x.size() <= core::statistics::kExactSpearmanMaxN && no_ties) {
     result.p_value = core::statistics::spearman_exact_p_value(result.rho, x.size());
     result.exact_p_value = true;
+    result.p_method = RankCorrelation::PMethod::kExact;
+  } else if (x.size() > core::statistics::kExactSpearmanMaxN && no_ties) {
+    result.p_value = spearman_edgeworth_p_value(result.rho, x.size());
+    result.p_method = RankCorrelation::PMethod::kEdgeworth;
   } else if (x.size() >= 3) {
+    result.p_method = RankCorrelation::PMethod::kStudentT;
     const double dof = static_cast<double>(x.size() - 2);
     if (std::fabs(result.rho) >= 1.0) {
       result.p_value = 0.0;
@@ -337,6 +343,44 @@ RankCorrelation spearman(std::span<const double> x, std::span<const double> y) {
     }
   }
   return result;
+}
+
+const char* to_string(RankCorrelation::PMethod method) {
+  switch (method) {
+    case RankCorrelation::PMethod::kExact: return "exact";
+    case RankCorrelation::PMethod::kEdgeworth: return "Edgeworth";
+    case RankCorrelation::PMethod::kStudentT: return "t";
+    case RankCorrelation::PMethod::kNone: break;
+  }
+  return "";
+}
+
+namespace {
+
+// P(S >= s) for Spearman's S = sum d^2 of n untied pairs: the Edgeworth series of Best and Roberts
+// (1975, AS 89), whose coefficients are those of the published algorithm.
+double spearman_s_upper_tail(double s, double n) {
+  const double b = 1.0 / n;
+  const double x = (6.0 * (s - 1.0) * b / (n * n - 1.0) - 1.0) * std::sqrt(n - 1.0);
+  const double y = x * x;
+  const double u =
+      x * b *
+      (0.2274 + b * (0.2531 + 0.1745 * b) +
+       y * (-0.0758 + b * (0.1033 + 0.3932 * b) -
+            y * b * (0.0879 + 0.0151 * b - y * (0.0072 - 0.0831 * b + y * b * (0.0131 - 4.6e-4 * y)))));
+  return std::clamp(u / std::exp(y / 2.0) + (1.0 - normal_cdf(x)), 0.0, 1.0);
+}
+
+}  // namespace
+
+double spearman_edgeworth_p_value(double rho, std::size_t n) {
+  if (n < 10 || !(rho >= -1.0 && rho <= 1.0)) return kNaN;
+  const double m = static_cast<double>(n);
+  const double range = (m * m * m - m) / 3.0;  // S runs over the even integers in [0, range]
+  const double s = 2.0 * std::round((1.0 - rho) * range / 4.0);
+  const double upper = spearman_s_upper_tail(s, m);               // P(S >= s): rho this low or lower
+  const double lower = spearman_s_upper_tail(range - s, m);       // P(S <= s) by the symmetry of S
+  return std::min(1.0, 2.0 * std::min(upper, lower));
 }
 
 // ---- A KPI summary ---------------------------------------------------------------------------

@@ -125,12 +125,27 @@ std::vector<double> average_ranks(std::span<const double> values);
 struct RankCorrelation {
   double rho = 0.0;      // Spearman's rho: Pearson correlation of the average ranks; NaN if n < 2
                          // or either variable is constant
-  double p_value = 0.0;  // two-sided. Exact (the n! rank permutations) for 3 <= n <= 9 without
-                         // ties; otherwise from t = rho sqrt((n - 2) / (1 - rho^2)) with n - 2
-                         // degrees of freedom. NaN if n < 3 or rho is NaN
-  bool exact_p_value = false;  // which of the two
+  double p_value = 0.0;  // two-sided, by p_method: exact (the n! rank permutations) for
+                         // 3 <= n <= 9 without ties; the Edgeworth series of
+                         // spearman_edgeworth_p_value() for n >= 10 without ties; with ties,
+                         // from t = rho sqrt((n - 2) / (1 - rho^2)) with n - 2 degrees of
+                         // freedom. NaN if n < 3 or rho is NaN
+  bool exact_p_value = false;  // p_method == kExact
+  enum class PMethod { kNone, kExact, kEdgeworth, kStudentT };
+  PMethod p_method = PMethod::kNone;
   std::size_t n = 0;
 };
+// "exact", "Edgeworth", "t" ("" for kNone).
+const char* to_string(RankCorrelation::PMethod method);
+
+// The two-sided p-value of Spearman's rho for n >= 10 untied pairs under independence from the
+// Edgeworth series of the distribution of S = sum of squared rank differences (Best and Roberts
+// 1975, Applied Statistics algorithm AS 89): the upper tail P(S >= s) with a continuity
+// correction, x = (6 (s - 1) / (n (n^2 - 1)) - 1) sqrt(n - 1), and the normal tail corrected by
+// x/n (c1 + ... ) exp(-x^2 / 2) terms; the two-sided value is 2 min(P(S >= s), P(S <= s)), at
+// most 1. S is rounded to the nearest even integer it can take. Accurate to about 1e-3 at n = 10
+// (tests: against the enumerated distribution). NaN for n < 10 or a rho outside [-1, 1].
+double spearman_edgeworth_p_value(double rho, std::size_t n);
 // @throws std::invalid_argument if x and y differ in length.
 RankCorrelation spearman(std::span<const double> x, std::span<const double> y);
 

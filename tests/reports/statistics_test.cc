@@ -4,6 +4,8 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <array>
 #include <cmath>
 #include <limits>
 #include <stdexcept>
@@ -180,11 +182,18 @@ TEST(ReportStatistics, SpearmanWithTies) {
   // Untied and n <= 9: the exact permutation p-value, 2 of the 5! rank orders reach |rho| = 1.
   EXPECT_TRUE(spearman(x, falling).exact_p_value);
   EXPECT_DOUBLE_EQ(spearman(x, falling).p_value, 2.0 / 120.0);
-  // Larger samples: the t approximation, 0 at |rho| = 1.
+  // Larger untied samples: the Edgeworth series; the exact value at |rho| = 1 is 2 / 12! = 4.2e-9.
   std::vector<double> wide(12), wide_falling(12);
   for (int k = 0; k < 12; ++k) wide[k] = k, wide_falling[k] = -k * k;
   EXPECT_FALSE(spearman(wide, wide_falling).exact_p_value);
-  EXPECT_EQ(spearman(wide, wide_falling).p_value, 0.0);
+  EXPECT_EQ(spearman(wide, wide_falling).p_method, RankCorrelation::PMethod::kEdgeworth);
+  EXPECT_LT(spearman(wide, wide_falling).p_value, 1e-5);
+  // Larger samples with ties: Student's t, 0 at |rho| = 1.
+  std::vector<double> tied = wide, tied_falling = wide_falling;
+  tied[1] = tied[0];
+  tied_falling[1] = tied_falling[0];
+  EXPECT_EQ(spearman(tied, tied_falling).p_method, RankCorrelation::PMethod::kStudentT);
+  EXPECT_EQ(spearman(tied, tied_falling).p_value, 0.0);
   EXPECT_TRUE(std::isnan(spearman(x, std::vector<double>{2, 2, 2, 2, 2}).rho));
   EXPECT_THROW(spearman(x, std::vector<double>{1, 2}), std::invalid_argument);
 }
@@ -226,3 +235,44 @@ TEST(ReportStatistics, SummaryCollectsTheKpiColumns) {
 
 }  // namespace
 }  // namespace autogyro::reports
+
+// The Edgeworth p-value of Spearman's rho against the exact distribution at n = 10, enumerated here
+// (all 10! rank orders): S = sum d^2 counted per value, two-sided p = 2 min(P(S >= s), P(S <= s)).
+TEST(ReportStatistics, SpearmanEdgeworthAgreesWithTheEnumeratedDistributionAtTen) {
+  constexpr int n = 10;
+  std::array<int, n> order{};
+  for (int k = 0; k < n; ++k) order[k] = k;
+  const int range = (n * n * n - n) / 3;  // the largest S
+  std::vector<double> count(range + 1, 0.0);
+  double total = 0;
+  do {
+    int s = 0;
+    for (int k = 0; k < n; ++k) s += (order[k] - k) * (order[k] - k);
+    count[s] += 1;
+    total += 1;
+  } while (std::next_permutation(order.begin(), order.end()));
+  std::vector<double> at_most(range + 1, 0.0);  // P(S <= s)
+  double running = 0;
+  for (int s = 0; s <= range; ++s) at_most[s] = (running += count[s]) / total;
+  double worst = 0, worst_relative = 0;  // relative: where the exact p >= 0.02
+  int compared = 0;
+  for (int s = 0; s <= range; s += 2) {
+    const double lower = at_most[s], upper = 1.0 - (s > 0 ? at_most[s - 1] : 0.0);
+    const double exact = std::min(1.0, 2 * std::min(lower, upper));
+    const double rho = 1.0 - 6.0 * s / (n * n * n - n);
+    const double approximate = spearman_edgeworth_p_value(rho, n);
+    worst = std::max(worst, std::fabs(approximate - exact));
+    if (exact >= 0.02) worst_relative = std::max(worst_relative, std::fabs(approximate - exact) / exact);
+    ++compared;
+  }
+  EXPECT_EQ(compared, range / 2 + 1);
+  EXPECT_LT(worst, 1.5e-3);
+  EXPECT_LT(worst_relative, 0.05);
+  // At the tables' two-sided critical values for n = 10 (5 %: |rho| = 0.648, S = 58; 1 %:
+  // rho = -0.794, S = 296) the exact p-values are 0.04898 and 0.00878.
+  EXPECT_NEAR(spearman_edgeworth_p_value(0.648, n), 0.04898, 5e-4);
+  EXPECT_NEAR(spearman_edgeworth_p_value(-0.794, n), 0.00878, 1.5e-3);
+  EXPECT_LT(spearman_edgeworth_p_value(0.648, n), 0.05);
+  EXPECT_TRUE(std::isnan(spearman_edgeworth_p_value(0.5, 9)));
+  EXPECT_TRUE(std::isnan(spearman_edgeworth_p_value(1.5, 20)));
+}
