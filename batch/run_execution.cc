@@ -64,6 +64,45 @@ core::ClosedLoopRun execute_flight(const PreparedJob& job, std::uint64_t seed, c
   return core::run_closed_loop(job.scenario_for_run(seed, parameters_json), cache);
 }
 
+storage::RunResultRecord flight_record(const PreparedJob& job, const core::ClosedLoopScenario& scenario,
+                                       const core::ClosedLoopRun& run) {
+  storage::RunResultRecord record;
+  for (const auto& [name, value] : run.metrics.values) record.metrics.push_back({name, value});
+  record.failed = run.metrics.failed();
+  for (const std::string& reason : run.metrics.failure_reasons) {
+    record.failure_reason += (record.failure_reason.empty() ? "" : "; ") + reason;
+  }
+  // Decimated series: every n-th recorded sample (finer for a failed run).
+  const double recorded = scenario.record_period_s;
+  const double wanted = record.failed && job.flagged_series_period_s > 0 ? job.flagged_series_period_s : job.series_period_s;
+  if (wanted > 0 && recorded > 0 && !run.simulation.samples.empty()) {
+    const std::size_t every = std::max<std::size_t>(1, static_cast<std::size_t>(std::llround(wanted / recorded)));
+    for (const Channel& channel : kChannels) {
+      storage::SeriesRecord series;
+      series.channel = channel.name;
+      series.unit = channel.unit;
+      series.t0_s = run.simulation.samples.front().time_s;
+      series.dt_s = recorded * static_cast<double>(every);
+      for (std::size_t k = 0; k < run.simulation.samples.size(); k += every) {
+        series.samples.push_back(channel.read(run.simulation.samples[k], run.maxima[k]));
+      }
+      record.series.push_back(std::move(series));
+    }
+  }
+  const core::IntegratorStatistics& stats = run.simulation.statistics;
+  nlohmann::json solver = {{"method", core::to_string(scenario.integrator.method)},
+                           {"steps", stats.steps},
+                           {"rhs_evaluations", stats.rhs_evaluations},
+                           {"error_test_failures", stats.error_test_failures},
+                           {"jacobian_evaluations", stats.jacobian_evaluations},
+                           {"simulated_s", run.simulation.end_time_s},
+                           {"flight_wall_time_s", run.simulation.wall_time_s},
+                           {"status", core::to_string(run.simulation.status)},
+                           {"wind_seed", scenario.wind.turbulence.seed}};
+  record.solver_json = solver.dump();
+  return record;
+}
+
 storage::RunResultRecord execute_run(const PreparedJob& job, std::int64_t run_index, std::uint64_t seed,
                                      const std::string& parameters_json, core::ModelCache& cache) noexcept {
   storage::RunResultRecord record;
@@ -72,39 +111,9 @@ storage::RunResultRecord execute_run(const PreparedJob& job, std::int64_t run_in
   try {
     const core::ClosedLoopScenario scenario = job.scenario_for_run(seed, parameters_json);
     const core::ClosedLoopRun run = core::run_closed_loop(scenario, cache);
-    for (const auto& [name, value] : run.metrics.values) record.metrics.push_back({name, value});
-    record.failed = run.metrics.failed();
-    for (const std::string& reason : run.metrics.failure_reasons) {
-      record.failure_reason += (record.failure_reason.empty() ? "" : "; ") + reason;
-    }
-    // Decimated series: every n-th recorded sample (finer for a failed run).
-    const double recorded = scenario.record_period_s;
-    const double wanted = record.failed && job.flagged_series_period_s > 0 ? job.flagged_series_period_s : job.series_period_s;
-    if (wanted > 0 && recorded > 0 && !run.simulation.samples.empty()) {
-      const std::size_t every = std::max<std::size_t>(1, static_cast<std::size_t>(std::llround(wanted / recorded)));
-      for (const Channel& channel : kChannels) {
-        storage::SeriesRecord series;
-        series.channel = channel.name;
-        series.unit = channel.unit;
-        series.t0_s = run.simulation.samples.front().time_s;
-        series.dt_s = recorded * static_cast<double>(every);
-        for (std::size_t k = 0; k < run.simulation.samples.size(); k += every) {
-          series.samples.push_back(channel.read(run.simulation.samples[k], run.maxima[k]));
-        }
-        record.series.push_back(std::move(series));
-      }
-    }
-    const core::IntegratorStatistics& stats = run.simulation.statistics;
-    nlohmann::json solver = {{"method", core::to_string(scenario.integrator.method)},
-                             {"steps", stats.steps},
-                             {"rhs_evaluations", stats.rhs_evaluations},
-                             {"error_test_failures", stats.error_test_failures},
-                             {"jacobian_evaluations", stats.jacobian_evaluations},
-                             {"simulated_s", run.simulation.end_time_s},
-                             {"flight_wall_time_s", run.simulation.wall_time_s},
-                             {"status", core::to_string(run.simulation.status)},
-                             {"wind_seed", scenario.wind.turbulence.seed}};
-    record.solver_json = solver.dump();
+    storage::RunResultRecord flown = flight_record(job, scenario, run);
+    flown.run_index = run_index;
+    record = std::move(flown);
   } catch (const std::exception& error) {
     record.failed = true;
     record.failure_reason = std::string("could not run: ") + error.what();

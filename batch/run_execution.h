@@ -45,6 +45,11 @@ using JobPreparer = std::function<PreparedJob(std::int64_t job_id, const std::st
 storage::RunResultRecord execute_run(const PreparedJob& job, std::int64_t run_index, std::uint64_t seed,
                                      const std::string& parameters_json, core::ModelCache& cache) noexcept;
 
+// The record execute_run() stores for a flight already flown from `scenario` (metrics, failure,
+// decimated series, solver statistics; wall_time_s left 0), e.g. for `simulate --report`.
+storage::RunResultRecord flight_record(const PreparedJob& job, const core::ClosedLoopScenario& scenario,
+                                       const core::ClosedLoopRun& run);
+
 // The same flight with its full ClosedLoopRun (for replay, which writes the files of simulate).
 core::ClosedLoopRun execute_flight(const PreparedJob& job, std::uint64_t seed, const std::string& parameters_json,
                                    core::ModelCache& cache);
