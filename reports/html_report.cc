@@ -70,36 +70,48 @@ ReportFiles ReportBuilder::build() {
   const storage::JobRecord& job = data_.job;
   const bool campaign = job.kind == JobKind::kCampaign;
   const bool single = !campaign && (job.run_count == 1 || data_.runs.size() == 1);
+  // The run a single-run page shows: the one asked for, else the job's first.
+  const std::int64_t shown_run = options_.run_index.value_or(data_.runs.empty() ? 0 : data_.runs.front().run_index);
+  // The answer first (the verdict block), provenance and the spec last.
+  if (single) single_verdict(shown_run);
+  else if (!campaign) batch_verdict();
   if (!campaign && !single) {
     const ComparisonDesign design = find_comparison(data_.runs);
     if (!design.empty()) side_by_side_section(design);
   }
-  // The run a single-run page shows: the one asked for, else the job's first.
-  const std::int64_t shown_run = options_.run_index.value_or(data_.runs.empty() ? 0 : data_.runs.front().run_index);
-  if (!campaign) laws_section(single ? std::vector<std::int64_t>{shown_run} : std::vector<std::int64_t>{});
-  provenance_section();
   if (campaign) {
     campaign_section();
   } else if (single) {
     single_run_section(shown_run);
+    laws_section({shown_run});
   } else {
-    if (options_.run_index) single_run_section(*options_.run_index);
     kpi_sections();
     failure_section();
-    inputs_section();
-    distribution_section();
-    sensitivity_section();
     levels_section();
+    band_section();
+    distribution_section();
+    if (options_.run_index) single_run_section(*options_.run_index);
+    laws_section({});
+    sensitivity_section();
+    inputs_section();
     worst_runs_section();
-    overlay_section();
     runs_section();
   }
+  provenance_section();
+  std::map<RunStatus, std::int64_t> counts;
+  for (const RunRecord& run : data_.runs) ++counts[run.status];
+  std::string status = fmt::format("{} finished ({} done, {} failed)", data_.finished, counts[RunStatus::kDone],
+                                   counts[RunStatus::kFailed]);
+  if (const std::int64_t open = counts[RunStatus::kPending] + counts[RunStatus::kRunning]; open > 0) {
+    status += fmt::format(", {} pending or running", open);
+  }
+  if (counts[RunStatus::kCancelled] > 0) status += fmt::format(", {} cancelled", counts[RunStatus::kCancelled]);
   return page_.write(fmt::format("Job {}: {}", job.id, job.name),
-                     fmt::format("{} job, {} run{}, {} finished; spec {}; generated {}", storage::to_string(job.kind),
-                                 job.run_count, job.run_count == 1 ? "" : "s", data_.finished,
-                                 job.spec_hash.substr(0, std::min<std::size_t>(job.spec_hash.size(), 16)),
-                                 utc_time(storage::wall_clock_seconds())),
-                     "Written by autogyro report from " + db_path_ + ". Self-contained: no script, no external resource.");
+                     fmt::format("{} job, {} run{}: {}; generated {}", storage::to_string(job.kind), job.run_count,
+                                 job.run_count == 1 ? "" : "s", status, utc_time(storage::wall_clock_seconds())),
+                     "Written by " + options_.generator +
+                         (options_.show_replay ? " from " + db_path_ : std::string(" from a temporary results file")) +
+                         ". Self-contained: no script, no external resource.");
 }
 
 }  // namespace job_page

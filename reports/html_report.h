@@ -8,48 +8,60 @@
 //   <stem>-<table>.csv      every table of the page beside it, where <stem> is out_html without
 //                           its extension ("report.html" -> "report-kpi.csv", ...).
 //
-// The page, by <section id="...">:
+// The page, by <section id="...">, answer first and provenance last:
+//   verdict         (reports/report_page.h's verdict block, first) batch: failed flights with the
+//                   Wilson interval of the rate and the reasons with their counts; the tension limit
+//                   (the spec's [scenario.metrics] tension_limit_n, else 1500 N): flights above it,
+//                   their share with its Wilson interval and the mean time above it with its t
+//                   interval of the seconds flown; flights below mu_min; per law flown the settled
+//                   deficit (mean over levels) below the true and the constrained maximum with t
+//                   intervals; then a table per law and level (CSV verdict-levels): true beta|zmax and
+//                   z_max, constrained beta_c and z_c, flown pitch, settled deficits with intervals,
+//                   settled time above the limit. One flight: the same numbers of the flight.
+//                   State fail when a flight failed or exceeded the tension limit, else pass.
 //   side-by-side    (a paired job: a [[vary]] distribution = "each", found from the runs by
-//                   reports/comparison.h) first, right after the header: one column per value
-//                   (combination) of the compared keys; rows runs, failed runs (count, rate with
-//                   its Wilson interval) and the mean with its t interval of each metric of
-//                   comparison_metrics() that is stored (per level: settled deficit below the true
-//                   and the constrained maximum, pitch error, time above the tension limit; then
-//                   tension P99 and maximum, mu_min); a table of paired differences against the
-//                   first column (per design point, mean and t interval, n pairs); one figure of the
-//                   per-level settled deficit (level_K_altitude_deficit_mean_m) per column.
-//   provenance      job id, name, kind, status counts, the spec (escaped, in a <pre>), its hash,
-//                   the job seed, run count, created time, every provenance_json field (git
-//                   commit, library versions, host, flattened to dotted keys), total, per-run and
-//                   elapsed wall time, the report's own generation time and gnuplot version.
+//                   reports/comparison.h): one column per value (combination) of the compared keys;
+//                   rows runs, failed runs (count, rate with its Wilson interval) and the mean with
+//                   its t interval of each metric of comparison_metrics() that is stored; a table of
+//                   paired differences against the first column; one figure of the per-level
+//                   settled deficit per column.
 //   run             (a job of one run, or ReportOptions::run_index) the seed's figure set from the
-//                   run's stored series: altitude vs pitch coloured by time with the true maximum
-//                   altitude of each wind level marked; estimated beta|zmax; wind and mean wind;
-//                   a_hat, b_hat, c_hat; e_zmax; altitude with z_max_true; pitch and beta_ref;
-//                   braking torques; rotor thrusts; tether tension; rotor speeds (13 figures when
-//                   every channel is stored; a missing channel gives a note instead of a figure),
-//                   then the run's metrics and solver statistics.
+//                   run's stored series, each with what it is judged against: altitude vs pitch
+//                   coloured by time over the equilibrium curves z(beta) of each level
+//                   (ReportOptions::equilibrium_curves) with each level's true and constrained
+//                   maximum; estimated beta|zmax and pitch / beta_ref beside the true beta|zmax and
+//                   beta_c per level; wind and mean wind; a_hat, b_hat, c_hat; e_zmax; altitude with
+//                   z_max_true; braking torques as 10 s running means per rotor; rotor thrusts;
+//                   tether tension with its limit; rotor speeds; mu_1 against the band outside
+//                   mu_min..mu_max (14 figures when every channel is stored; a missing channel gives
+//                   a note instead), then the run's metrics and solver statistics.
 //   kpi, further-metrics   (run_count > 1) per metric: n, missing, mean with its Student-t CI,
 //                   sd, min, P5, P50, P95, P99 with distribution-free order-statistic CIs, max.
 //   failures        failure rates with Wilson intervals: any failure (run status 'failed'), each
 //                   failed_* flag, and tension above its limit (time_above_tension_limit_s > 0);
 //                   then the failure reasons with their counts.
-//   inputs          the sampled parameters (keys of run.parameters_json): n, min, mean, max, sd.
-//   distributions   histogram and exceedance curve (log y) of tension_max_n and of
-//                   altitude_deficit_mean_m (4 figures).
-//   sensitivity     Spearman rho (and p) of every KPI against every sampled parameter that varies;
-//                   scatter plots of e_zmax_rms_m, altitude_deficit_mean_m, tension_max_n and
-//                   pitch_tracking_rms_deg against each such parameter, failed runs marked, rho in
-//                   the caption (at most kMaximumScatterPlots, the strongest |rho| first).
 //   levels          per wind level K: the level_K_* metrics summarised over the runs.
+//   bands           P5-P50-P95 over all finished runs (per law flown) of altitude (with the median
+//                   true z_max), pitch (with beta_ref and the median true beta|zmax and beta_c per
+//                   level) and tension (with the limit) against time (3 figures).
+//   distributions   histogram and exceedance curve (log y) of tension_max_n (with the limit),
+//                   time_above_tension_limit_s and settled_deficit_mean_m (6 figures).
+//   laws            what each law flown does, with the job's settled numbers per level.
+//   sensitivity     one tornado chart of Spearman's rho of the key KPIs (settled deficit, time above
+//                   the tension limit, peak tension) per sampled input that varies, ranked, labelled
+//                   with the input's unit and each bar's p-value (exact, Edgeworth or t: see
+//                   reports/statistics.h); a narrow table (5 KPIs; the CSV has all) and scatter
+//                   plots of the 4 strongest pairs.
+//   inputs          the sampled parameters (keys of run.parameters_json): n, min, mean, max, sd.
 //   worst-runs      the ReportOptions::worst_run_count runs with the largest altitude deficit and
 //                   the largest tension, each with the command that replays it:
 //                   autogyro replay <job> <run> --db <db> --out replay-<job>-<run>
-//   overlays        altitude, tension and wind vs time of the worst runs and the median run
-//                   (by altitude deficit) overlaid (3 figures).
 //   runs            one row per run: seed, status, attempts, wall time, failure reason.
 //   campaign        (kind campaign) a notice only: `autogyro report` writes a campaign's own page
 //                   (reports/campaign_report.h, built on reports/report_page.h).
+//   provenance      job id, name, kind, status counts, every provenance_json field, wall times,
+//                   the report's own generation time and gnuplot version, and the spec (escaped).
+// The header counts the runs finished, done, failed and pending.
 //
 // Large jobs: the page lists the first 200 runs (the runs CSV has all), plots at most 4000 points
 // per curve (min/max per bucket for time series, so peaks survive; every k-th run in scatter plots,
@@ -73,7 +85,11 @@
 //   failures         event,count,trials,rate,wilson_lower,wilson_upper,confidence
 //   failure-reasons  reason,count,runs
 //   inputs           parameter,n,min,mean,max,sd,distinct_values
-//   sensitivity      parameter,metric,n,spearman_rho,p_value
+//   sensitivity      parameter,metric,n,spearman_rho,p_value,p_method
+//   verdict-levels   mode,level,runs,mean_wind_m_s,beta_max_deg,z_max_m,beta_constrained_deg,
+//                    z_constrained_m,pitch_mean_deg,altitude_deficit_mean_m (with _ci_lower/_upper),
+//                    constrained_deficit_mean_m (with _ci_lower/_upper),
+//                    settled_time_above_tension_limit_s,confidence
 //   levels           level,mean_wind_m_s,metric,unit,n,mean,sd,p5,p50,p95,max
 //   worst-runs       criterion,rank,run_index,seed,value,status,failure_reason,parameters_json,
 //                    replay_command
@@ -110,6 +126,17 @@ class ReportError : public std::runtime_error {
 
 inline constexpr int kMaximumScatterPlots = 40;
 
+// The quasi-static equilibria z(beta) at one wind level's mean wind for the job's nominal
+// parameters (free rotors), drawn behind the flown z-beta trajectory. The caller computes them
+// (jobs/report_command.cc, with core's trim through a core::ModelCache); a page without them
+// still draws the trajectory and each level's true maximum.
+struct EquilibriumCurve {
+  int level = 0;                   // 1-based wind level
+  double wind_m_s = 0.0;           // the level's mean wind
+  std::vector<double> pitch_deg;   // ascending
+  std::vector<double> altitude_m;  // per pitch; NaN where there is no equilibrium
+};
+
 struct ReportOptions {
   // Also draw the single-run figure set of this run (a job of one run always gets run 0's).
   std::optional<std::int64_t> run_index;
@@ -117,6 +144,9 @@ struct ReportOptions {
   int worst_run_count = 5;          // rows per criterion in worst-runs, >= 1
   std::string replay_database;      // the --db shown in replay commands ("": the db_path given)
   int plot_threads = 0;             // parallel gnuplot processes (0: hardware threads, at most 8)
+  std::vector<EquilibriumCurve> equilibrium_curves;  // per level; empty: none drawn
+  std::string generator = "autogyro report";         // who wrote the page, for its footer
+  bool show_replay = true;  // false: no replay commands (a page from a temporary results file)
 };
 
 struct ReportFiles {

@@ -52,6 +52,45 @@ constexpr const char* kProbabilityLabels[] = {"P5", "P50", "P95", "P99"};
 
 // ---- Names, labels and units -----------------------------------------------------------------
 
+// The stored series channels the page reads by name (batch/run_execution.cc writes them): one
+// place, so a renamed channel is a one-line change here.
+namespace channel {
+inline constexpr const char* kAltitude = "z_m";
+inline constexpr const char* kPitch = "beta_deg";
+inline constexpr const char* kPitchReference = "beta_ref_deg";
+inline constexpr const char* kPitchAtMaximumEstimate = "beta_zmax_deg";
+inline constexpr const char* kTrueMaximumAltitude = "z_max_true_m";
+inline constexpr const char* kTension = "tension_n";
+inline constexpr const char* kBrakeTorque1 = "u_1_nm";
+inline constexpr const char* kBrakeTorque2 = "u_2_nm";
+inline constexpr const char* kWind = "wind_mps";
+inline constexpr const char* kMeanWind = "mean_wind_mps";
+inline constexpr const char* kAdvanceRatio1 = "mu_1";
+inline constexpr const char* kThrust1 = "thrust_1_n";
+inline constexpr const char* kThrust2 = "thrust_2_n";
+inline constexpr const char* kRotorSpeed1 = "rotor_speed_1_rad_s";
+inline constexpr const char* kRotorSpeed2 = "rotor_speed_2_rad_s";
+inline constexpr const char* kEstimateA = "a_hat";
+inline constexpr const char* kEstimateB = "b_hat";
+inline constexpr const char* kEstimateC = "c_hat";
+inline constexpr const char* kVertexError = "e_zmax_m";
+}  // namespace channel
+
+// The limits a flight is judged against and its planned length, read from the job's spec
+// ([scenario.metrics] or, for a scenario file, [metrics]; [scenario] / top-level duration_s);
+// core::MetricsOptions' defaults where the spec names none.
+struct JobLimits {
+  double tension_limit_n = 1500.0;
+  double mu_min = 0.1;
+  double mu_max = 0.5;
+  double duration_s = kNaN;  // NaN: not in the spec
+};
+JobLimits job_limits(const std::string& spec_text);
+
+// An input's label with its unit, from its scenario key's unit suffix:
+// "model.tether_mass_per_length_kg_m" -> "model.tether_mass_per_length [kg/m]".
+std::string input_label(const std::string& key);
+
 struct Quantity {
   std::string_view name;
   std::string_view label;
@@ -59,6 +98,8 @@ struct Quantity {
 };
 
 constexpr Quantity kMainMetrics[] = {
+    {"settled_deficit_mean_m", "settled deficit below the true maximum, mean over levels", "m"},
+    {"settled_constrained_deficit_mean_m", "settled deficit below the constrained maximum, mean over levels", "m"},
     {"e_zmax_rms_m", "e_zmax RMS after loop closure", "m"},
     {"altitude_deficit_mean_m", "mean altitude deficit z_max - z", "m"},
     {"pitch_tracking_rms_deg", "pitch tracking RMS beta - beta_ref", "deg"},
@@ -74,8 +115,10 @@ constexpr Quantity kMainMetrics[] = {
 };
 constexpr std::string_view kScatterMetrics[] = {"e_zmax_rms_m", "altitude_deficit_mean_m", "tension_max_n",
                                                 "pitch_tracking_rms_deg"};
-constexpr std::string_view kLevelQuantities[] = {"e_zmax_end_m", "altitude_deficit_mean_m", "altitude_mean_m",
-                                                 "pitch_mean_deg", "pitch_at_max_estimate_end_deg"};
+// Flown values beside the truths they are judged against.
+constexpr std::string_view kLevelQuantities[] = {"altitude_deficit_mean_m", "constrained_deficit_mean_m", "altitude_mean_m",
+                                                 "z_max_m",  "z_constrained_m", "pitch_mean_deg", "beta_max_deg",
+                                                 "beta_constrained_deg", "pitch_at_max_estimate_end_deg", "e_zmax_end_m"};
 
 inline bool is_main_metric(std::string_view name) {
   return std::any_of(std::begin(kMainMetrics), std::end(kMainMetrics), [&](const Quantity& q) { return q.name == name; });
@@ -87,8 +130,9 @@ inline bool is_flag_or_level(std::string_view name) {
 
 inline std::string unit_from_name(std::string_view name) {
   static constexpr std::pair<std::string_view, std::string_view> kSuffixes[] = {
-      {"_m_s", "m/s"}, {"_mps", "m/s"}, {"_rad_s", "rad/s"}, {"_nm", "N m"}, {"_deg", "deg"}, {"_rad", "rad"},
-      {"_m", "m"},     {"_n", "N"},     {"_s", "s"},         {"_j", "J"},    {"_w", "W"},     {"_hz", "Hz"}};
+      {"_m_s", "m/s"}, {"_mps", "m/s"}, {"_rad_s", "rad/s"}, {"_n_m", "N m"}, {"_nm", "N m"}, {"_kg_m", "kg/m"},
+      {"_kg", "kg"},   {"_deg", "deg"}, {"_rad", "rad"},     {"_m", "m"},     {"_n", "N"},   {"_s", "s"},
+      {"_j", "J"},     {"_w", "W"},     {"_hz", "Hz"}};
   for (const auto& [suffix, unit] : kSuffixes) {
     if (name.ends_with(suffix)) return std::string(unit);
   }
@@ -195,6 +239,47 @@ inline double value_at(const SeriesRecord& series, double t) {
   return series.samples[below] + fraction * (series.samples[above] - series.samples[below]);
 }
 
+// The mean over a centred window of `window_s` of each sample (NaN samples left out); a series
+// of samples closer than the window is returned as is.
+inline SeriesRecord running_mean(const SeriesRecord& series, double window_s) {
+  SeriesRecord out = series;
+  if (!(series.dt_s > 0) || window_s <= series.dt_s) return out;
+  const auto half = static_cast<std::size_t>(std::llround(0.5 * window_s / series.dt_s));
+  const std::size_t n = series.samples.size();
+  std::vector<double> sum(n + 1, 0.0), count(n + 1, 0.0);
+  for (std::size_t k = 0; k < n; ++k) {
+    const bool finite = std::isfinite(series.samples[k]);
+    sum[k + 1] = sum[k] + (finite ? series.samples[k] : 0.0);
+    count[k + 1] = count[k] + (finite ? 1.0 : 0.0);
+  }
+  for (std::size_t k = 0; k < n; ++k) {
+    const std::size_t begin = k > half ? k - half : 0, end = std::min(n, k + half + 1);
+    const double c = count[end] - count[begin];
+    out.samples[k] = c > 0 ? (sum[end] - sum[begin]) / c : kNaN;
+  }
+  return out;
+}
+
+// The per-level value of metric level_K_<quantity> of one run, as a trace over the run's mean
+// wind series: a sample at level K's mean wind gets level K's value, samples on a ramp between
+// levels NaN (a gap).
+inline Trace level_trace(const std::map<int, double>& level_wind, const std::map<int, double>& level_value,
+                         const SeriesRecord& mean_wind) {
+  Trace trace;
+  for (std::size_t k = 0; k < mean_wind.samples.size(); ++k) {
+    double value = kNaN;
+    for (const auto& [level, wind] : level_wind) {
+      if (std::fabs(mean_wind.samples[k] - wind) <= 1e-6 * std::max(1.0, std::fabs(wind))) {
+        if (const auto found = level_value.find(level); found != level_value.end()) value = found->second;
+        break;
+      }
+    }
+    trace.t.push_back(sample_time(mean_wind, k));
+    trace.y.push_back(value);
+  }
+  return trace;
+}
+
 inline Datablock trace_block(const std::string& name, const Trace& trace) {
   Datablock block{name, {}};
   block.rows.reserve(trace.t.size());
@@ -253,6 +338,16 @@ struct JobData {
   }
 
   static bool is_finished(const RunRecord& run) { return run.status == RunStatus::kDone || run.status == RunStatus::kFailed; }
+
+  // level K -> level_K_<quantity> of a run, for the levels that have it.
+  std::map<int, double> per_level(std::int64_t run_index, const std::string& quantity) const {
+    std::map<int, double> out;
+    for (int level = 1; level < 1000; ++level) {
+      if (!has_metric(fmt::format("level_{}_mean_wind_m_s", level))) break;
+      if (const auto value = metric(run_index, fmt::format("level_{}_{}", level, quantity))) out[level] = *value;
+    }
+    return out;
+  }
 
   std::optional<double> metric(std::int64_t run_index, const std::string& name) const {
     const auto per_run = metrics.find(run_index);
@@ -354,7 +449,13 @@ class ReportBuilder {
   void sensitivity_section();
   void levels_section();
   void worst_runs_section();
-  void overlay_section();
+  void band_section();
+  void batch_verdict();
+  void single_verdict(std::int64_t run_index);
+  // Per level and law: the true and constrained maxima beside the flown pitch and the settled
+  // deficits (mean with its t interval over `runs`; one run: its values).
+  void level_verdict_table(const std::vector<FlownLaw>& laws, bool intervals);
+  int level_count() const;
   void runs_section();
   void campaign_section();
   void laws_section(const std::vector<std::int64_t>& only_runs);
@@ -370,6 +471,7 @@ class ReportBuilder {
   const ReportOptions& options_;
 
   page::ReportPage page_{out_html_, options_.plot_threads};
+  JobLimits limits_ = job_limits(data_.job.spec_text);
 };
 
 }  // namespace autogyro::reports::job_page

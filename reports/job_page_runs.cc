@@ -46,71 +46,183 @@ void ReportBuilder::worst_runs_section() {
   end_section();
 }
 
-void ReportBuilder::overlay_section() {
-  begin_section("overlays", "Worst and median runs over time");
-  struct Chosen {
-    std::int64_t run;
-    std::string role;   // for the text
-    std::string label;  // short, for the legend
-  };
-  std::vector<Chosen> chosen;
-  auto choose = [&](std::int64_t run, const std::string& role, const std::string& label) {
-    for (Chosen& c : chosen) {
-      if (c.run == run) {
-        c.role += ", " + role;
-        c.label += ", " + label;
-        return;
-      }
+// ---- Batch: P5-P50-P95 bands over all runs ---------------------------------------------------
+
+namespace {
+
+constexpr std::size_t kMaximumBandRuns = 400;     // runs per law read for a band (evenly spaced)
+constexpr std::size_t kMaximumBandPoints = 1500;  // time points per band
+
+// Runs evenly spaced over `runs`, at most `count`.
+std::vector<std::int64_t> spread(const std::vector<std::int64_t>& runs, std::size_t count) {
+  if (runs.size() <= count) return runs;
+  std::vector<std::int64_t> out;
+  for (std::size_t k = 0; k < count; ++k) out.push_back(runs[k * runs.size() / count]);
+  return out;
+}
+
+struct Band {
+  std::vector<double> t, p5, p50, p95;
+  std::size_t runs = 0;
+};
+
+// P5, P50 and P95 across the traces at each time of the first trace's grid (thinned to at most
+// kMaximumBandPoints), each trace read by linear interpolation.
+Band band_of(const std::vector<SeriesRecord>& series) {
+  Band band;
+  band.runs = series.size();
+  if (series.empty()) return band;
+  const SeriesRecord* longest = &series.front();
+  for (const SeriesRecord& s : series) {
+    if (s.samples.size() > longest->samples.size()) longest = &s;
+  }
+  const std::size_t n = longest->samples.size();
+  const std::size_t stride = std::max<std::size_t>(1, (n + kMaximumBandPoints - 1) / kMaximumBandPoints);
+  std::vector<double> values;
+  for (std::size_t k = 0; k < n; k += stride) {
+    const double t = sample_time(*longest, k);
+    values.clear();
+    for (const SeriesRecord& s : series) {
+      const double v = value_at(s, t);
+      if (std::isfinite(v)) values.push_back(v);
     }
-    chosen.push_back({run, role, label});
-  };
-  if (const auto w = worst(data_, "altitude_deficit_mean_m", 1); !w.empty()) choose(w[0].first, "worst altitude deficit", "worst deficit");
-  if (const auto w = worst(data_, "tension_max_n", 1); !w.empty()) choose(w[0].first, "highest tension", "max tension");
-  {
-    const std::string median_metric = data_.has_metric("altitude_deficit_mean_m") ? "altitude_deficit_mean_m" : "tension_max_n";
-    auto values = data_.values(median_metric);
-    std::stable_sort(values.begin(), values.end(), [](const auto& a, const auto& b) { return a.second < b.second; });
-    if (!values.empty()) choose(values[(values.size() - 1) / 2].first, "median " + median_metric, "median");
+    band.t.push_back(t);
+    band.p5.push_back(values.empty() ? kNaN : quantile(values, 0.05));
+    band.p50.push_back(values.empty() ? kNaN : quantile(values, 0.5));
+    band.p95.push_back(values.empty() ? kNaN : quantile(values, 0.95));
   }
-  if (chosen.empty()) {
-    note("No run has the metrics to choose worst and median runs by.");
-    end_section();
-    return;
+  return band;
+}
+
+}  // namespace
+
+void ReportBuilder::band_section() {
+  begin_section("bands", "All runs over time: P5-P50-P95");
+  const std::vector<FlownLaw> laws = flown_laws(data_.runs, data_.job.spec_text);
+  std::vector<std::vector<std::int64_t>> law_runs;
+  for (const FlownLaw& law : laws) {
+    std::vector<std::int64_t> finished;
+    for (std::int64_t run : law.runs) {
+      if (const RunRecord* record = data_.run(run); record && JobData::is_finished(*record)) finished.push_back(run);
+    }
+    law_runs.push_back(spread(finished, kMaximumBandRuns));
   }
-  struct Overlay {
-    std::string channel, ylabel, caption;
+  page_.raw_html("<p>" + html_escape(fmt::format(
+      "Every finished run, not hand-picked ones: at each time the 5th, 50th and 95th percentile across the runs of each "
+      "law (band: P5 to P95, line: P50), with what the flights are judged against. Up to {} runs per law are read.",
+      kMaximumBandRuns)) + "</p>\n");
+  struct BandFigure {
+    const char* channel;
+    std::string ylabel, caption, id;
   };
-  const Overlay overlays[] = {
-      {"z_m", "altitude z [m]", "Altitude of the worst and median runs."},
-      {"tension_n", "tether tension [N]", "Tether tension of the worst and median runs."},
-      {"wind_mps", "wind speed [m/s]", "Wind at the vehicle in the worst and median runs."},
+  const BandFigure figures[] = {
+      {channel::kAltitude, "altitude z [m]", "Altitude of all runs, with the median over the runs of the true maximum z_max "
+                                             "at the current mean wind.", "band-altitude"},
+      {channel::kPitch, "pitch beta [deg]", "Pitch angle of all runs, the median of each law's reference beta_ref, and the "
+                                            "median over the runs of the true beta|zmax and the constrained beta_c per level.",
+       "band-pitch"},
+      {channel::kTension, "tether tension [N]", "Tether tension of all runs against the tension limit.", "band-tension"},
   };
-  std::string legend;
-  for (const Chosen& c : chosen) legend += fmt::format("{}run {}: {}", legend.empty() ? "" : "; ", c.run, c.role);
-  page_.raw_html("<p>Runs shown: " + html_escape(legend) + ".</p>\n");
   begin_figures();
-  for (const Overlay& overlay : overlays) {
+  for (const BandFigure& spec : figures) {
     PlotRequest plot;
-    std::vector<Line> lines;
-    std::vector<std::int64_t> without;
-    for (std::size_t k = 0; k < chosen.size(); ++k) {
-      const std::optional<SeriesRecord> series = reader_.series(data_.job.id, chosen[k].run, overlay.channel);
-      if (!series || !has_finite(series->samples)) {
-        without.push_back(chosen[k].run);
-        continue;
+    plot.id = spec.id;
+    std::vector<std::string> items;
+    double t_low = std::numeric_limits<double>::infinity(), t_high = -t_low;
+    std::size_t drawn_runs = 0;
+    for (std::size_t l = 0; l < laws.size(); ++l) {
+      std::vector<SeriesRecord> series;
+      for (std::int64_t run : law_runs[l]) {
+        if (auto s = reader_.series(data_.job.id, run, spec.channel); s && has_finite(s->samples)) series.push_back(std::move(*s));
       }
-      const std::string block = fmt::format("r{}", k);
-      plot.data.push_back(trace_block(block, trace_of(*series)));
-      lines.push_back({block, fmt::format("run {} ({})", chosen[k].run, chosen[k].label), line_style(k, 1.3)});
+      const Band band = band_of(series);
+      if (band.t.empty()) continue;
+      drawn_runs += band.runs;
+      t_low = std::min(t_low, band.t.front());
+      t_high = std::max(t_high, band.t.back());
+      Datablock block{fmt::format("b{}", l), {}};
+      for (std::size_t k = 0; k < band.t.size(); ++k) block.rows.push_back({band.t[k], band.p5[k], band.p50[k], band.p95[k]});
+      plot.data.push_back(block);
+      const std::string name = laws.size() > 1 ? laws[l].mode + ": " : "";
+      items.push_back(fmt::format("${} using 1:2:4 with filledcurves fs transparent solid 0.22 noborder lc rgb '{}' title {}",
+                                  block.name, page::colour(l), page::gnuplot_quote(fmt::format("{}P5-P95 ({} runs)", name, band.runs))));
+      items.push_back(fmt::format("${} using 1:3 with lines lw 1.8 lc rgb '{}' title {}", block.name, page::colour(l),
+                                  page::gnuplot_quote(name + "P50")));
+      if (std::string(spec.channel) == channel::kPitch) {
+        std::vector<SeriesRecord> reference;
+        for (std::int64_t run : law_runs[l]) {
+          if (auto s = reader_.series(data_.job.id, run, channel::kPitchReference); s && has_finite(s->samples)) {
+            reference.push_back(std::move(*s));
+          }
+        }
+        const Band ref = band_of(reference);
+        if (!ref.t.empty()) {
+          Datablock r{fmt::format("ref{}", l), {}};
+          for (std::size_t k = 0; k < ref.t.size(); ++k) r.rows.push_back({ref.t[k], ref.p50[k]});
+          plot.data.push_back(r);
+          items.push_back(fmt::format("${} using 1:2 with lines lw 1.2 dt 2 lc rgb '{}' title {}", r.name, page::colour(l),
+                                      page::gnuplot_quote(name + "beta_ref P50")));
+        }
+      }
     }
-    if (lines.empty()) {
-      note(overlay.caption + " Not drawn: no stored " + overlay.channel + " series for these runs.");
+    if (items.empty()) {
+      note(spec.caption + fmt::format(" Not drawn: no run has a stored {} series.", spec.channel));
       continue;
     }
-    plot.commands = plot_lines(axis_settings("time [s]", overlay.ylabel), lines);
-    std::string caption = overlay.caption;
-    for (std::int64_t run : without) caption += fmt::format(" (run {} has no stored {}.)", run, overlay.channel);
-    figure(std::move(plot), caption);
+    // What the flights are judged against.
+    std::vector<std::int64_t> all;
+    for (const auto& runs : law_runs) all.insert(all.end(), runs.begin(), runs.end());
+    all = spread(all, kMaximumBandRuns);
+    if (std::string(spec.channel) == channel::kAltitude) {
+      std::vector<SeriesRecord> truth;
+      for (std::int64_t run : all) {
+        if (auto s = reader_.series(data_.job.id, run, channel::kTrueMaximumAltitude); s && has_finite(s->samples)) truth.push_back(std::move(*s));
+      }
+      const Band band = band_of(truth);
+      if (!band.t.empty()) {
+        Datablock block{"truth", {}};
+        for (std::size_t k = 0; k < band.t.size(); ++k) block.rows.push_back({band.t[k], band.p50[k]});
+        plot.data.push_back(block);
+        items.push_back("$truth using 1:2 with lines lw 2.2 lc rgb '#111111' title 'true maximum z_max (P50 over runs)'");
+      }
+    } else if (std::string(spec.channel) == channel::kPitch) {
+      struct Truth {
+        const char* quantity;
+        const char* title;
+        const char* style;
+      };
+      static constexpr Truth kTruths[] = {
+          {"beta_max_deg", "true beta|zmax (P50 over runs)", "lw 2.2 lc rgb '#111111'"},
+          {"beta_constrained_deg", "constrained beta_c (P50 over runs)", "lw 1.8 dt 3 lc rgb '#b3261e'"}};
+      for (const Truth& truth : kTruths) {
+        const std::string quantity = truth.quantity, title = truth.title, style = truth.style;
+        std::vector<SeriesRecord> traces;
+        for (std::int64_t run : all) {
+          const auto wind = reader_.series(data_.job.id, run, channel::kMeanWind);
+          const auto values = data_.per_level(run, quantity);
+          if (!wind || values.empty()) continue;
+          const Trace trace = level_trace(data_.per_level(run, "mean_wind_m_s"), values, *wind);
+          SeriesRecord record = *wind;
+          record.samples = trace.y;
+          traces.push_back(std::move(record));
+        }
+        const Band band = band_of(traces);
+        if (band.t.empty()) continue;
+        Datablock block{"truth_" + quantity, {}};
+        for (std::size_t k = 0; k < band.t.size(); ++k) block.rows.push_back({band.t[k], band.p50[k]});
+        plot.data.push_back(block);
+        items.push_back(fmt::format("${} using 1:2 with lines {} title {}", block.name, style, page::gnuplot_quote(title)));
+      }
+    } else if (std::string(spec.channel) == channel::kTension && t_high >= t_low) {
+      plot.data.push_back(Datablock{"limit", {{t_low, limits_.tension_limit_n}, {t_high, limits_.tension_limit_n}}});
+      items.push_back(fmt::format("$limit using 1:2 with lines lw 2 dt 2 lc rgb '#b3261e' title {}",
+                                  page::gnuplot_quote(fmt::format("limit {} N", display(limits_.tension_limit_n)))));
+    }
+    std::string commands = page::plot_preamble() + axis_settings("time [s]", spec.ylabel) + "plot ";
+    for (std::size_t k = 0; k < items.size(); ++k) commands += (k ? ", \\\n     " : "") + items[k];
+    plot.commands = commands + "\n";
+    plot.height_px = 420;
+    figure(std::move(plot), spec.caption + fmt::format(" P5-P50-P95 across {} runs.", drawn_runs));
   }
   end_figures();
   end_section();

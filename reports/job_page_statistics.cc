@@ -183,7 +183,8 @@ void ReportBuilder::inputs_section() {
 void ReportBuilder::distribution_section() {
   begin_section("distributions", "Distributions");
   begin_figures();
-  for (const std::string name : {"tension_max_n", "altitude_deficit_mean_m"}) {
+  const std::string deficit = data_.has_metric("settled_deficit_mean_m") ? "settled_deficit_mean_m" : "altitude_deficit_mean_m";
+  for (const std::string& name : {std::string("tension_max_n"), std::string("time_above_tension_limit_s"), deficit}) {
     const std::vector<double> values = data_.plain_values(name);
     const std::string axis = with_unit(metric_label(name), metric_unit(name));
     if (values.size() < 2) {
@@ -200,14 +201,26 @@ void ReportBuilder::distribution_section() {
     }
     const double p50 = quantile(values, 0.5), p95 = quantile(values, 0.95);
     hist.data = {block, Datablock{"p50", {{p50, 0}, {p50, highest * 1.05}}}, Datablock{"p95", {{p95, 0}, {p95, highest * 1.05}}}};
-    hist.commands = plot_lines(axis_settings(axis, "runs") + fmt::format("set boxwidth {} absolute\nset style fill solid 0.55 border "
+    std::vector<Line> hist_lines = {{"h", fmt::format("runs (n = {})", values.size()), "with boxes lc rgb '#1f77b4'"},
+                                    {"p50", "P50 = " + display(p50), "with lines dt 2 lw 2 lc rgb '#2ca02c'"},
+                                    {"p95", "P95 = " + display(p95), "with lines dt 2 lw 2 lc rgb '#ff7f0e'"}};
+    // The tension limit the peaks are judged against, inside the x range.
+    const bool tension = name == "tension_max_n";
+    const double limit = limits_.tension_limit_n;
+    std::string x_range;
+    if (tension) {
+      const double low = std::min(bins.lower, limit), high = std::max(bins.lower + bins.bin_width * static_cast<double>(bins.counts.size()), limit);
+      x_range = fmt::format("set xrange [{}:{}]\n", low - 0.05 * (high - low), high + 0.05 * (high - low));
+      hist.data.push_back(Datablock{"limit", {{limit, 0}, {limit, highest * 1.05}}});
+      hist_lines.push_back({"limit", fmt::format("limit {} N", display(limit)), "with lines lw 2.5 lc rgb '#b3261e'"});
+    }
+    hist.commands = plot_lines(axis_settings(axis, "runs") + x_range + fmt::format("set boxwidth {} absolute\nset style fill solid 0.55 border "
                                                                          "lc rgb '#1f4e79'\nset yrange [0:{}]\n"
                                                                          "set key inside top right opaque box lc rgb '#bbbbbb'\n",
                                                                          bins.bin_width * 0.92, highest * 1.4 + 0.5),
-                               {{"h", fmt::format("runs (n = {})", values.size()), "with boxes lc rgb '#1f77b4'"},
-                                {"p50", "P50 = " + display(p50), "with lines dt 2 lw 2 lc rgb '#2ca02c'"},
-                                {"p95", "P95 = " + display(p95), "with lines dt 2 lw 2 lc rgb '#d62728'"}});
-    figure(std::move(hist), fmt::format("Histogram of {} ({}) over {} runs.", metric_label(name), name, values.size()));
+                               hist_lines);
+    figure(std::move(hist), fmt::format("Histogram of {} ({}) over {} runs{}.", metric_label(name), name, values.size(),
+                                        tension ? fmt::format(", with the tension limit {} N", display(limit)) : ""));
 
     const std::vector<ExceedancePoint> curve = exceedance_curve(values);
     PlotRequest exceed;
@@ -221,13 +234,18 @@ void ReportBuilder::distribution_section() {
     }
     exceed.data = {points};
     const double floor_probability = 1.0 / static_cast<double>(values.size());
-    exceed.commands = plot_lines(axis_settings(axis, "fraction of runs >= x") +
+    std::vector<Line> exceed_lines = {{"e", "empirical P(X >= x)", "with fsteps lw 1.8 lc rgb '#1f77b4'"},
+                                      {"e", "", "with points pt 7 ps 0.55 lc rgb '#1f77b4'"}};
+    if (tension) {
+      exceed.data.push_back(Datablock{"limit", {{limit, floor_probability * 0.7}, {limit, 1.15}}});
+      exceed_lines.push_back({"limit", fmt::format("limit {} N", display(limit)), "with lines lw 2.5 lc rgb '#b3261e'"});
+    }
+    exceed.commands = plot_lines(axis_settings(axis, "fraction of runs >= x") + x_range +
                                      fmt::format("set logscale y\nset yrange [{}:1.15]\nset format y '%g'\nset ytics ("
                                                  "1, 0.5, 0.2, 0.1, 0.05, 0.02, 0.01, 0.005, 0.002, 0.001, 0.0005, 0.0002, "
                                                  "0.0001, 0.00005, 0.00002, 0.00001)\n",
                                                  floor_probability * 0.7),
-                                 {{"e", "empirical P(X >= x)", "with fsteps lw 1.8 lc rgb '#1f77b4'"},
-                                  {"e", "", "with points pt 7 ps 0.55 lc rgb '#1f77b4'"}});
+                                 exceed_lines);
     figure(std::move(exceed), fmt::format("Exceedance curve of {} ({}), log scale: the fraction of runs at or above each value; "
                                           "the smallest fraction {} runs can show is 1/{} = {}.",
                                           metric_label(name), name, values.size(), values.size(), display(floor_probability)));

@@ -87,7 +87,9 @@ class ReportBrowser : public ::testing::Test {
     EXPECT_EQ(dom.exit_status, 0) << dom.log;
     EXPECT_NE(dom.dom.find("</html>"), std::string::npos) << "no DOM dumped:\n" << dom.log;
     EXPECT_EQ(count_of(dom.dom, "<svg"), static_cast<std::size_t>(files.figure_count)) << "figures missing from the DOM";
-    EXPECT_EQ(count_of(dom.dom, "<figure>"), static_cast<std::size_t>(files.figure_count));
+    EXPECT_EQ(count_of(dom.dom, "<figure"), static_cast<std::size_t>(files.figure_count));
+    EXPECT_EQ(count_of(dom.dom, "<section id=\"verdict\" class=\"verdict-block"), 1u) << "no verdict block";
+    EXPECT_LT(dom.dom.find("id=\"verdict\""), dom.dom.find("<figure")) << "the verdict must come before the figures";
     EXPECT_EQ(dom.log.find("CONSOLE"), std::string::npos) << dom.log;
     EXPECT_EQ(dom.log.find("Uncaught"), std::string::npos) << dom.log;
     EXPECT_EQ(dom.log.find("ERR_"), std::string::npos) << "a resource failed to load:\n" << dom.log;
@@ -111,7 +113,7 @@ TEST_F(ReportBrowser, BatchPageRendersOfflineWithEveryFigure) {
     job = testing::add_job(store, 16, storage::JobKind::kBatch, "turbulence sweep", "[job]\nruns = 16\n").id;
   }
   const ReportFiles files = write_job_report(database_, job, (work_ / "batch.html").string());
-  EXPECT_EQ(files.figure_count, 15);
+  EXPECT_EQ(files.figure_count, 14);
   check_page(files);
 }
 
@@ -122,7 +124,7 @@ TEST_F(ReportBrowser, SingleRunPageRendersOfflineWithEveryFigure) {
     job = testing::add_job(store, 1, storage::JobKind::kSimulation, "seed flight", "[scenario]\n").id;
   }
   const ReportFiles files = write_job_report(database_, job, (work_ / "flight.html").string());
-  EXPECT_EQ(files.figure_count, 13);
+  EXPECT_EQ(files.figure_count, 14);
   check_page(files);
 }
 

@@ -13,6 +13,7 @@
 #include <fstream>
 #include <limits>
 
+#include "reports/report_page.h"
 #include "storage/database.h"
 #include "tests/reports/report_test_database.h"
 
@@ -102,15 +103,28 @@ TEST_F(ReportHtml, BatchPageHasEverySectionAndFigure) {
   EXPECT_TRUE(files.warnings.empty()) << files.warnings.front();
   const std::string html = read_text(files.html_path);
   for (const char* id : {"laws", "provenance", "kpi", "further-metrics", "failures", "inputs", "distributions", "sensitivity", "levels",
-                         "worst-runs", "overlays", "runs"}) {
+                         "worst-runs", "bands", "runs"}) {
     EXPECT_NE(html.find("<section id=\"" + std::string(id) + "\">"), std::string::npos) << id;
   }
   EXPECT_EQ(html.find("<section id=\"run\">"), std::string::npos);
-  // 4 distributions + 4 KPIs x 2 varied parameters + 3 overlays.
-  EXPECT_EQ(files.figure_count, 15);
-  EXPECT_EQ(count_of(html, "<svg"), 15u);
-  EXPECT_EQ(count_of(html, "</svg>"), 15u);
-  EXPECT_EQ(count_of(html, "<figure>"), 15u);
+  // The answer first, provenance last.
+  const std::size_t verdict = html.find("<section id=\"verdict\" class=\"verdict-block fail\">");
+  ASSERT_NE(verdict, std::string::npos);
+  EXPECT_LT(verdict, html.find("<section id=\"kpi\">"));
+  EXPECT_GT(html.find("<section id=\"provenance\">"), html.find("<section id=\"runs\">"));
+  // 6 distributions (3 metrics) + 3 bands + the tornado chart + 4 scatter plots.
+  EXPECT_EQ(files.figure_count, 14);
+  EXPECT_EQ(count_of(html, "<svg"), 14u);
+  EXPECT_EQ(count_of(html, "</svg>"), 14u);
+  EXPECT_EQ(count_of(html, "<figure"), 14u);
+  for (const char* id : {"figure-band-altitude", "figure-band-pitch", "figure-band-tension", "figure-tornado"}) {
+    EXPECT_NE(html.find(id), std::string::npos) << id;
+  }
+  // Limits and truths drawn: the tension limit, the true beta|zmax and z_max.
+  for (const char* text : {"limit 1500 N", "true beta|zmax (P50 over runs)", "constrained beta_c (P50 over runs)",
+                           "true maximum z_max (P50 over runs)", "12 runs: 12 finished (10 done, 2 failed)"}) {
+    EXPECT_NE(html.find(text), std::string::npos) << text;
+  }
   // Self-contained: no script, no external resource, ids unique across the inlined SVGs.
   EXPECT_EQ(html.find("<script"), std::string::npos);
   EXPECT_EQ(html.find("<link"), std::string::npos);
@@ -121,7 +135,8 @@ TEST_F(ReportHtml, BatchPageHasEverySectionAndFigure) {
   // Provenance fields, spec, hash and units on axes.
   for (const char* text : {"provenance.git_commit", "0123abcd4567", "provenance.versions.SUNDIALS", "6.4.1", "test-host",
                            "0f3c9a7d5e2b8c41", "20250601", "wall_time.total_s", "<pre class=\"spec\">[job]", "maximum tether tension [N]",
-                           "fraction of runs >= x", "Spearman rho", "wind.turbulence.intensity"}) {
+                           "fraction of runs >= x", "Spearman rank correlation rho", "wind.turbulence.intensity",
+                           "model.tether_length [m]"}) {
     EXPECT_NE(html.find(text), std::string::npos) << text;
   }
   // The constant parameter is listed as an input but not correlated.
@@ -141,7 +156,7 @@ TEST_F(ReportHtml, KpiCsvEqualsStatisticsOfTheStoredMetrics) {
   const StoredJob job = make_job(12);
   write_job_report(database_, job.id, out("report.html"));
   const auto kpi = keyed_csv(csv_path_for(out("report.html"), "kpi"));
-  const char* const metrics[] = {"e_zmax_rms_m", "altitude_deficit_mean_m", "pitch_tracking_rms_deg", "tension_max_n",
+  const char* const metrics[] = {"settled_deficit_mean_m", "settled_constrained_deficit_mean_m", "e_zmax_rms_m", "altitude_deficit_mean_m", "pitch_tracking_rms_deg", "tension_max_n",
                                  "tension_p99_n", "time_above_tension_limit_s", "brake_saturation_fraction", "mu_min",
                                  "mu_max", "energy_harvested_j", "solver_rhs_evaluations", "solver_steps"};
   ASSERT_EQ(kpi.size(), std::size(metrics));
@@ -278,13 +293,80 @@ TEST_F(ReportHtml, LevelsInputsAndSensitivityTables) {
   expect_close(number(inputs.at("wind.turbulence.intensity").at("max")), 0.05 + 0.11, "max intensity");
   // Sensitivity: one row per (varied parameter, KPI), rho recomputed from ranks here.
   const auto sensitivity = parse_csv(read_text(csv_path_for(out("report.html"), "sensitivity")));
-  EXPECT_EQ(sensitivity.size(), 1u + 2u * 12u);
+  EXPECT_EQ(sensitivity.size(), 1u + 2u * 11u);
   for (const auto& row : sensitivity) {
     if (row[0] != "wind.turbulence.intensity" || row[1] != "tension_max_n") continue;
     // tension_max_n = 1250 + 2000 I + 15 (i mod 4): strongly increasing in I.
     EXPECT_GT(number(row[3]), 0.9);
     EXPECT_EQ(row[2], "12");
+    EXPECT_EQ(row[5], "Edgeworth");  // 12 untied pairs
   }
+}
+
+// The verdict block's numbers, recomputed from the metrics that were stored.
+TEST_F(ReportHtml, BatchVerdictAnswersWithTheStoredNumbers) {
+  const StoredJob job = make_job(12);
+  const std::string html = read_text(write_job_report(database_, job.id, out("report.html")).html_path);
+  const std::size_t begin = html.find("<section id=\"verdict\"");
+  ASSERT_NE(begin, std::string::npos);
+  const std::string block = html.substr(begin, html.find("</section>", begin) - begin);
+  std::int64_t above = 0;
+  double time_above = 0;
+  for (const auto& [run, metrics] : job.metrics) {
+    above += metrics.at("time_above_tension_limit_s") > 0;
+    time_above += metrics.at("time_above_tension_limit_s");
+  }
+  ASSERT_GT(above, 0);
+  for (const std::string text :
+       {std::string("2 of 12 failed; ") + std::to_string(above) + " of 12 flights above the 1500 N tether limit for " +
+            page::display(time_above / 12.0) + " s of 2400 s on average.",
+        std::string("Failed flights: 2 of 12</b> finished (rate 0.1667"), std::string("ground strike at t = 1234.5 s (1 run)"),
+        std::string("mu outside [0.1, 0.5] for 45 s (1 run)"),
+        "Tether tension limit 1500 N: " + std::to_string(above) + " of 12 flights above it",
+        std::string("Law <code>adaptive</code></b> (12 runs)")}) {
+    EXPECT_NE(block.find(text), std::string::npos) << text << "\n" << block;
+  }
+  // Per level: the true and constrained maxima beside the flown pitch, deficits with t intervals.
+  const auto rows = parse_csv(read_text(csv_path_for(out("report.html"), "verdict-levels")));
+  ASSERT_EQ(rows.size(), 1u + 3u);
+  const auto& header = rows[0];
+  auto column = [&](const std::string& name) {
+    return static_cast<std::size_t>(std::find(header.begin(), header.end(), name) - header.begin());
+  };
+  for (int level = 1; level <= 3; ++level) {
+    SCOPED_TRACE(level);
+    const auto& row = rows[static_cast<std::size_t>(level)];
+    const std::string prefix = "level_" + std::to_string(level) + "_";
+    EXPECT_EQ(row[column("mode")], "adaptive");
+    EXPECT_EQ(row[column("runs")], "12");
+    const std::vector<double> deficit = finite_values(job, prefix + "altitude_deficit_mean_m");
+    double sum = 0;
+    for (double v : deficit) sum += v;
+    const double mean = sum / 12.0;
+    double squares = 0;
+    for (double v : deficit) squares += (v - mean) * (v - mean);
+    const double half = kT975With11 * std::sqrt(squares / 11.0) / std::sqrt(12.0);
+    expect_close(number(row[column("altitude_deficit_mean_m")]), mean, "deficit");
+    EXPECT_NEAR(number(row[column("altitude_deficit_ci_lower")]), mean - half, 1e-9);
+    EXPECT_NEAR(number(row[column("altitude_deficit_ci_upper")]), mean + half, 1e-9);
+    expect_close(number(row[column("beta_max_deg")]), job.metrics.at(0).at(prefix + "beta_max_deg"), "beta_max");
+    expect_close(number(row[column("z_max_m")]), job.metrics.at(0).at(prefix + "z_max_m"), "z_max");
+    const std::vector<double> constrained = finite_values(job, prefix + "constrained_deficit_mean_m");
+    double constrained_sum = 0;
+    for (double v : constrained) constrained_sum += v;
+    expect_close(number(row[column("constrained_deficit_mean_m")]), constrained_sum / 12.0, "constrained deficit");
+  }
+}
+
+TEST_F(ReportHtml, LimitsComeFromTheSpec) {
+  const StoredJob job = make_job(12, storage::JobKind::kBatch, "sweep",
+                                 "[job]\nruns = 12\n[scenario]\nduration_s = 2400.0\n[scenario.metrics]\n"
+                                 "tension_limit_n = 1300.0\nmu_min = 0.12\n");
+  const std::string html = read_text(write_job_report(database_, job.id, out("report.html")).html_path);
+  EXPECT_NE(html.find("Tether tension limit 1300 N"), std::string::npos);
+  EXPECT_NE(html.find("limit 1300 N"), std::string::npos);
+  EXPECT_NE(html.find("Advance ratio mu &ge; 0.1200"), std::string::npos);
+  EXPECT_EQ(html.find("limit 1500 N"), std::string::npos);
 }
 
 TEST_F(ReportHtml, SingleRunPageHasTheSeedFigureSet) {
@@ -293,14 +375,26 @@ TEST_F(ReportHtml, SingleRunPageHasTheSeedFigureSet) {
   const std::string html = read_text(files.html_path);
   for (const char* id : {"provenance", "run"}) EXPECT_NE(html.find("<section id=\"" + std::string(id) + "\">"), std::string::npos) << id;
   EXPECT_EQ(html.find("<section id=\"kpi\">"), std::string::npos);
-  EXPECT_EQ(files.figure_count, 13);
-  EXPECT_EQ(count_of(html, "<svg"), 13u);
+  // 13 of the seed's figure set + the advance ratio against its validity range.
+  EXPECT_EQ(files.figure_count, 14);
+  EXPECT_EQ(count_of(html, "<svg"), 14u);
   for (const char* text : {"seed Fig. 6(a)", "seed Fig. 6(b)", "seed Fig. 6(c)", "seed Fig. 6(d)", "seed Fig. 6(e)",
                            "seed Fig. 6(f)", "seed Fig. 6(g-i)", "seed Fig. 7(a)", "seed Fig. 7(b)", "seed Fig. 7(c)",
-                           "seed Fig. 7(d)", "true maximum altitude per level", "level 2: 10.00 m/s", "pitch beta [deg]",
-                           "braking torque [N m]", "time [s]"}) {
+                           "seed Fig. 7(d)", "true maximum (beta|zmax, z_max) per level", "pitch beta [deg]",
+                           "braking torque [N m]", "time [s]", "true beta|zmax", "limit 1500 N", "advance ratio mu_1 [-]",
+                           "outside the model&#39;s range: mu &lt; 0.1000", "1 run: 1 finished (1 done, 0 failed)"}) {
     EXPECT_NE(html.find(text), std::string::npos) << text;
   }
+  // Its verdict: run 0 stays below the limit and did not fail; per-level numbers are run 0's.
+  const std::size_t verdict = html.find("<section id=\"verdict\" class=\"verdict-block pass\">");
+  ASSERT_NE(verdict, std::string::npos);
+  EXPECT_LT(verdict, html.find("<section id=\"run\">"));
+  EXPECT_NE(html.find("Run 0: finished within the 1500 N tether limit."), std::string::npos);
+  const auto levels = parse_csv(read_text(csv_path_for(out("flight.html"), "verdict-levels")));
+  ASSERT_EQ(levels.size(), 4u);
+  EXPECT_EQ(number(levels[2][9]), job.metrics.at(0).at("level_2_altitude_deficit_mean_m"));
+  EXPECT_EQ(number(levels[2][4]), job.metrics.at(0).at("level_2_beta_max_deg"));
+  EXPECT_EQ(number(levels[2][12]), job.metrics.at(0).at("level_2_constrained_deficit_mean_m"));
   // The run's metrics as stored.
   const auto metrics = keyed_csv(csv_path_for(out("flight.html"), "metrics"));
   for (const auto& [name, value] : job.metrics.at(0)) {
@@ -321,7 +415,7 @@ TEST_F(ReportHtml, ARunOfABatchCanBeShownWithItsFigureSet) {
   const std::string html = read_text(files.html_path);
   EXPECT_NE(html.find("<section id=\"run\">"), std::string::npos);
   EXPECT_NE(html.find("<section id=\"kpi\">"), std::string::npos);
-  EXPECT_EQ(count_of(html, "<svg"), 15u + 13u);
+  EXPECT_EQ(count_of(html, "<svg"), 14u + 14u);
   options.run_index = 12;
   EXPECT_THROW(write_job_report(database_, job.id, out("other.html"), options), ReportError);
 }
@@ -376,7 +470,7 @@ TEST_F(ReportHtml, ASixteenRunReportTakesLessThanAFewSeconds) {
   RecordProperty("report_seconds_16_runs", std::to_string(seconds));
   std::printf("16-run report: %.3f s, %d figures, %zu CSV files, %zu bytes of HTML\n", seconds, files.figure_count,
               files.csv_paths.size(), static_cast<std::size_t>(fs::file_size(files.html_path)));
-  EXPECT_EQ(files.figure_count, 15);
+  EXPECT_EQ(files.figure_count, 14);
   EXPECT_LT(seconds, 20.0);
 }
 

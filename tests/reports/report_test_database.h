@@ -5,7 +5,8 @@
 // controller.adaptive.k1) and one that does not (model.tether_length_m); runs 5 and 9 fail (when
 // N > 9) with partial metrics; e_zmax_rms_m of failed runs is not finite (stored NULL). Every run
 // stores the 20 series channels of batch/run_execution.cc over a 2400 s flight with three wind levels
-// (8, 10, 12 m/s). What was stored is returned so tests can recompute every statistic.
+// (8, 10, 12 m/s), and each level's true and constrained maxima (level_K_beta_max_deg, ...). What
+// was stored is returned so tests can recompute every statistic.
 #pragma once
 
 #include <cmath>
@@ -61,14 +62,29 @@ inline std::map<std::string, double> run_metrics(std::int64_t i, bool failed) {
   m["failed_ground_strike"] = i == 5 ? 1.0 : 0.0;
   m["failed_mu_out_of_range"] = i == 9 ? 1.0 : 0.0;
   m["failed_solver"] = 0.0;
+  double deficits = 0, constrained_deficits = 0, settled_above = 0;
   for (int level = 1; level <= 3; ++level) {
     const std::string prefix = "level_" + std::to_string(level) + "_";
-    m[prefix + "mean_wind_m_s"] = 6.0 + 2.0 * level;
+    const double wind = 6.0 + 2.0 * level;
+    m[prefix + "mean_wind_m_s"] = wind;
     m[prefix + "e_zmax_end_m"] = 1.0 + 0.1 * level + 0.01 * d;
     m[prefix + "altitude_deficit_mean_m"] = 5.0 + level + 0.2 * d;
     m[prefix + "altitude_mean_m"] = 550.0 + 30.0 * level - d;
     m[prefix + "pitch_mean_deg"] = 9.0 - 0.5 * level + 0.01 * d;
+    // The true values the flight is judged against (core/run_metrics.h: add_constrained_metrics).
+    m[prefix + "beta_max_deg"] = 10.5 - 0.4 * (wind - 8.0);
+    m[prefix + "z_max_m"] = level_true_maximum(wind);
+    m[prefix + "beta_constrained_deg"] = m[prefix + "beta_max_deg"] - 1.5;
+    m[prefix + "z_constrained_m"] = level_true_maximum(wind) - 12.0;
+    m[prefix + "constrained_deficit_mean_m"] = m[prefix + "altitude_deficit_mean_m"] - 12.0 + 0.1 * d;
+    m[prefix + "settled_time_above_tension_limit_s"] = m["time_above_tension_limit_s"] / 3.0;
+    deficits += m[prefix + "altitude_deficit_mean_m"];
+    constrained_deficits += m[prefix + "constrained_deficit_mean_m"];
+    settled_above += m[prefix + "settled_time_above_tension_limit_s"];
   }
+  m["settled_deficit_mean_m"] = deficits / 3.0;
+  m["settled_constrained_deficit_mean_m"] = constrained_deficits / 3.0;
+  m["settled_time_above_tension_limit_s"] = settled_above;
   return m;
 }
 

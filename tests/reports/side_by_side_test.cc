@@ -189,7 +189,8 @@ TEST_F(SideBySide, PairedJobReportShowsTheModesSideBySideWithPairedDifferences) 
   EXPECT_TRUE(files.warnings.empty()) << files.warnings.front();
   const std::string html = read_text(files.html_path);
 
-  // The section comes first, right after the header, before the provenance tables.
+  // The section comes right after the verdict, before the statistics and the provenance tables.
+  EXPECT_LT(html.find("<section id=\"verdict\""), html.find("<section id=\"side-by-side\">"));
   const auto side = html.find("<section id=\"side-by-side\">");
   ASSERT_NE(side, std::string::npos);
   EXPECT_LT(side, html.find("<section id=\"provenance\">"));
@@ -202,8 +203,9 @@ TEST_F(SideBySide, PairedJobReportShowsTheModesSideBySideWithPairedDifferences) 
   // One figure of the per-level deficit (the batch page's own figures come after it).
   const auto caption = html.find("Settled altitude deficit below the true maximum altitude");
   ASSERT_NE(caption, std::string::npos);
-  EXPECT_LT(caption, html.find("<section id=\"provenance\">"));
-  EXPECT_EQ(count_of(html.substr(side, html.find("<section id=\"provenance\">") - side), "<svg"), 1u);
+  const std::size_t next_section = html.find("<section id=", side + 1);
+  EXPECT_LT(caption, next_section);
+  EXPECT_EQ(count_of(html.substr(side, next_section - side), "<svg"), 1u);
 
   const auto table = keyed(csv_path_for(out("report.html"), "side-by-side"));
   // Runs and failures per column: hold has 5 finished runs (run 11 pending), one failed.

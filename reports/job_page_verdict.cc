@@ -1,0 +1,310 @@
+// The job page's answer (the verdict block at the top of the page, reports/report_page.h): for a
+// batch, the failure rate with its interval and the reasons, the flights above the tension limit
+// and their time above it, the flights below mu_min, the settled deficits per level and law with
+// their intervals beside the true and the constrained maxima, and the law flown; for one flight
+// the same numbers of that flight.
+#include <toml++/toml.h>
+
+#include <cctype>
+
+#include "reports/job_page.h"
+
+namespace autogyro::reports::job_page {
+
+JobLimits job_limits(const std::string& spec_text) {
+  JobLimits limits;
+  toml::table spec;
+  try {
+    spec = toml::parse(spec_text);
+  } catch (const std::exception&) {
+    return limits;  // the page still renders; the provenance section shows the spec as stored
+  }
+  const toml::node_view<toml::node> scenario = spec["scenario"].is_table() ? spec["scenario"] : toml::node_view<toml::node>(spec);
+  const toml::node_view<toml::node> metrics = scenario["metrics"];
+  if (auto v = metrics["tension_limit_n"].value<double>()) limits.tension_limit_n = *v;
+  if (auto v = metrics["mu_min"].value<double>()) limits.mu_min = *v;
+  if (auto v = metrics["mu_max"].value<double>()) limits.mu_max = *v;
+  if (auto v = scenario["duration_s"].value<double>()) limits.duration_s = *v;
+  return limits;
+}
+
+std::string input_label(const std::string& key) {
+  std::string base = key;
+  std::string index;
+  if (const std::size_t bracket = base.find('['); bracket != std::string::npos) {
+    index = base.substr(bracket);
+    base.resize(bracket);
+  }
+  const std::string unit = unit_from_name(base);
+  if (unit.empty()) return key;
+  // Drop the suffix that spelled the unit.
+  static constexpr std::string_view kSuffixes[] = {"_m_s", "_mps", "_rad_s", "_n_m", "_nm", "_kg_m", "_kg", "_deg",
+                                                   "_rad", "_m",   "_n",    "_s",   "_j",  "_w",    "_hz"};
+  for (std::string_view suffix : kSuffixes) {
+    if (base.ends_with(suffix) && unit_from_name(std::string(suffix)) == unit) {
+      base.resize(base.size() - suffix.size());
+      break;
+    }
+  }
+  return base + index + " [" + unit + "]";
+}
+
+int ReportBuilder::level_count() const {
+  int count = 0;
+  while (data_.has_metric(fmt::format("level_{}_mean_wind_m_s", count + 1))) ++count;
+  return count;
+}
+
+namespace {
+
+std::string fraction_text(std::int64_t count, std::int64_t of) { return fmt::format("{} of {}", count, of); }
+
+std::string interval_text(const Interval& interval) {
+  return "[" + display(interval.lower) + ", " + display(interval.upper) + "]";
+}
+
+// The simulated seconds of a run from its solver statistics (NaN when not stored).
+double simulated_seconds(const RunRecord& run) {
+  if (run.solver_json.empty()) return kNaN;
+  const nlohmann::json solver = nlohmann::json::parse(run.solver_json, nullptr, false);
+  if (solver.is_discarded() || !solver.contains("simulated_s") || !solver["simulated_s"].is_number()) return kNaN;
+  return solver["simulated_s"].get<double>();
+}
+
+}  // namespace
+
+void ReportBuilder::level_verdict_table(const std::vector<FlownLaw>& laws, bool intervals) {
+  const int levels = level_count();
+  if (levels == 0) return;
+  CsvTable table{"verdict-levels",
+                 {"mode", "level", "runs", "mean_wind_m_s", "beta_max_deg", "z_max_m", "beta_constrained_deg",
+                  "z_constrained_m", "pitch_mean_deg", "altitude_deficit_mean_m", "altitude_deficit_ci_lower",
+                  "altitude_deficit_ci_upper", "constrained_deficit_mean_m", "constrained_deficit_ci_lower",
+                  "constrained_deficit_ci_upper", "settled_time_above_tension_limit_s", "confidence"},
+                 {}};
+  std::vector<std::vector<std::string>> html;
+  for (const FlownLaw& law : laws) {
+    auto sample = [&](const std::string& name) {
+      std::vector<double> values;
+      for (std::int64_t run : law.runs) {
+        const RunRecord* record = data_.run(run);
+        if (record == nullptr || !JobData::is_finished(*record)) continue;
+        if (const auto value = data_.metric(run, name)) values.push_back(*value);
+      }
+      return values;
+    };
+    for (int level = 1; level <= levels; ++level) {
+      const std::string prefix = fmt::format("level_{}_", level);
+      const std::vector<double> deficit = sample(prefix + "altitude_deficit_mean_m");
+      const std::vector<double> constrained = sample(prefix + "constrained_deficit_mean_m");
+      const Interval deficit_ci = mean_interval(deficit, options_.confidence);
+      const Interval constrained_ci = mean_interval(constrained, options_.confidence);
+      const double wind = mean(sample(prefix + "mean_wind_m_s"));
+      const double beta_max = mean(sample(prefix + "beta_max_deg")), z_max = mean(sample(prefix + "z_max_m"));
+      const double beta_c = mean(sample(prefix + "beta_constrained_deg")), z_c = mean(sample(prefix + "z_constrained_m"));
+      const double pitch = mean(sample(prefix + "pitch_mean_deg"));
+      const double above = mean(sample(prefix + "settled_time_above_tension_limit_s"));
+      table.rows.push_back({law.mode, std::to_string(level), std::to_string(deficit.size()), csv_number(wind),
+                            csv_number(beta_max), csv_number(z_max), csv_number(beta_c), csv_number(z_c),
+                            csv_number(pitch), csv_number(mean(deficit)), csv_number(deficit_ci.lower),
+                            csv_number(deficit_ci.upper), csv_number(mean(constrained)), csv_number(constrained_ci.lower),
+                            csv_number(constrained_ci.upper), csv_number(above), csv_number(options_.confidence)});
+      auto shown = [&](double value, const Interval& interval) {
+        return intervals && std::isfinite(interval.lower) ? value_with_interval(value, interval) : html_escape(display(value));
+      };
+      html.push_back({level == 1 ? "<code>" + html_escape(law.mode) + "</code>" : "",
+                      fmt::format("{} ({} m/s)", level, html_escape(display(wind))),
+                      html_escape(display(beta_max)) + " / " + html_escape(display(z_max)),
+                      html_escape(display(beta_c)) + " / " + html_escape(display(z_c)),
+                      html_escape(display(pitch)),
+                      shown(mean(deficit), deficit_ci),
+                      shown(mean(constrained), constrained_ci),
+                      html_escape(display(above))});
+    }
+  }
+  page_.verdict_table(table, html,
+                      {"law", "level (mean wind)", "true max: beta|zmax [deg] / z_max [m]",
+                       "constrained max: beta_c [deg] / z_c [m]", "flown pitch [deg]", "settled deficit below z_max [m]",
+                       "below z_c [m]", "settled time above limit [s]"},
+                      {"text", "text"},
+                      intervals ? fmt::format("Per wind level and law, over the finished runs: the true maximum (free-rotor "
+                                              "trim) and the constrained maximum (mu >= {}, tension <= {} N) beside the "
+                                              "flown pitch; settled deficits (last part of each level) as means with "
+                                              "{:g} % t intervals; flown pitch and maxima are means over the runs.",
+                                              display(limits_.mu_min), display(limits_.tension_limit_n),
+                                              100 * options_.confidence)
+                                : fmt::format("Per wind level: the true maximum (free-rotor trim) and the constrained "
+                                              "maximum (mu >= {}, tension <= {} N) beside the flown pitch and the "
+                                              "settled deficits of this flight (last part of each level).",
+                                              display(limits_.mu_min), display(limits_.tension_limit_n)));
+}
+
+void ReportBuilder::batch_verdict() {
+  std::int64_t failed = 0, pending = 0;
+  std::map<std::string, std::int64_t> reasons;
+  std::vector<double> flown;
+  for (const RunRecord& run : data_.runs) {
+    if (run.status == RunStatus::kFailed) {
+      ++failed;
+      // A run's reason may list several ("; "): count each.
+      std::string text = run.failure_reason.empty() ? "(no reason stored)" : run.failure_reason;
+      for (std::size_t at = 0; at <= text.size();) {
+        const std::size_t end = std::min(text.find("; ", at), text.size());
+        ++reasons[text.substr(at, end - at)];
+        at = end + 2;
+      }
+    }
+    if (run.status == RunStatus::kPending || run.status == RunStatus::kRunning) ++pending;
+    if (JobData::is_finished(run)) {
+      if (const double s = simulated_seconds(run); std::isfinite(s)) flown.push_back(s);
+    }
+  }
+  const std::int64_t finished = data_.finished;
+  const Interval failure_ci = wilson_interval(failed, finished, options_.confidence);
+  const std::string level = fmt::format("{:g} %", 100 * options_.confidence);
+  page::Verdict verdict;
+  std::vector<std::string> problems;
+  if (failed > 0) problems.push_back(fmt::format("{} failed", fraction_text(failed, finished)));
+
+  verdict.points.push_back(
+      fmt::format("<b>Failed flights: {}</b> finished (rate {}, Wilson {} interval {}){}", fraction_text(failed, finished),
+                  html_escape(display(finished > 0 ? static_cast<double>(failed) / static_cast<double>(finished) : kNaN)),
+                  level, html_escape(interval_text(failure_ci)), reasons.empty() ? "." : ". Reasons:"));
+  if (!reasons.empty()) {
+    std::vector<std::pair<std::string, std::int64_t>> sorted(reasons.begin(), reasons.end());
+    std::stable_sort(sorted.begin(), sorted.end(), [](const auto& a, const auto& b) { return a.second > b.second; });
+    std::string list;
+    for (std::size_t k = 0; k < sorted.size() && k < 6; ++k) {
+      list += fmt::format("{}{} ({} run{})", k ? "; " : " ", html_escape(sorted[k].first), sorted[k].second,
+                          sorted[k].second == 1 ? "" : "s");
+    }
+    if (sorted.size() > 6) list += fmt::format("; {} other reasons (table Failure reasons)", sorted.size() - 6);
+    verdict.points.back() += list + ".";
+  }
+
+  const double flown_s = flown.empty() ? limits_.duration_s : mean(flown);
+  if (data_.has_metric("time_above_tension_limit_s")) {
+    const std::vector<double> above = data_.plain_values("time_above_tension_limit_s");
+    const auto count = static_cast<std::int64_t>(std::count_if(above.begin(), above.end(), [](double v) { return v > 0.0; }));
+    const auto n = static_cast<std::int64_t>(above.size());
+    const Interval share = wilson_interval(count, n, options_.confidence);
+    const Interval time_ci = mean_interval(above, options_.confidence);
+    if (count > 0) {
+      problems.push_back(fmt::format("{} flights above the {} N tether limit for {} s of {} s on average",
+                                     fraction_text(count, n), display(limits_.tension_limit_n), display(mean(above)),
+                                     display(flown_s)));
+    }
+    verdict.points.push_back(fmt::format(
+        "<b>Tether tension limit {} N: {} flights above it</b> (share {}, Wilson {} interval {}); time above the limit "
+        "{} s on average ({} t interval {}; largest {} s) of {} s flown.",
+        html_escape(display(limits_.tension_limit_n)), fraction_text(count, n),
+        html_escape(display(n > 0 ? static_cast<double>(count) / static_cast<double>(n) : kNaN)), level,
+        html_escape(interval_text(share)), html_escape(display(mean(above))), level, html_escape(interval_text(time_ci)),
+        html_escape(display(above.empty() ? kNaN : *std::max_element(above.begin(), above.end()))),
+        html_escape(display(flown_s))));
+    if (data_.has_metric("tension_max_n")) {
+      const std::vector<double> peak = data_.plain_values("tension_max_n");
+      verdict.points.back() += fmt::format(" Peak tension P50 {} N, largest {} N.", html_escape(display(quantile(peak, 0.5))),
+                                           html_escape(display(*std::max_element(peak.begin(), peak.end()))));
+    }
+  }
+  if (data_.has_metric("mu_min")) {
+    const std::vector<double> mu = data_.plain_values("mu_min");
+    const double bound = limits_.mu_min;
+    const auto below = static_cast<std::int64_t>(std::count_if(mu.begin(), mu.end(), [&](double v) { return v < bound; }));
+    verdict.points.push_back(fmt::format("<b>Advance ratio mu &ge; {}: {} flights went below it</b> (lowest mu {}).",
+                                         html_escape(display(bound)), fraction_text(below, static_cast<std::int64_t>(mu.size())),
+                                         html_escape(display(mu.empty() ? kNaN : *std::min_element(mu.begin(), mu.end())))));
+  }
+  const std::vector<FlownLaw> laws = flown_laws(data_.runs, data_.job.spec_text);
+  for (const FlownLaw& law : laws) {
+    auto law_sample = [&](const std::string& name) {
+      std::vector<double> values;
+      for (std::int64_t run : law.runs) {
+        const RunRecord* record = data_.run(run);
+        if (record != nullptr && JobData::is_finished(*record)) {
+          if (const auto value = data_.metric(run, name)) values.push_back(*value);
+        }
+      }
+      return values;
+    };
+    const std::vector<double> deficit = law_sample("settled_deficit_mean_m");
+    const std::vector<double> constrained = law_sample("settled_constrained_deficit_mean_m");
+    if (deficit.empty() && constrained.empty()) continue;
+    verdict.points.push_back(fmt::format(
+        "<b>Law <code>{}</code></b> ({} runs): settled deficit, mean over the levels, {} m below the true maximum "
+        "{}, {} m below the constrained maximum {} ({} t intervals; per level below).",
+        html_escape(law.mode), law.runs.size(), html_escape(display(mean(deficit))),
+        html_escape(interval_text(mean_interval(deficit, options_.confidence))), html_escape(display(mean(constrained))),
+        html_escape(interval_text(mean_interval(constrained, options_.confidence))), level));
+  }
+  if (pending > 0) verdict.points.push_back(fmt::format("<b>Not finished:</b> {} runs pending or running.", pending));
+
+  if (finished == 0) {
+    verdict.state = page::Verdict::State::kInfo;
+    verdict.headline = fmt::format("No finished flight yet ({} runs pending or running).", pending);
+  } else if (problems.empty()) {
+    verdict.state = page::Verdict::State::kPass;
+    verdict.headline = fmt::format("All {} finished flights within the {} N tether limit and none failed.", finished,
+                                   display(limits_.tension_limit_n));
+  } else {
+    verdict.state = page::Verdict::State::kFail;
+    std::string headline;
+    for (const std::string& problem : problems) headline += (headline.empty() ? "" : "; ") + problem;
+    headline[0] = static_cast<char>(std::toupper(static_cast<unsigned char>(headline[0])));
+    verdict.headline = headline + ".";
+  }
+  page_.verdict(verdict);
+  level_verdict_table(laws, true);
+}
+
+void ReportBuilder::single_verdict(std::int64_t run_index) {
+  const RunRecord* run = data_.run(run_index);
+  page::Verdict verdict;
+  if (run == nullptr || !JobData::is_finished(*run)) {
+    verdict.headline = fmt::format("Run {} has not finished.", run_index);
+    page_.verdict(verdict);
+    return;
+  }
+  auto value = [&](const std::string& name) { return data_.metric(run_index, name).value_or(kNaN); };
+  std::vector<std::string> problems;
+  const bool failed = run->status == RunStatus::kFailed;
+  if (failed) problems.push_back("the flight failed: " + (run->failure_reason.empty() ? std::string("no reason stored") : run->failure_reason));
+  const double above = value("time_above_tension_limit_s");
+  const double flown = std::isfinite(simulated_seconds(*run)) ? simulated_seconds(*run) : limits_.duration_s;
+  if (above > 0.0) {
+    problems.push_back(fmt::format("above the {} N tether limit for {} s of {} s", display(limits_.tension_limit_n),
+                                   display(above), display(flown)));
+  }
+  verdict.points.push_back(fmt::format("<b>Status {}</b>{}.", html_escape(std::string(storage::to_string(run->status))),
+                                       run->failure_reason.empty() ? "" : ": " + html_escape(run->failure_reason)));
+  verdict.points.push_back(fmt::format("<b>Tether tension limit {} N:</b> peak {} N, P99 {} N, {} s above the limit of {} s flown.",
+                                       html_escape(display(limits_.tension_limit_n)), html_escape(display(value("tension_max_n"))),
+                                       html_escape(display(value("tension_p99_n"))), html_escape(display(above)),
+                                       html_escape(display(flown))));
+  const double mu_min = value("mu_min");
+  verdict.points.push_back(fmt::format("<b>Advance ratio mu &ge; {}:</b> lowest mu {} ({}).", html_escape(display(limits_.mu_min)),
+                                       html_escape(display(mu_min)),
+                                       !std::isfinite(mu_min) ? "not stored" : mu_min < limits_.mu_min ? "below the bound" : "met"));
+  std::vector<FlownLaw> laws = flown_laws(data_.runs, data_.job.spec_text);
+  for (FlownLaw& law : laws) std::erase_if(law.runs, [&](std::int64_t r) { return r != run_index; });
+  std::erase_if(laws, [](const FlownLaw& law) { return law.runs.empty(); });
+  verdict.points.push_back(fmt::format("<b>Law <code>{}</code>:</b> settled deficit, mean over the levels, {} m below the true "
+                                       "maximum and {} m below the constrained maximum.",
+                                       html_escape(laws.empty() ? std::string("(unknown)") : laws.front().mode),
+                                       html_escape(display(value("settled_deficit_mean_m"))),
+                                       html_escape(display(value("settled_constrained_deficit_mean_m")))));
+  if (problems.empty()) {
+    verdict.state = page::Verdict::State::kPass;
+    verdict.headline = fmt::format("Run {}: finished within the {} N tether limit.", run_index, display(limits_.tension_limit_n));
+  } else {
+    verdict.state = page::Verdict::State::kFail;
+    std::string headline = fmt::format("Run {}: ", run_index);
+    for (std::size_t k = 0; k < problems.size(); ++k) headline += (k ? "; " : "") + problems[k];
+    verdict.headline = headline + ".";
+  }
+  page_.verdict(verdict);
+  level_verdict_table(laws, false);
+}
+
+}  // namespace autogyro::reports::job_page
