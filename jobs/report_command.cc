@@ -4,10 +4,16 @@
 
 #include <CLI/CLI.hpp>
 #include <chrono>
+#include <cmath>
+#include <optional>
 #include <filesystem>
 #include <ostream>
 
+#include "core/reduced_order_model.h"
+#include "core/trim.h"
+#include "core/units.h"
 #include "jobs/campaign_spec.h"
+#include "jobs/job_spec.h"
 #include "jobs/cli_checks.h"
 #include "jobs/output_files.h"
 #include "reports/campaign_report.h"
@@ -30,7 +36,91 @@ void add_report_options(CLI::App& command, ReportArguments& arguments) {
       ->capture_default_str();
 }
 
+std::vector<reports::EquilibriumCurve> equilibrium_curves(const core::ClosedLoopScenario& scenario,
+                                                          const std::vector<double>& level_winds, core::ModelCache& cache) {
+  using core::units::kDegree;
+  std::vector<reports::EquilibriumCurve> curves;
+  const core::AutogyroParameters& parameters = scenario.parameters;
+  const core::AutogyroModel model(parameters);
+  const bool reduced = scenario.fidelity == core::ModelFidelity::kReduced;
+  std::optional<core::ReducedOrderModel> reduced_model;
+  try {
+    if (reduced) reduced_model.emplace(parameters, cache.rotor_load_table(parameters));
+  } catch (const std::exception&) {
+    return curves;
+  }
+  const core::EquilibriumAt trim_at = [&](double wind_m_s, double pitch, double advance_ratio_guess) {
+    core::TrimOptions options;
+    options.advance_ratio_guess = advance_ratio_guess;
+    return reduced ? core::solve_reduced_trim(*reduced_model, wind_m_s, pitch, options)
+                   : core::solve_trim(model, wind_m_s, pitch, options);
+  };
+  const std::string key = std::string("report-curves|") + core::to_string(scenario.fidelity) + "|" +
+                          core::parameters_fingerprint(parameters);
+  for (std::size_t level = 0; level < level_winds.size(); ++level) {
+    const double wind = level_winds[level];
+    if (!std::isfinite(wind) || wind <= 0) continue;
+    core::TrackingMapGrid grid;
+    grid.lowest_wind_m_s = grid.highest_wind_m_s = wind;
+    grid.wind_step_m_s = 1.0;
+    grid.lowest_pitch_rad = 2.0 * kDegree;
+    grid.highest_pitch_rad = 20.0 * kDegree;
+    grid.pitch_step_rad = 1.0 * kDegree;
+    try {
+      const auto map = cache.tracking_map(key, trim_at, grid, core::TrackingConstraints{scenario.metrics.advance_ratio_min,
+                                                                                          scenario.metrics.tension_limit_n});
+      if (map->columns().empty()) continue;
+      reports::EquilibriumCurve curve;
+      curve.level = static_cast<int>(level + 1);
+      curve.wind_m_s = wind;
+      const core::TrackingMapColumn& column = map->columns().front();
+      for (std::size_t k = 0; k < column.altitude_m.size(); ++k) {
+        curve.pitch_deg.push_back(map->pitch_at(k) / kDegree);
+        curve.altitude_m.push_back(column.altitude_m[k]);
+      }
+      curves.push_back(std::move(curve));
+    } catch (const std::exception&) {
+      continue;  // this level's curve is left out
+    }
+  }
+  return curves;
+}
+
 namespace {
+
+// The mean over the job's finished runs of each level's mean wind (level_K_mean_wind_m_s).
+std::vector<double> stored_level_winds(storage::ResultsReader& reader, std::int64_t job_id) {
+  const storage::MetricTable metrics = reader.metrics(job_id);
+  std::vector<double> winds;
+  for (int level = 1; level < 100; ++level) {
+    const std::string name = fmt::format("level_{}_mean_wind_m_s", level);
+    double sum = 0;
+    int count = 0;
+    for (const auto& [run, values] : metrics) {
+      const auto found = values.find(name);
+      if (found != values.end() && found->second && std::isfinite(*found->second)) sum += *found->second, ++count;
+    }
+    if (count == 0) break;
+    winds.push_back(sum / count);
+  }
+  return winds;
+}
+
+// The curves for a stored batch job: its spec's nominal scenario at the stored level winds. None
+// (an empty list) when the spec does not parse as a job spec.
+std::vector<reports::EquilibriumCurve> job_equilibrium_curves(const std::string& database_path, std::int64_t job_id) {
+  if (!std::filesystem::exists(database_path)) return {};
+  storage::ResultsReader reader(database_path);
+  const auto job = reader.job(job_id);
+  if (!job || job->kind == storage::JobKind::kCampaign) return {};
+  try {
+    const JobSpec spec = parse_job_spec(job->spec_text, fmt::format("job {}", job_id));
+    core::ModelCache cache;
+    return equilibrium_curves(spec.base, stored_level_winds(reader, job_id), cache);
+  } catch (const std::exception&) {
+    return {};
+  }
+}
 
 // Whether the job is a tuning campaign (its page is reports/campaign_report.h); false when the
 // database or the job is missing (the batch report then says so).
@@ -62,6 +152,7 @@ int run_report(const ReportArguments& arguments, std::ostream& out, std::ostream
       files = reports::write_campaign_report(arguments.database_path, arguments.job_id, arguments.out_html,
                                             campaign_definition_reader(), campaign);
     } else {
+      options.equilibrium_curves = job_equilibrium_curves(arguments.database_path, arguments.job_id);
       files = reports::write_job_report(arguments.database_path, arguments.job_id, arguments.out_html, options);
     }
   } catch (const storage::StorageError& error) {

@@ -13,6 +13,11 @@
 #include <cstdint>
 #include <iosfwd>
 #include <string>
+#include <vector>
+
+#include "core/closed_loop.h"
+#include "core/model_cache.h"
+#include "reports/html_report.h"
 
 namespace CLI {
 class App;
@@ -29,6 +34,14 @@ struct ReportArguments {
 };
 
 void add_report_options(CLI::App& command, ReportArguments& arguments);
+
+// The quasi-static equilibria z(beta) of `scenario`'s parameters and fidelity (free rotors,
+// core/trim.h through the cache's tracking map) at each wind level's mean wind, on the pitch grid
+// 2..20 deg in 1 deg steps: what the job page draws behind the flown z-beta trajectory. `level_winds`
+// are the levels' mean winds in order (level 1 first). Levels whose trim fails are left out (a
+// page without them still renders); never throws for a trim failure.
+std::vector<reports::EquilibriumCurve> equilibrium_curves(const core::ClosedLoopScenario& scenario,
+                                                          const std::vector<double>& level_winds, core::ModelCache& cache);
 int run_report(const ReportArguments& arguments, std::ostream& out, std::ostream& err);
 
 }  // namespace autogyro::jobs

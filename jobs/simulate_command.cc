@@ -10,8 +10,14 @@
 #include <nlohmann/json.hpp>
 #include <numbers>
 #include <ostream>
+#include <cstdlib>
+#include <sstream>
 
 #include "batch/progress.h"
+#include "batch/run_execution.h"
+#include "jobs/report_command.h"
+#include "reports/html_report.h"
+#include "storage/results_store.h"
 #include "core/units.h"
 #include "jobs/provenance.h"
 #include "jobs/scenario_file.h"
@@ -24,6 +30,68 @@ using autogyro::core::units::kDegree;
 
 using reports::csv_number;
 
+// A private temporary directory, removed with everything in it when the object goes.
+struct TemporaryDirectory {
+  std::filesystem::path path;
+  TemporaryDirectory() {
+    std::string pattern = (std::filesystem::temp_directory_path() / "autogyro-simulate-XXXXXX").string();
+    if (mkdtemp(pattern.data()) == nullptr) throw std::runtime_error("--report: cannot create a temporary directory in " + pattern);
+    path = pattern;
+  }
+  ~TemporaryDirectory() {
+    std::error_code ignored;
+    std::filesystem::remove_all(path, ignored);
+  }
+  TemporaryDirectory(const TemporaryDirectory&) = delete;
+  TemporaryDirectory& operator=(const TemporaryDirectory&) = delete;
+};
+
+// The flight's page: the flight stored as the one run of a job in a temporary results file, then
+// the single-flight job page written from it.
+reports::ReportFiles write_flight_report(const std::string& out_html, const std::string& scenario_path,
+                                         const core::ClosedLoopScenario& scenario, const core::ClosedLoopRun& run) {
+  const TemporaryDirectory directory;
+  const std::string database = (directory.path / "flight.db").string();
+  std::int64_t job_id = 0;
+  {
+    storage::ResultsStore store(database);
+    storage::JobRecord job;
+    job.kind = storage::JobKind::kSimulation;
+    job.name = scenario.name;
+    std::ifstream in(scenario_path);
+    std::stringstream text;
+    text << in.rdbuf();
+    job.spec_text = text.str();
+    job.spec_hash = "simulate";
+    job.job_seed = scenario.wind.turbulence.seed;
+    nlohmann::json provenance = base_provenance();
+    provenance["command"] = "autogyro simulate " + scenario_path;
+    job.provenance_json = provenance.dump();
+    job_id = store.create_job(job, 1, {storage::RunSeed{scenario.wind.turbulence.seed, ""}});
+    const std::optional<storage::ClaimedRun> claim = store.claim_next_run("simulate", 3600.0);
+    if (!claim) throw std::runtime_error("--report: the temporary results file gave no run to store");
+    batch::PreparedJob prepared;
+    prepared.series_period_s = 1.0;
+    prepared.flagged_series_period_s = 1.0;
+    storage::RunResultRecord record = batch::flight_record(prepared, scenario, run);
+    const storage::RunResultRecord address = storage::result_for(*claim);
+    record.job_id = address.job_id;
+    record.run_index = address.run_index;
+    record.worker_id = address.worker_id;
+    record.attempt = address.attempt;
+    record.wall_time_s = run.simulation.wall_time_s;
+    store.store_results({record});
+  }
+  reports::ReportOptions options;
+  options.generator = "autogyro simulate --report";
+  options.show_replay = false;
+  std::vector<double> winds;
+  for (const core::LevelWindow& level : run.levels) winds.push_back(level.mean_speed_m_s);
+  core::ModelCache cache;
+  options.equilibrium_curves = equilibrium_curves(scenario, winds, cache);
+  return reports::write_job_report(database, job_id, out_html, options);
+}
+
 }  // namespace
 
 void add_simulate_options(CLI::App& command, SimulateArguments& arguments) {
@@ -35,6 +103,8 @@ void add_simulate_options(CLI::App& command, SimulateArguments& arguments) {
   command.add_option("--seed", arguments.seed, "Wind seed (overrides [wind.turbulence] seed)")->check(CLI::NonNegativeNumber);
   command.add_option("--duration", arguments.duration_s, "Simulated seconds (overrides duration_s)")
       ->check(CLI::Range(1e-3, kMaximumDurationS));
+  command.add_option("--report", arguments.report_html,
+                     "Also write the flight's HTML page (verdict, figures; its tables as CSV beside it)");
 }
 
 void write_timeseries_csv(const std::string& path, const core::ClosedLoopRun& run) {
@@ -115,6 +185,14 @@ int run_simulate(const SimulateArguments& arguments, std::ostream& out, std::ost
   std::error_code error;
   std::filesystem::create_directories(arguments.out_dir, error);
   if (error) throw std::invalid_argument("--out: cannot create '" + arguments.out_dir + "': " + error.message());
+  if (!arguments.report_html.empty()) {  // refuse an unwritable page before the flight, not after it
+    const std::filesystem::path parent = std::filesystem::path(arguments.report_html).parent_path();
+    if (!parent.empty()) std::filesystem::create_directories(parent, error);
+    if (error || std::filesystem::is_directory(arguments.report_html)) {
+      throw std::invalid_argument("--report: cannot write the page '" + arguments.report_html + "'" +
+                                  (error ? ": " + error.message() : std::string(": it is a directory")));
+    }
+  }
 
   batch::ProgressReporter progress(err, "simulate " + scenario.name, scenario.duration_s, "s simulated");
   const core::ClosedLoopRun run = core::run_closed_loop(scenario, [&](double time_s) { progress.update(time_s); });
@@ -140,6 +218,11 @@ int run_simulate(const SimulateArguments& arguments, std::ostream& out, std::ost
                      run.metrics.values.at("tension_p99_n"), run.metrics.values.at("energy_harvested_j") / 1000);
   for (const std::string& reason : run.metrics.failure_reasons) out << "  FAILED: " << reason << "\n";
   out << "wrote " << csv_path << " and " << json_path << "\n";
+  if (!arguments.report_html.empty()) {
+    const reports::ReportFiles files = write_flight_report(arguments.report_html, arguments.scenario_path, scenario, run);
+    for (const std::string& warning : files.warnings) err << "autogyro simulate: warning: " << warning << "\n";
+    out << fmt::format("wrote {} ({} figures)\n", files.html_path, files.figure_count);
+  }
   return run.metrics.failed() ? 1 : 0;
 }
 

@@ -1,5 +1,8 @@
-// `autogyro simulate SCENARIO.toml --out DIR`: one closed-loop flight, written as
-// DIR/timeseries.csv (decimated at the scenario's record period) and DIR/metrics.json.
+// `autogyro simulate SCENARIO.toml --out DIR [--report FILE.html]`: one closed-loop flight, written as
+// DIR/timeseries.csv (decimated at the scenario's record period) and DIR/metrics.json; with
+// --report also the flight's page (the single-flight job page of reports/html_report.h, with its
+// verdict and its tables as CSV beside it), rendered from a temporary results file holding the
+// flight as a worker stores it (series every 1 s) that is removed afterwards.
 #pragma once
 
 #include <iosfwd>
@@ -20,6 +23,7 @@ struct SimulateArguments {
   std::vector<std::string> assignments;  // --set model parameter overrides
   long long seed = -1;                   // --seed: the wind seed (-1: the scenario's)
   double duration_s = 0;                 // --duration: override (0: the scenario's)
+  std::string report_html;               // --report: the flight's page ("": none)
 };
 
 void add_simulate_options(CLI::App& command, SimulateArguments& arguments);
