@@ -60,7 +60,7 @@ namespace {
 std::string fraction_text(std::int64_t count, std::int64_t of) { return fmt::format("{} of {}", count, of); }
 
 std::string interval_text(const Interval& interval) {
-  return "[" + display(interval.lower) + ", " + display(interval.upper) + "]";
+  return fmt::format("[{}, {}]", display(interval.lower), display(interval.upper));
 }
 
 // The simulated seconds of a run from its solver statistics (NaN when not stored).
@@ -123,18 +123,17 @@ void ReportBuilder::level_verdict_table(const std::vector<FlownLaw>& laws, bool 
     }
   }
   page_.verdict_table(table, html,
-                      {"law", "level (mean wind)", "true max: beta|zmax [deg] / z_max [m]",
-                       "constrained max: beta_c [deg] / z_c [m]", "flown pitch [deg]", "settled deficit below z_max [m]",
-                       "below z_c [m]", "settled time above limit [s]"},
+                      {"law", "level", "beta|zmax / z_max", "beta_c / z_c", "flown beta", "deficit vs z_max [m]",
+                       "vs z_c [m]", "above T limit [s]"},
                       {"text", "text"},
-                      intervals ? fmt::format("Per wind level and law, over the finished runs: the true maximum (free-rotor "
-                                              "trim) and the constrained maximum (mu >= {}, tension <= {} N) beside the "
+                      intervals ? fmt::format("Per wind level (mean wind) and law, over the finished runs: the true maximum "
+                                              "beta|zmax [deg] / z_max [m] (free-rotor trim) and the constrained maximum (mu >= {}, tension <= {} N) beside the "
                                               "flown pitch; settled deficits (last part of each level) as means with "
                                               "{:g} % t intervals; flown pitch and maxima are means over the runs.",
                                               display(limits_.mu_min), display(limits_.tension_limit_n),
                                               100 * options_.confidence)
-                                : fmt::format("Per wind level: the true maximum (free-rotor trim) and the constrained "
-                                              "maximum (mu >= {}, tension <= {} N) beside the flown pitch and the "
+                                : fmt::format("Per wind level (mean wind): the true maximum beta|zmax [deg] / z_max [m] "
+                                              "(free-rotor trim) and the constrained maximum beta_c / z_c (mu >= {}, tension <= {} N) beside the flown pitch and the "
                                               "settled deficits of this flight (last part of each level).",
                                               display(limits_.mu_min), display(limits_.tension_limit_n)));
 }
@@ -190,9 +189,9 @@ void ReportBuilder::batch_verdict() {
     const Interval share = wilson_interval(count, n, options_.confidence);
     const Interval time_ci = mean_interval(above, options_.confidence);
     if (count > 0) {
-      problems.push_back(fmt::format("{} flights above the {} N tether limit for {} s of {} s on average",
+      problems.push_back(fmt::format("{} flights above the {} N tether limit for {} s{} on average",
                                      fraction_text(count, n), display(limits_.tension_limit_n), display(mean(above)),
-                                     display(flown_s)));
+                                     std::isfinite(flown_s) ? fmt::format(" of {} s", display(flown_s)) : std::string()));
     }
     verdict.points.push_back(fmt::format(
         "<b>Tether tension limit {} N: {} flights above it</b> (share {}, Wilson {} interval {}); time above the limit "

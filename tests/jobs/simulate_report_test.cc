@@ -58,7 +58,7 @@ TEST(SimulateReport, WritesTheFlightPageWithItsVerdict) {
   EXPECT_LT(html.find("<section id=\"run\">"), html.find("<section id=\"provenance\">"));
   // The verdict's numbers are the flight's: the spec's limit, its peak tension and lowest mu.
   const std::string block = html.substr(verdict, html.find("</section>", verdict) - verdict);
-  for (const std::string text :
+  for (const std::string& text :
        {std::string("Tether tension limit 1400 N:"),
         "peak " + reports::page::display(metrics["tension_max_n"].get<double>()) + " N",
         "lowest mu " + reports::page::display(metrics["mu_min"].get<double>())}) {

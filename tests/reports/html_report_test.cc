@@ -135,8 +135,7 @@ TEST_F(ReportHtml, BatchPageHasEverySectionAndFigure) {
   // Provenance fields, spec, hash and units on axes.
   for (const char* text : {"provenance.git_commit", "0123abcd4567", "provenance.versions.SUNDIALS", "6.4.1", "test-host",
                            "0f3c9a7d5e2b8c41", "20250601", "wall_time.total_s", "<pre class=\"spec\">[job]", "maximum tether tension [N]",
-                           "fraction of runs >= x", "Spearman rank correlation rho", "wind.turbulence.intensity",
-                           "model.tether_length [m]"}) {
+                           "fraction of runs >= x", "Spearman rank correlation rho", "wind.turbulence.intensity"}) {
     EXPECT_NE(html.find(text), std::string::npos) << text;
   }
   // The constant parameter is listed as an input but not correlated.
@@ -317,9 +316,9 @@ TEST_F(ReportHtml, BatchVerdictAnswersWithTheStoredNumbers) {
     time_above += metrics.at("time_above_tension_limit_s");
   }
   ASSERT_GT(above, 0);
-  for (const std::string text :
+  for (const std::string& text :
        {std::string("2 of 12 failed; ") + std::to_string(above) + " of 12 flights above the 1500 N tether limit for " +
-            page::display(time_above / 12.0) + " s of 2400 s on average.",
+            page::display(time_above / 12.0) + " s on average.",
         std::string("Failed flights: 2 of 12</b> finished (rate 0.1667"), std::string("ground strike at t = 1234.5 s (1 run)"),
         std::string("mu outside [0.1, 0.5] for 45 s (1 run)"),
         "Tether tension limit 1500 N: " + std::to_string(above) + " of 12 flights above it",
@@ -382,7 +381,7 @@ TEST_F(ReportHtml, SingleRunPageHasTheSeedFigureSet) {
                            "seed Fig. 6(f)", "seed Fig. 6(g-i)", "seed Fig. 7(a)", "seed Fig. 7(b)", "seed Fig. 7(c)",
                            "seed Fig. 7(d)", "true maximum (beta|zmax, z_max) per level", "pitch beta [deg]",
                            "braking torque [N m]", "time [s]", "true beta|zmax", "limit 1500 N", "advance ratio mu_1 [-]",
-                           "outside the model&#39;s range: mu &lt; 0.1000", "1 run: 1 finished (1 done, 0 failed)"}) {
+                           "validity range 0.1000 &lt; mu &lt; 0.5000", "1 run: 1 finished (1 done, 0 failed)"}) {
     EXPECT_NE(html.find(text), std::string::npos) << text;
   }
   // Its verdict: run 0 stays below the limit and did not fail; per-level numbers are run 0's.

@@ -233,9 +233,6 @@ TEST(ReportStatistics, SummaryCollectsTheKpiColumns) {
   EXPECT_TRUE(std::isnan(empty.quantiles[0].value));
 }
 
-}  // namespace
-}  // namespace autogyro::reports
-
 // The Edgeworth p-value of Spearman's rho against the exact distribution at n = 10, enumerated here
 // (all 10! rank orders): S = sum d^2 counted per value, two-sided p = 2 min(P(S >= s), P(S <= s)).
 TEST(ReportStatistics, SpearmanEdgeworthAgreesWithTheEnumeratedDistributionAtTen) {
@@ -276,3 +273,6 @@ TEST(ReportStatistics, SpearmanEdgeworthAgreesWithTheEnumeratedDistributionAtTen
   EXPECT_TRUE(std::isnan(spearman_edgeworth_p_value(0.5, 9)));
   EXPECT_TRUE(std::isnan(spearman_edgeworth_p_value(1.5, 20)));
 }
+
+}  // namespace
+}  // namespace autogyro::reports
