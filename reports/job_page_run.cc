@@ -108,7 +108,7 @@ void ReportBuilder::single_run_section(std::int64_t run_index) {
                                          ? ""
                                          : ", over the quasi-static equilibria z(beta) of the nominal parameters at each "
                                            "level's mean wind (dashed)") +
-                                    ", with each level's true maximum (diamond) and constrained maximum (square) of this "
+                                    ", with each level's true maximum (triangle) and constrained maximum (square) of this "
                                     "run's parameters - seed Fig. 6(a).");
       }
     } else {

@@ -61,7 +61,7 @@ std::string law_statement(const std::string& mode) {
            "leading it, and the law settles near beta = 14 deg at every wind. On the default rotor the true "
            "beta|zmax is 13.5 / 9.8 / 7.6 deg at 8 / 10 / 12 m/s, so it flies 4 to 6 deg beyond the maximum at "
            "10 and 12 m/s (calm settled deficits 0.9 / 8.5 / 14.4 m), where the tether tension passes 1500 N; "
-           "mu sits at 0.096 to 0.099, below the seed's own mu >= 0.1, so its flights fail the mu check. Its gains "
+           "mu sits at 0.096 to 0.099, below the seed's own mu >= 0.1 (the examples check mu >= 0.09 for this reason). Its gains "
            "cannot fix this: k1 and k2 only shift the rest point by about -0.0055 deg per metre of altitude "
            "change. See it with `build/jobs/autogyro simulate examples/seed-paper.toml --out results/seed-paper` "
            "(settled pitch per level against beta|zmax) and in docs/controllers.md; the tracking laws "
