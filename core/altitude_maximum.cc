@@ -9,33 +9,51 @@ namespace autogyro::core {
 
 AltitudeMaximum find_altitude_maximum(const AutogyroModel& model, double wind_speed_m_s, double min_pitch_rad,
                                       double max_pitch_rad) {
-  return find_altitude_maximum(
-      [&](double pitch, double guess) {
-        TrimOptions options;
-        options.advance_ratio_guess = guess;
-        return solve_trim(model, wind_speed_m_s, pitch, options);
-      },
-      wind_speed_m_s, min_pitch_rad, max_pitch_rad);
+  // The sweep only ranks points: coarse trims; the golden section's are fine ones. Every trim
+  // starts from the nearest one solved before.
+  TrimContinuation continuation(model, wind_speed_m_s);
+  return find_altitude_maximum([&](double pitch, double) { return continuation.solve(pitch); }, wind_speed_m_s,
+                               min_pitch_rad, max_pitch_rad,
+                               [&](double pitch, double) { return continuation.solve(pitch, true); });
 }
 
 AltitudeMaximum find_altitude_maximum(const EquilibriumAtPitch& equilibrium, double wind_speed_m_s,
-                                      double min_pitch_rad, double max_pitch_rad) {
+                                      double min_pitch_rad, double max_pitch_rad,
+                                      const EquilibriumAtPitch& sweep_equilibrium) {
   AltitudeMaximum best;
   best.wind_speed_m_s = wind_speed_m_s;
   const double step = 0.5 * 3.141592653589793 / 180.0;
   std::vector<double> grid;
   for (double pitch = min_pitch_rad; pitch <= max_pitch_rad + 1e-12; pitch += step) grid.push_back(pitch);
-  // A sweep continuing each solution from the last (as solve_trim_sweep).
-  std::vector<TrimPoint> sweep;
+  // The sweep: every 4th grid point (2 deg) first, then the grid points within 2 deg of the best
+  // of those (z(beta) is unimodal: the best 0.5 deg point lies there), each continued from the last.
+  const int count = static_cast<int>(grid.size());
+  std::vector<TrimPoint> sweep(count);
+  std::vector<bool> solved(count, false);
   double continued_guess = 0.0;
-  for (double pitch : grid) {
-    sweep.push_back(equilibrium(pitch, continued_guess));
-    if (sweep.back().advance_ratio > 0) continued_guess = sweep.back().advance_ratio;
+  auto solve_at = [&](int k) {
+    if (solved[k]) return;
+    sweep[k] = sweep_equilibrium ? sweep_equilibrium(grid[k], continued_guess) : equilibrium(grid[k], continued_guess);
+    solved[k] = true;
+    if (sweep[k].advance_ratio > 0) continued_guess = sweep[k].advance_ratio;
+  };
+  constexpr int kStride = 4;
+  auto best_solved = [&] {
+    int best_k = -1;
+    for (int k = 0; k < count; ++k) {
+      if (solved[k] && sweep[k].feasible && (best_k < 0 || sweep[k].z_m > sweep[best_k].z_m)) best_k = k;
+    }
+    return best_k;
+  };
+  for (int k = 0; k < count; k += kStride) solve_at(k);
+  solve_at(count - 1);
+  int best_index = best_solved();
+  if (best_index < 0) {
+    for (int k = 0; k < count; ++k) solve_at(k);  // nothing feasible on the 2 deg grid: every point
+  } else {
+    for (int k = std::max(best_index - kStride, 0); k <= std::min(best_index + kStride, count - 1); ++k) solve_at(k);
   }
-  int best_index = -1;
-  for (int k = 0; k < static_cast<int>(sweep.size()); ++k) {
-    if (sweep[k].feasible && (best_index < 0 || sweep[k].z_m > sweep[best_index].z_m)) best_index = k;
-  }
+  best_index = best_solved();
   if (best_index < 0) return best;
   // Golden section on [beta_{k-1}, beta_{k+1}] (the sweep is unimodal near its maximum).
   double low = grid[std::max(best_index - 1, 0)];

@@ -215,22 +215,11 @@ SectionCoefficients AutogyroModel::section_coefficients(double alpha) const {
   return blended_polar(parameters_, stall_angle_, inverse_blend_width_, alpha, std::sin(alpha), std::cos(alpha));
 }
 
-void AutogyroModel::blade_aerodynamics(int rotor, int blade, const double* q, const double* q_dot,
-                                       double inflow_m_s, const Vector3& wind_m_s, double air_density_kg_m3,
-                                       CoordinateVector& generalized_force, RotorLoads& blade_loads) const {
+AutogyroModel::ElementSums AutogyroModel::element_sums(double tangential_0, double tangential_1, double normal_0,
+                                                      double normal_1, double air_density_kg_m3) const {
   const AutogyroParameters& p = parameters_;
-  const RotorFrame frame = rotor_frame(p, q, q_dot, rotor);
-  const BladeKinematics k = blade_kinematics(p, frame, q, q_dot, rotor, blade, false);
-  const Vector3 air = wind_m_s - inflow_m_s * frame.z_f;
-  // Section velocities are affine in s: U_T = -(air - v0 - s v1).e_t, U_P = (air - v0 - s v1).z_b.
-  const Vector3 relative_at_hinge = air - k.v0;
-  const double tangential_0 = -relative_at_hinge.dot(k.e_t);
-  const double tangential_1 = k.v1.dot(k.e_t);
-  const double normal_0 = relative_at_hinge.dot(k.z_b);
-  const double normal_1 = -k.v1.dot(k.z_b);
   const double half_rho_c_ds = 0.5 * air_density_kg_m3 * p.chord * element_span_;
-
-  double normal_force = 0, normal_moment = 0, tangential_force = 0, tangential_moment = 0;
+  ElementSums sums;
   for (int element = 0; element < p.elements_per_blade; ++element) {
     const double s = (element + 0.5) * element_span_;
     const double u_t = tangential_0 + s * tangential_1;
@@ -252,20 +241,67 @@ void AutogyroModel::blade_aerodynamics(int rotor, int blade, const double* q, co
     const double scale = half_rho_c_ds * speed;
     const double f_normal = scale * (coefficients.lift * u_t + coefficients.drag * u_p);
     const double f_tangential = scale * (coefficients.lift * u_p - coefficients.drag * u_t);
-    normal_force += f_normal;
-    normal_moment += s * f_normal;
-    tangential_force += f_tangential;
-    tangential_moment += s * f_tangential;
+    sums.normal_force += f_normal;
+    sums.normal_moment += s * f_normal;
+    sums.tangential_force += f_tangential;
+    sums.tangential_moment += s * f_tangential;
   }
+  return sums;
+}
+
+namespace {
+
+// The blade's aerodynamic generalized force on its five coordinates and its loads, from its
+// kinematics and the element sums.
+Reduced blade_generalized_force(const RotorFrame& frame, const BladeKinematics& k, double normal_force,
+                                double normal_moment, double tangential_force, double tangential_moment,
+                                RotorLoads& blade_loads) {
   const Vector3 force = normal_force * k.z_b + tangential_force * k.e_t;
   const Vector3 moment_weighted = normal_moment * k.z_b + tangential_moment * k.e_t;
   const Reduced reduced = k.j0.transpose() * force + k.j1.transpose() * moment_weighted;
-  generalized_force.setZero();
-  for (int row = 0; row < 5; ++row) generalized_force(k.columns[row]) = reduced(row);
   blade_loads = RotorLoads{};
   blade_loads.thrust_n = force.dot(frame.z_f);
   blade_loads.h_force_n = force.dot(frame.x_f);
   blade_loads.shaft_torque_nm = reduced(3);
+  return reduced;
+}
+
+}  // namespace
+
+void AutogyroModel::blade_aerodynamics(int rotor, int blade, const double* q, const double* q_dot,
+                                       double inflow_m_s, const Vector3& wind_m_s, double air_density_kg_m3,
+                                       CoordinateVector& generalized_force, RotorLoads& blade_loads) const {
+  const AutogyroParameters& p = parameters_;
+  const RotorFrame frame = rotor_frame(p, q, q_dot, rotor);
+  const BladeKinematics k = blade_kinematics(p, frame, q, q_dot, rotor, blade, false);
+  const Vector3 air = wind_m_s - inflow_m_s * frame.z_f;
+  // Section velocities are affine in s: U_T = -(air - v0 - s v1).e_t, U_P = (air - v0 - s v1).z_b.
+  const Vector3 relative_at_hinge = air - k.v0;
+  const ElementSums sums = element_sums(-relative_at_hinge.dot(k.e_t), k.v1.dot(k.e_t), relative_at_hinge.dot(k.z_b),
+                                        -k.v1.dot(k.z_b), air_density_kg_m3);
+  const Reduced reduced = blade_generalized_force(frame, k, sums.normal_force, sums.normal_moment,
+                                                  sums.tangential_force, sums.tangential_moment, blade_loads);
+  generalized_force.setZero();
+  for (int row = 0; row < 5; ++row) generalized_force(k.columns[row]) = reduced(row);
+}
+
+AutogyroModel::BladeFlapTerms AutogyroModel::blade_flap_terms(int rotor, int blade, const double* q,
+                                                              const double* q_dot, double inflow_m_s,
+                                                              const Vector3& wind_m_s, double air_density_kg_m3) const {
+  const AutogyroParameters& p = parameters_;
+  const RotorFrame frame = rotor_frame(p, q, q_dot, rotor);
+  const BladeKinematics k = blade_kinematics(p, frame, q, q_dot, rotor, blade, true);
+  const Vector3 air = wind_m_s - inflow_m_s * frame.z_f;
+  const Vector3 relative_at_hinge = air - k.v0;
+  const ElementSums sums = element_sums(-relative_at_hinge.dot(k.e_t), k.v1.dot(k.e_t), relative_at_hinge.dot(k.z_b),
+                                        -k.v1.dot(k.z_b), air_density_kg_m3);
+  BladeFlapTerms terms;
+  const Reduced reduced = blade_generalized_force(frame, k, sums.normal_force, sums.normal_moment,
+                                                  sums.tangential_force, sums.tangential_moment, terms.loads);
+  terms.flap_force_nm = reduced(4);
+  terms.pitch_force_nm = reduced(2);
+  terms.flap_bias_nm = k.z_b.dot(blade_first_moment_ * (k.a0 + p.gravity * kUnitZ) + blade_second_moment_ * k.a1);
+  return terms;
 }
 
 void AutogyroModel::aerodynamics(const double* q, const double* q_dot, const double* inflow_m_s,

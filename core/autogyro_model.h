@@ -90,6 +90,19 @@ class AutogyroModel {
                           const Vector3& wind_m_s, double air_density_kg_m3, CoordinateVector& generalized_force,
                           RotorLoads& blade_loads) const;
 
+  // What the periodic blade solver (core/periodic_blade.h) needs of one blade, from one evaluation
+  // of its kinematics: its aerodynamic generalized force on its flap and on the pitch, its thrust,
+  // H and torque (as blade_aerodynamics) and its flap bias (as flap_bias). Same numbers, bit for
+  // bit, as those two calls.
+  struct BladeFlapTerms {
+    double flap_force_nm = 0.0;   // Q_theta
+    double pitch_force_nm = 0.0;  // the blade's aerodynamic generalized force on beta
+    double flap_bias_nm = 0.0;    // B_theta
+    RotorLoads loads;             // this blade's thrust, H and shaft torque
+  };
+  BladeFlapTerms blade_flap_terms(int rotor, int blade, const double* q, const double* q_dot, double inflow_m_s,
+                                  const Vector3& wind_m_s, double air_density_kg_m3) const;
+
   SectionCoefficients section_coefficients(double angle_of_attack_rad) const;
 
   // B_theta of blade (rotor, blade): the flap row of B (Coriolis, centrifugal, gravity). With the
@@ -115,6 +128,14 @@ class AutogyroModel {
   double apparent_mass_factor() const { return apparent_mass_; }
 
  private:
+  // Sums over the blade's elements of the normal and tangential section forces and of their
+  // moments about the hinge, for section velocities U_T = t0 + s t1, U_P = n0 + s n1.
+  struct ElementSums {
+    double normal_force = 0, normal_moment = 0, tangential_force = 0, tangential_moment = 0;
+  };
+  ElementSums element_sums(double tangential_0, double tangential_1, double normal_0, double normal_1,
+                           double air_density_kg_m3) const;
+
   AutogyroParameters parameters_;
   double blade_length_;
   double blade_first_moment_;   // S = m_b L_b / 2

@@ -4,6 +4,7 @@
 #include <functional>
 #include <optional>
 #include <cmath>
+#include <map>
 #include <stdexcept>
 
 #include "core/reduced_order_model.h"
@@ -119,11 +120,15 @@ ClosedLoopRun run_closed_loop(const ClosedLoopScenario& scenario, ModelCache& ca
   std::optional<ReducedOrderModel> reduced_model;
   if (reduced) reduced_model.emplace(scenario.parameters, cache.rotor_load_table(scenario.parameters));
   // The flown model's equilibria and true maxima.
+  // Full-model trims continue from the nearest pitch solved at the same wind (core/trim.h).
+  std::map<double, TrimContinuation> continuations;
   auto trim_at = [&](double wind_m_s, double pitch, double advance_ratio_guess = 0.0) {
     TrimOptions trim_options;
     trim_options.advance_ratio_guess = advance_ratio_guess;
-    return reduced ? solve_reduced_trim(*reduced_model, wind_m_s, pitch, trim_options)
-                   : solve_trim(model, wind_m_s, pitch, trim_options);
+    if (reduced) return solve_reduced_trim(*reduced_model, wind_m_s, pitch, trim_options);
+    auto found = continuations.find(wind_m_s);
+    if (found == continuations.end()) found = continuations.try_emplace(wind_m_s, model, wind_m_s).first;
+    return found->second.solve(pitch, false, advance_ratio_guess);
   };
   auto maximum_at = [&](double wind_m_s) {
     return reduced ? cache.altitude_maximum(*reduced_model, wind_m_s) : cache.altitude_maximum(model, wind_m_s);

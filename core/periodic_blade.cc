@@ -9,9 +9,9 @@ namespace {
 constexpr int kRotor = 0;  // the followed blade: all blades are alike on the periodic orbit
 constexpr int kBlade = 0;
 
-// theta'' of the followed blade at azimuth psi; the blade's loads and generalized forces out.
+// theta'' of the followed blade at azimuth psi; the blade's loads and pitch force out.
 double flap_acceleration(const AutogyroModel& model, const BladeAirflow& air, double psi, double theta,
-                         double theta_dot, CoordinateVector& force, RotorLoads& loads) {
+                         double theta_dot, double& pitch_force, RotorLoads& loads) {
   double q[kCoordinateCount] = {};
   double q_dot[kCoordinateCount] = {};
   q[kPitch] = air.frame_pitch_rad;
@@ -19,9 +19,11 @@ double flap_acceleration(const AutogyroModel& model, const BladeAirflow& air, do
   q[flap_index(kRotor, kBlade)] = theta;
   q_dot[azimuth_index(kRotor)] = air.rotor_speed_rad_s;
   q_dot[flap_index(kRotor, kBlade)] = theta_dot;
-  model.blade_aerodynamics(kRotor, kBlade, q, q_dot, air.inflow_m_s, air.wind_m_s, air.air_density_kg_m3, force, loads);
-  const double bias = model.flap_bias(kRotor, kBlade, q, q_dot);
-  return (force(flap_index(kRotor, kBlade)) - bias) / model.flap_inertia();
+  const AutogyroModel::BladeFlapTerms terms =
+      model.blade_flap_terms(kRotor, kBlade, q, q_dot, air.inflow_m_s, air.wind_m_s, air.air_density_kg_m3);
+  pitch_force = terms.pitch_force_nm;
+  loads = terms.loads;
+  return (terms.flap_force_nm - terms.flap_bias_nm) / model.flap_inertia();
 }
 
 }  // namespace
@@ -31,18 +33,18 @@ void revolve_blade(const AutogyroModel& model, const BladeAirflow& air, int azim
   const double step_psi = 2.0 * std::numbers::pi / azimuth_steps;
   const double h = step_psi / air.rotor_speed_rad_s;
   double theta = flap_rad, rate = flap_rate_rad_s;
-  CoordinateVector force, ignored_force;
+  double pitch_force = 0.0, ignored_force = 0.0;
   RotorLoads loads, ignored;
   for (int step = 0; step < azimuth_steps; ++step) {
     const double psi = step * step_psi;
     if (flap_table != nullptr) flap_table[step] = theta;
     if (flap_rate_table != nullptr) flap_rate_table[step] = rate;
-    const double k1 = flap_acceleration(model, air, psi, theta, rate, force, loads);
+    const double k1 = flap_acceleration(model, air, psi, theta, rate, pitch_force, loads);
     if (sums != nullptr) {
       sums->thrust_n += loads.thrust_n;
       sums->h_force_n += loads.h_force_n;
       sums->shaft_torque_nm += loads.shaft_torque_nm;
-      sums->pitch_moment_nm += force(kPitch);
+      sums->pitch_moment_nm += pitch_force;
       sums->flap_rad += theta;
       sums->flap_cos_rad += theta * std::cos(psi);
       sums->flap_sin_rad += theta * std::sin(psi);

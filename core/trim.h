@@ -24,12 +24,22 @@
 
 namespace autogyro::core {
 
-constexpr int kTrimAzimuthSteps = 360;
+constexpr int kTrimAzimuthSteps = 360;   // RK4 steps per revolution of the periodic blade solution (1 deg)
+constexpr int kCoarseAzimuthSteps = 90;  // the coarse grid the autorotation root is searched on first (4 deg)
+
+struct TrimPoint;
 
 struct TrimOptions {
   double brake_torque_nm = 0.0;     // u on each rotor (<= 0)
   double advance_ratio_guess = 0.0; // a nearby solution's mu to start from (0: scan from mu = 0.03)
   double torque_tolerance_nm = 1e-7;
+  // A solved point nearby (same wind and brake, a near pitch) to start from: its mu (instead of
+  // advance_ratio_guess), its flap state at psi = 0 and its inflow. Read during the call only.
+  const TrimPoint* start = nullptr;
+  // Stop at the coarse azimuth grid's root (kCoarseAzimuthSteps, tolerances kCoarseToleranceScale
+  // times looser): about 1e-6 relative from the fine answer at a tenth of the cost, for searches
+  // that only rank points (the maximum's sweep). The flap tables then hold kCoarseAzimuthSteps entries.
+  bool coarse_only = false;
 };
 
 struct TrimPoint {
@@ -53,8 +63,10 @@ struct TrimPoint {
   double anchor_tension_n = 0;
   double x_m = 0;                   // drift of C from the anchor
   double z_m = 0;                   // altitude of C
-  int torque_evaluations = 0;
-  // Periodic flap solution of a blade at azimuth k degrees, k = 0..359.
+  int torque_evaluations = 0;       // periodic solves, on either azimuth grid
+  long blade_revolutions = 0;       // blade revolutions integrated, in fine-grid (360-step) equivalents
+  int azimuth_steps = kTrimAzimuthSteps;  // entries of the flap tables below that hold the solution
+  // Periodic flap solution of a blade at azimuth 2 pi k / azimuth_steps, k < azimuth_steps.
   std::array<double, kTrimAzimuthSteps> flap_rad{};
   std::array<double, kTrimAzimuthSteps> flap_rate_rad_s{};
 };
@@ -82,6 +94,24 @@ TrimPoint solve_trim(const AutogyroModel& model, double wind_speed_m_s, double p
 // Trims over a grid of pitch angles at one wind speed, continuing each solution from the last.
 std::vector<TrimPoint> solve_trim_sweep(const AutogyroModel& model, double wind_speed_m_s,
                                         const std::vector<double>& pitch_rad, const TrimOptions& options = {});
+
+// Trims at one wind, each started from the nearest pitch solved before (its mu, flap state and
+// inflow): what sweeps, maximum searches and boundary bisections call point after point. The
+// result of each call depends on the calls before it only through the start, i.e. within the
+// solver's tolerances. Not thread-safe (one per thread); `model` must outlive it.
+class TrimContinuation {
+ public:
+  TrimContinuation(const AutogyroModel& model, double wind_speed_m_s, const TrimOptions& options = {});
+  // `advance_ratio_guess` (> 0) replaces the options' guess while nothing has been solved yet.
+  TrimPoint solve(double pitch_rad, bool coarse_only = false, double advance_ratio_guess = 0.0);
+
+ private:
+  static constexpr std::size_t kRemembered = 16;
+  const AutogyroModel& model_;
+  double wind_speed_m_s_;
+  TrimOptions options_;
+  std::vector<TrimPoint> solved_;
+};
 
 // The full 28-state initial condition on the trimmed periodic orbit: x, z from the catenary,
 // psi_1 = psi_2 = 0, psi' = Omega, each blade's (theta, theta') from the periodic solution at its

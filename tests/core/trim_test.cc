@@ -3,6 +3,8 @@
 
 #include <gtest/gtest.h>
 
+#include "core/periodic_blade.h"
+
 #include <cmath>
 #include <numbers>
 
@@ -125,6 +127,79 @@ TEST(Trim, PeriodicSolutionIsPeriodicAndBalanced) {
   EXPECT_NEAR(lift, weight + trim.tether_vertical_force_n, 1e-9 * lift);
   EXPECT_GT(trim.z_m, 0);
   EXPECT_LT(std::hypot(trim.x_m, trim.z_m), model.parameters().tether_length * 1.01);
+}
+
+// The Newton periodic solve (core/trim.cc) checked by plain marching: from a cold flap state, with
+// the trim's rotor speed and inflow held, revolutions of the same blade converge to the trim's
+// orbit; its mean torque balances and its mean thrust gives back the trim's Glauert inflow.
+void expect_orbit_is_the_marched_one(const AutogyroModel& model, const TrimPoint& trim, double brake_nm) {
+  ASSERT_TRUE(trim.feasible);
+  const AutogyroParameters& p = model.parameters();
+  const BladeAirflow air{trim.pitch_rad, trim.rotor_speed_rad_s, trim.inflow_m_s, Vector3(trim.wind_speed_m_s, 0, 0),
+                         model.air_density(0.5 * p.tether_length)};
+  double flap = 0.0, rate = 0.0;
+  for (int revolution = 0; revolution < 300; ++revolution) revolve_blade(model, air, kTrimAzimuthSteps, flap, rate);
+  BladeRevolutionSums sums;
+  std::array<double, kTrimAzimuthSteps> flap_table{}, rate_table{};
+  revolve_blade(model, air, kTrimAzimuthSteps, flap, rate, &sums, flap_table.data(), rate_table.data());
+  for (int k = 0; k < kTrimAzimuthSteps; k += 15) {
+    EXPECT_NEAR(flap_table[k], trim.flap_rad[k], 1e-9) << k;
+    EXPECT_NEAR(rate_table[k], trim.flap_rate_rad_s[k], 1e-8 * trim.rotor_speed_rad_s) << k;
+  }
+  const double torque = kBladesPerRotor * sums.shaft_torque_nm / kTrimAzimuthSteps;
+  const double thrust = kBladesPerRotor * sums.thrust_n / kTrimAzimuthSteps;
+  EXPECT_NEAR(torque + brake_nm, 0.0, 1e-6);
+  EXPECT_NEAR(thrust, trim.thrust_n, 1e-8 * thrust);
+  const double normal = trim.wind_speed_m_s * std::sin(trim.pitch_rad);
+  const double in_plane = trim.wind_speed_m_s * std::cos(trim.pitch_rad);
+  const double glauert = thrust / (2.0 * air.air_density_kg_m3 * std::numbers::pi * p.rotor_radius * p.rotor_radius *
+                                   std::hypot(in_plane, normal - trim.inflow_m_s));
+  EXPECT_NEAR(glauert, trim.inflow_m_s, 1e-8);
+}
+
+TEST(Trim, NewtonPeriodicSolutionIsTheMarchedOrbit) {
+  const AutogyroModel model{AutogyroParameters{}};
+  expect_orbit_is_the_marched_one(model, solve_trim(model, 10, 10 * kDegree), 0.0);
+  expect_orbit_is_the_marched_one(model, solve_trim(model, 8, 16 * kDegree), 0.0);
+  TrimOptions braked;
+  braked.brake_torque_nm = -2.0;
+  expect_orbit_is_the_marched_one(model, solve_trim(model, 12, 6 * kDegree, braked), -2.0);
+}
+
+// A warm start (the sweep's continuation) and a cold search find the same root.
+TEST(Trim, WarmAndColdStartsAgree) {
+  const AutogyroModel model{AutogyroParameters{}};
+  const TrimPoint cold = solve_trim(model, 10, 12 * kDegree);
+  TrimOptions warm_options;
+  warm_options.advance_ratio_guess = 1.3 * cold.advance_ratio;
+  const TrimPoint warm = solve_trim(model, 10, 12 * kDegree, warm_options);
+  ASSERT_TRUE(cold.feasible && warm.feasible);
+  EXPECT_NEAR(warm.advance_ratio, cold.advance_ratio, 1e-8 * cold.advance_ratio);
+  EXPECT_NEAR(warm.z_m, cold.z_m, 1e-7 * cold.z_m);
+  EXPECT_LT(warm.blade_revolutions, 200) << "the periodic solves should take a few revolutions each";
+}
+
+// The default tolerances against a torque tolerance 1e5 times tighter (1e-12 N m), over the
+// CI suite's equilibrium map: the trim's numbers are converged far below the 1e-6 the speed work
+// promised (model.md 3.3), also where the tether is nearly slack and z is most sensitive (8 m/s, 6 deg).
+TEST(Trim, DefaultTolerancesAreConvergedWellBelowOnePartInAMillion) {
+  const AutogyroModel model{AutogyroParameters{}};
+  std::vector<double> pitches;
+  for (int degrees = 4; degrees <= 16; degrees += 2) pitches.push_back(degrees * kDegree);
+  TrimOptions tight;
+  tight.torque_tolerance_nm = 1e-12;
+  for (double wind : {8.0, 10.0, 12.0}) {
+    const std::vector<TrimPoint> normal = solve_trim_sweep(model, wind, pitches);
+    const std::vector<TrimPoint> reference = solve_trim_sweep(model, wind, pitches, tight);
+    for (std::size_t k = 0; k < pitches.size(); ++k) {
+      ASSERT_EQ(normal[k].feasible, reference[k].feasible);
+      EXPECT_NEAR(normal[k].advance_ratio, reference[k].advance_ratio, 1e-9 * reference[k].advance_ratio);
+      if (!reference[k].feasible) continue;
+      EXPECT_NEAR(normal[k].z_m, reference[k].z_m, 1e-7 * std::max(reference[k].z_m, 1.0)) << wind << " " << k;
+      EXPECT_NEAR(normal[k].x_m, reference[k].x_m, 1e-7 * reference[k].x_m) << wind << " " << k;
+      EXPECT_NEAR(normal[k].tension_n, reference[k].tension_n, 1e-7 * reference[k].tension_n) << wind << " " << k;
+    }
+  }
 }
 
 }  // namespace
