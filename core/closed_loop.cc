@@ -158,7 +158,16 @@ ClosedLoopRun run_closed_loop(const ClosedLoopScenario& scenario, ModelCache& ca
   std::optional<TrackingSupervisor> tracker;
   if (is_tracking_mode(supervisor_options.mode)) {
     const std::string key = std::string(to_string(scenario.fidelity)) + "|" + parameters_fingerprint(scenario.parameters);
-    run.tracking_map = cache.tracking_map(key, trim_at, tracking_map_grid(scenario.wind.schedule), constraints);
+    // The map is shared through the cache: its trims continue only from each other (never from
+    // this flight's own), so the map is the same whichever flight builds it.
+    std::map<double, TrimContinuation> map_continuations;
+    const EquilibriumAt map_trim_at = [&](double wind_m_s, double pitch, double advance_ratio_guess) {
+      if (reduced) return trim_at(wind_m_s, pitch, advance_ratio_guess);
+      auto found = map_continuations.find(wind_m_s);
+      if (found == map_continuations.end()) found = map_continuations.try_emplace(wind_m_s, model, wind_m_s).first;
+      return found->second.solve(pitch, false, advance_ratio_guess);
+    };
+    run.tracking_map = cache.tracking_map(key, map_trim_at, tracking_map_grid(scenario.wind.schedule), constraints);
     TrackingContext context;
     context.map = run.tracking_map;
     context.rotor_radius_m = scenario.parameters.rotor_radius;
