@@ -17,6 +17,10 @@ const Vector3 kUnitZ(0, 0, 1);
 // Y x v for v = (vx, vy, vz): (vz, 0, -vx).
 inline Vector3 y_cross(const Vector3& v) { return {v.z(), 0.0, -v.x()}; }
 
+}  // namespace
+
+namespace detail {
+
 // Frame axes and the rotor hub of one rotor.
 struct RotorFrame {
   Vector3 x_f, z_f;
@@ -26,6 +30,23 @@ struct RotorFrame {
   double pitch_rate;
   double spin_rate;
 };
+
+// Kinematics of one blade as an affine function of the distance s from its hinge:
+// position r_hinge + s b_x, Jacobian J0 + s J1, velocity v0 + s v1, bias acceleration a0 + s a1.
+struct BladeKinematics {
+  Vector3 e_r, e_t, b_x, z_b;
+  Jacobian j0, j1;
+  Vector3 v0, v1;
+  Vector3 a0, a1;
+  int columns[5];
+};
+
+}  // namespace detail
+
+namespace {
+
+using detail::BladeKinematics;
+using detail::RotorFrame;
 
 RotorFrame rotor_frame(const AutogyroParameters& p, const double* q, const double* q_dot, int rotor) {
   RotorFrame frame;
@@ -41,16 +62,6 @@ RotorFrame rotor_frame(const AutogyroParameters& p, const double* q, const doubl
   frame.hub_velocity = frame.frame_velocity + frame.pitch_rate * y_cross(frame.hub_offset);
   return frame;
 }
-
-// Kinematics of one blade as an affine function of the distance s from its hinge:
-// position r_hinge + s b_x, Jacobian J0 + s J1, velocity v0 + s v1, bias acceleration a0 + s a1.
-struct BladeKinematics {
-  Vector3 e_r, e_t, b_x, z_b;
-  Jacobian j0, j1;
-  Vector3 v0, v1;
-  Vector3 a0, a1;
-  int columns[5];
-};
 
 BladeKinematics blade_kinematics(const AutogyroParameters& p, const RotorFrame& frame, const double* q,
                                  const double* q_dot, int rotor, int blade, bool with_bias) {
@@ -146,44 +157,74 @@ Vector3 AutogyroModel::hub_position(const double* q, int rotor) const {
 
 void AutogyroModel::mass_matrix_and_bias(const double* q, const double* q_dot, MassMatrix& mass,
                                          CoordinateVector& bias) const {
+  assemble(q, q_dot, &mass, &bias, nullptr, nullptr);
+}
+
+void AutogyroModel::dynamics(const double* q, const double* q_dot, const AirAtVehicle& air, MassMatrix& mass,
+                             CoordinateVector& bias, AerodynamicLoads& loads) const {
+  assemble(q, q_dot, &mass, &bias, &air, &loads);
+}
+
+void AutogyroModel::assemble(const double* q, const double* q_dot, MassMatrix* mass, CoordinateVector* bias,
+                             const AirAtVehicle* air, AerodynamicLoads* loads) const {
   const AutogyroParameters& p = parameters_;
   const double g = p.gravity;
-  mass.setZero();
-  bias.setZero();
-  // Frame: point mass at C and a slender rod about C.
-  mass(kHorizontalPosition, kHorizontalPosition) += p.frame_mass;
-  mass(kAltitude, kAltitude) += p.frame_mass;
-  mass(kPitch, kPitch) += frame_pitch_inertia_;
-  bias(kAltitude) += p.frame_mass * g;
+  const bool inertia = mass != nullptr;
+  if (inertia) {
+    mass->setZero();
+    bias->setZero();
+    // Frame: point mass at C and a slender rod about C.
+    (*mass)(kHorizontalPosition, kHorizontalPosition) += p.frame_mass;
+    (*mass)(kAltitude, kAltitude) += p.frame_mass;
+    (*mass)(kPitch, kPitch) += frame_pitch_inertia_;
+    (*bias)(kAltitude) += p.frame_mass * g;
+  }
+  if (loads != nullptr) loads->generalized_force.setZero();
 
   for (int rotor = 0; rotor < kRotorCount; ++rotor) {
     const RotorFrame frame = rotor_frame(p, q, q_dot, rotor);
     const int psi = azimuth_index(rotor);
-    // Hub: point mass at A plus a disc (transverse inertia about Y, polar about z_F).
-    Eigen::Matrix<double, 3, 3> hub_jacobian;
-    hub_jacobian.col(0) = kUnitX;
-    hub_jacobian.col(1) = kUnitZ;
-    hub_jacobian.col(2) = y_cross(frame.hub_offset);
-    const Vector3 hub_bias_acceleration = frame.pitch_rate * y_cross(frame.hub_velocity - frame.frame_velocity);
-    mass.topLeftCorner<3, 3>() += p.hub_mass * hub_jacobian.transpose() * hub_jacobian;
-    bias.head<3>() += p.hub_mass * hub_jacobian.transpose() * (hub_bias_acceleration + g * kUnitZ);
-    mass(kPitch, kPitch) += hub_transverse_inertia_;
-    mass(psi, psi) += hub_polar_inertia_;
+    if (inertia) {
+      // Hub: point mass at A plus a disc (transverse inertia about Y, polar about z_F).
+      Eigen::Matrix<double, 3, 3> hub_jacobian;
+      hub_jacobian.col(0) = kUnitX;
+      hub_jacobian.col(1) = kUnitZ;
+      hub_jacobian.col(2) = y_cross(frame.hub_offset);
+      const Vector3 hub_bias_acceleration = frame.pitch_rate * y_cross(frame.hub_velocity - frame.frame_velocity);
+      mass->topLeftCorner<3, 3>() += p.hub_mass * hub_jacobian.transpose() * hub_jacobian;
+      bias->head<3>() += p.hub_mass * hub_jacobian.transpose() * (hub_bias_acceleration + g * kUnitZ);
+      (*mass)(kPitch, kPitch) += hub_transverse_inertia_;
+      (*mass)(psi, psi) += hub_polar_inertia_;
+    }
+    RotorLoads* rotor_loads = loads != nullptr ? &loads->rotor[rotor] : nullptr;
+    if (rotor_loads != nullptr) *rotor_loads = RotorLoads{};
 
     for (int blade = 0; blade < kBladesPerRotor; ++blade) {
-      const BladeKinematics k = blade_kinematics(p, frame, q, q_dot, rotor, blade, true);
-      const ReducedMatrix j0tj1 = k.j0.transpose() * k.j1;
-      const ReducedMatrix block = p.blade_mass * k.j0.transpose() * k.j0 +
-                                  blade_first_moment_ * (j0tj1 + j0tj1.transpose()) +
-                                  blade_second_moment_ * k.j1.transpose() * k.j1;
-      const Reduced reduced_bias =
-          k.j0.transpose() * (p.blade_mass * (k.a0 + g * kUnitZ) + blade_first_moment_ * k.a1) +
-          k.j1.transpose() * (blade_first_moment_ * (k.a0 + g * kUnitZ) + blade_second_moment_ * k.a1);
-      for (int row = 0; row < 5; ++row) {
-        bias(k.columns[row]) += reduced_bias(row);
-        for (int column = 0; column < 5; ++column) mass(k.columns[row], k.columns[column]) += block(row, column);
+      const BladeKinematics k = blade_kinematics(p, frame, q, q_dot, rotor, blade, inertia);
+      if (inertia) {
+        const ReducedMatrix j0tj1 = k.j0.transpose() * k.j1;
+        const ReducedMatrix block = p.blade_mass * k.j0.transpose() * k.j0 +
+                                    blade_first_moment_ * (j0tj1 + j0tj1.transpose()) +
+                                    blade_second_moment_ * k.j1.transpose() * k.j1;
+        const Reduced reduced_bias =
+            k.j0.transpose() * (p.blade_mass * (k.a0 + g * kUnitZ) + blade_first_moment_ * k.a1) +
+            k.j1.transpose() * (blade_first_moment_ * (k.a0 + g * kUnitZ) + blade_second_moment_ * k.a1);
+        for (int row = 0; row < 5; ++row) {
+          (*bias)(k.columns[row]) += reduced_bias(row);
+          for (int column = 0; column < 5; ++column) (*mass)(k.columns[row], k.columns[column]) += block(row, column);
+        }
+      }
+      if (rotor_loads != nullptr) {
+        RotorLoads blade_loads;
+        const Reduced reduced = blade_aerodynamic_force(frame, k, air->inflow_m_s[rotor], air->wind_m_s,
+                                                        air->air_density_kg_m3, blade_loads);
+        for (int row = 0; row < 5; ++row) loads->generalized_force(k.columns[row]) += reduced(row);
+        rotor_loads->thrust_n += blade_loads.thrust_n;
+        rotor_loads->h_force_n += blade_loads.h_force_n;
+        rotor_loads->shaft_torque_nm += blade_loads.shaft_torque_nm;
       }
     }
+    if (rotor_loads != nullptr) inflow_dynamics(frame, air->inflow_m_s[rotor], air->wind_m_s, air->air_density_kg_m3, *rotor_loads);
   }
 }
 
@@ -249,15 +290,18 @@ AutogyroModel::ElementSums AutogyroModel::element_sums(double tangential_0, doub
   return sums;
 }
 
-namespace {
-
-// The blade's aerodynamic generalized force on its five coordinates and its loads, from its
-// kinematics and the element sums.
-Reduced blade_generalized_force(const RotorFrame& frame, const BladeKinematics& k, double normal_force,
-                                double normal_moment, double tangential_force, double tangential_moment,
-                                RotorLoads& blade_loads) {
-  const Vector3 force = normal_force * k.z_b + tangential_force * k.e_t;
-  const Vector3 moment_weighted = normal_moment * k.z_b + tangential_moment * k.e_t;
+Eigen::Matrix<double, 5, 1> AutogyroModel::blade_aerodynamic_force(const detail::RotorFrame& frame,
+                                                                    const detail::BladeKinematics& k,
+                                                                    double inflow_m_s, const Vector3& wind_m_s,
+                                                                    double air_density_kg_m3,
+                                                                    RotorLoads& blade_loads) const {
+  const Vector3 air = wind_m_s - inflow_m_s * frame.z_f;
+  // Section velocities are affine in s: U_T = -(air - v0 - s v1).e_t, U_P = (air - v0 - s v1).z_b.
+  const Vector3 relative_at_hinge = air - k.v0;
+  const ElementSums sums = element_sums(-relative_at_hinge.dot(k.e_t), k.v1.dot(k.e_t), relative_at_hinge.dot(k.z_b),
+                                        -k.v1.dot(k.z_b), air_density_kg_m3);
+  const Vector3 force = sums.normal_force * k.z_b + sums.tangential_force * k.e_t;
+  const Vector3 moment_weighted = sums.normal_moment * k.z_b + sums.tangential_moment * k.e_t;
   const Reduced reduced = k.j0.transpose() * force + k.j1.transpose() * moment_weighted;
   blade_loads = RotorLoads{};
   blade_loads.thrust_n = force.dot(frame.z_f);
@@ -266,21 +310,31 @@ Reduced blade_generalized_force(const RotorFrame& frame, const BladeKinematics& 
   return reduced;
 }
 
-}  // namespace
+void AutogyroModel::inflow_dynamics(const detail::RotorFrame& frame, double inflow_m_s, const Vector3& wind_m_s,
+                                    double air_density_kg_m3, RotorLoads& rotor_loads) const {
+  // Glauert momentum inflow with first-order dynamics (model.md 2.5).
+  const AutogyroParameters& p = parameters_;
+  const Vector3 hub_wind = wind_m_s - frame.hub_velocity;
+  const double normal = hub_wind.dot(frame.z_f);
+  const double in_plane = (hub_wind - normal * frame.z_f).norm();
+  const double through_disc = normal - inflow_m_s;
+  const double resultant = std::max(std::sqrt(in_plane * in_plane + through_disc * through_disc), 0.1);
+  const double disc_area = std::numbers::pi * p.rotor_radius * p.rotor_radius;
+  rotor_loads.quasi_steady_inflow_m_s = rotor_loads.thrust_n / (2.0 * air_density_kg_m3 * disc_area * resultant);
+  const double time_constant = 0.5 * apparent_mass_ * p.rotor_radius / resultant;
+  rotor_loads.inflow_rate_m_s2 = (rotor_loads.quasi_steady_inflow_m_s - inflow_m_s) / time_constant;
+  const double tip_speed = frame.spin_rate * p.rotor_radius;
+  const double safe_tip_speed = std::abs(tip_speed) > 1e-9 ? tip_speed : 1e-9;
+  rotor_loads.advance_ratio = in_plane / safe_tip_speed;
+  rotor_loads.inflow_ratio = through_disc / safe_tip_speed;
+}
 
 void AutogyroModel::blade_aerodynamics(int rotor, int blade, const double* q, const double* q_dot,
                                        double inflow_m_s, const Vector3& wind_m_s, double air_density_kg_m3,
                                        CoordinateVector& generalized_force, RotorLoads& blade_loads) const {
-  const AutogyroParameters& p = parameters_;
-  const RotorFrame frame = rotor_frame(p, q, q_dot, rotor);
-  const BladeKinematics k = blade_kinematics(p, frame, q, q_dot, rotor, blade, false);
-  const Vector3 air = wind_m_s - inflow_m_s * frame.z_f;
-  // Section velocities are affine in s: U_T = -(air - v0 - s v1).e_t, U_P = (air - v0 - s v1).z_b.
-  const Vector3 relative_at_hinge = air - k.v0;
-  const ElementSums sums = element_sums(-relative_at_hinge.dot(k.e_t), k.v1.dot(k.e_t), relative_at_hinge.dot(k.z_b),
-                                        -k.v1.dot(k.z_b), air_density_kg_m3);
-  const Reduced reduced = blade_generalized_force(frame, k, sums.normal_force, sums.normal_moment,
-                                                  sums.tangential_force, sums.tangential_moment, blade_loads);
+  const RotorFrame frame = rotor_frame(parameters_, q, q_dot, rotor);
+  const BladeKinematics k = blade_kinematics(parameters_, frame, q, q_dot, rotor, blade, false);
+  const Reduced reduced = blade_aerodynamic_force(frame, k, inflow_m_s, wind_m_s, air_density_kg_m3, blade_loads);
   generalized_force.setZero();
   for (int row = 0; row < 5; ++row) generalized_force(k.columns[row]) = reduced(row);
 }
@@ -291,13 +345,8 @@ AutogyroModel::BladeFlapTerms AutogyroModel::blade_flap_terms(int rotor, int bla
   const AutogyroParameters& p = parameters_;
   const RotorFrame frame = rotor_frame(p, q, q_dot, rotor);
   const BladeKinematics k = blade_kinematics(p, frame, q, q_dot, rotor, blade, true);
-  const Vector3 air = wind_m_s - inflow_m_s * frame.z_f;
-  const Vector3 relative_at_hinge = air - k.v0;
-  const ElementSums sums = element_sums(-relative_at_hinge.dot(k.e_t), k.v1.dot(k.e_t), relative_at_hinge.dot(k.z_b),
-                                        -k.v1.dot(k.z_b), air_density_kg_m3);
   BladeFlapTerms terms;
-  const Reduced reduced = blade_generalized_force(frame, k, sums.normal_force, sums.normal_moment,
-                                                  sums.tangential_force, sums.tangential_moment, terms.loads);
+  const Reduced reduced = blade_aerodynamic_force(frame, k, inflow_m_s, wind_m_s, air_density_kg_m3, terms.loads);
   terms.flap_force_nm = reduced(4);
   terms.pitch_force_nm = reduced(2);
   terms.flap_bias_nm = k.z_b.dot(blade_first_moment_ * (k.a0 + p.gravity * kUnitZ) + blade_second_moment_ * k.a1);
@@ -306,37 +355,8 @@ AutogyroModel::BladeFlapTerms AutogyroModel::blade_flap_terms(int rotor, int bla
 
 void AutogyroModel::aerodynamics(const double* q, const double* q_dot, const double* inflow_m_s,
                                  const Vector3& wind_m_s, double air_density_kg_m3, AerodynamicLoads& loads) const {
-  const AutogyroParameters& p = parameters_;
-  loads.generalized_force.setZero();
-  CoordinateVector blade_force;
-  for (int rotor = 0; rotor < kRotorCount; ++rotor) {
-    RotorLoads& rotor_loads = loads.rotor[rotor];
-    rotor_loads = RotorLoads{};
-    for (int blade = 0; blade < kBladesPerRotor; ++blade) {
-      RotorLoads blade_loads;
-      blade_aerodynamics(rotor, blade, q, q_dot, inflow_m_s[rotor], wind_m_s, air_density_kg_m3, blade_force,
-                         blade_loads);
-      loads.generalized_force += blade_force;
-      rotor_loads.thrust_n += blade_loads.thrust_n;
-      rotor_loads.h_force_n += blade_loads.h_force_n;
-      rotor_loads.shaft_torque_nm += blade_loads.shaft_torque_nm;
-    }
-    // Glauert momentum inflow with first-order dynamics (model.md 2.5).
-    const RotorFrame frame = rotor_frame(p, q, q_dot, rotor);
-    const Vector3 hub_wind = wind_m_s - frame.hub_velocity;
-    const double normal = hub_wind.dot(frame.z_f);
-    const double in_plane = (hub_wind - normal * frame.z_f).norm();
-    const double through_disc = normal - inflow_m_s[rotor];
-    const double resultant = std::max(std::sqrt(in_plane * in_plane + through_disc * through_disc), 0.1);
-    const double disc_area = std::numbers::pi * p.rotor_radius * p.rotor_radius;
-    rotor_loads.quasi_steady_inflow_m_s = rotor_loads.thrust_n / (2.0 * air_density_kg_m3 * disc_area * resultant);
-    const double time_constant = 0.5 * apparent_mass_ * p.rotor_radius / resultant;
-    rotor_loads.inflow_rate_m_s2 = (rotor_loads.quasi_steady_inflow_m_s - inflow_m_s[rotor]) / time_constant;
-    const double tip_speed = frame.spin_rate * p.rotor_radius;
-    const double safe_tip_speed = std::abs(tip_speed) > 1e-9 ? tip_speed : 1e-9;
-    rotor_loads.advance_ratio = in_plane / safe_tip_speed;
-    rotor_loads.inflow_ratio = through_disc / safe_tip_speed;
-  }
+  const AirAtVehicle air{inflow_m_s, wind_m_s, air_density_kg_m3};
+  assemble(q, q_dot, nullptr, nullptr, &air, &loads);
 }
 
 double AutogyroModel::kinetic_energy(const double* q, const double* q_dot) const {

@@ -23,6 +23,11 @@
 
 namespace autogyro::core {
 
+namespace detail {
+struct RotorFrame;       // one rotor's frame axes and hub (core/autogyro_model.cc)
+struct BladeKinematics;  // one blade's axes, Jacobians, velocities and bias accelerations
+}  // namespace detail
+
 constexpr int kCoordinateCount = 13;
 constexpr int kMechanicalStateCount = 2 * kCoordinateCount;  // q then q'
 constexpr int kInflowStateCount = 2;                          // uniform induced velocity per rotor
@@ -77,6 +82,17 @@ class AutogyroModel {
 
   // A(q) and B(q, q') (B includes gravity). q and q' point to kCoordinateCount doubles.
   void mass_matrix_and_bias(const double* q, const double* q_dot, MassMatrix& mass, CoordinateVector& bias) const;
+
+  // The air the vehicle flies in: inflow_m_s[rotor] (kRotorCount doubles), the wind, the density.
+  struct AirAtVehicle {
+    const double* inflow_m_s;
+    Vector3 wind_m_s;
+    double air_density_kg_m3;
+  };
+  // mass_matrix_and_bias and aerodynamics together, from one evaluation of each rotor's frame and
+  // each blade's kinematics (the plant's right-hand side): the same numbers, bit for bit.
+  void dynamics(const double* q, const double* q_dot, const AirAtVehicle& air, MassMatrix& mass,
+                CoordinateVector& bias, AerodynamicLoads& loads) const;
 
   // Blade-element loads for the air velocity `wind_m_s` (uniform over the vehicle), the induced
   // velocities inflow_m_s[rotor] and the air density. Element relative velocity includes frame
@@ -135,6 +151,19 @@ class AutogyroModel {
   };
   ElementSums element_sums(double tangential_0, double tangential_1, double normal_0, double normal_1,
                            double air_density_kg_m3) const;
+  // One blade's aerodynamic generalized force on its five coordinates (x_c, z_c, beta, psi, theta)
+  // and its loads.
+  Eigen::Matrix<double, 5, 1> blade_aerodynamic_force(const detail::RotorFrame& frame,
+                                                      const detail::BladeKinematics& kinematics, double inflow_m_s,
+                                                      const Vector3& wind_m_s, double air_density_kg_m3,
+                                                      RotorLoads& blade_loads) const;
+  // A rotor's Glauert inflow and its rate, advance and inflow ratios, from its summed thrust.
+  void inflow_dynamics(const detail::RotorFrame& frame, double inflow_m_s, const Vector3& wind_m_s,
+                       double air_density_kg_m3, RotorLoads& rotor_loads) const;
+  // The shared loop: the mass matrix and bias when `mass` (and `bias`) are given, the loads when
+  // `air` (and `loads`) are.
+  void assemble(const double* q, const double* q_dot, MassMatrix* mass, CoordinateVector* bias,
+                const AirAtVehicle* air, AerodynamicLoads* loads) const;
 
   AutogyroParameters parameters_;
   double blade_length_;

@@ -40,15 +40,15 @@ void AutogyroPlant::evaluate(double time_s, const double* state, double* derivat
   const double* q_dot = state + kCoordinateCount;
   const double* inflow = state + kMechanicalStateCount;
 
-  model_.mass_matrix_and_bias(q, q_dot, mass_, bias_);
   CoordinateVector generalized_force = CoordinateVector::Zero();
-
   outputs.wind_m_s = wind_.velocity_m_s(time_s, q[kAltitude]);
   outputs.air_density_kg_m3 = model_.air_density(q[kAltitude]);
   if (configuration_.aerodynamics) {
-    model_.aerodynamics(q, q_dot, inflow, outputs.wind_m_s, outputs.air_density_kg_m3, outputs.aerodynamics);
+    const AutogyroModel::AirAtVehicle air{inflow, outputs.wind_m_s, outputs.air_density_kg_m3};
+    model_.dynamics(q, q_dot, air, mass_, bias_, outputs.aerodynamics);
     generalized_force += outputs.aerodynamics.generalized_force;
   } else {
+    model_.mass_matrix_and_bias(q, q_dot, mass_, bias_);
     outputs.aerodynamics = AerodynamicLoads{};
   }
   if (configuration_.tether) {
