@@ -129,6 +129,12 @@ AutogyroModel::AutogyroModel(const AutogyroParameters& parameters) : parameters_
                              (std::pow(p.rotor_radius, 3) - std::pow(p.hub_radius, 3)) / (3.0 * blade_length_) +
                          hub_polar_inertia_;
   element_span_ = blade_length_ / p.elements_per_blade;
+  element_distance_.resize(p.elements_per_blade);
+  element_lift_factor_.resize(p.elements_per_blade);
+  for (int element = 0; element < p.elements_per_blade; ++element) {
+    element_distance_(element) = (element + 0.5) * element_span_;
+    element_lift_factor_(element) = p.hub_radius + element_distance_(element) > p.tip_loss_factor * p.rotor_radius ? 0.0 : 1.0;
+  }
   apparent_mass_ = p.inflow == InflowModel::kDynamicPittPeters ? 128.0 / (75.0 * std::numbers::pi)
                                                                 : 8.0 / (3.0 * std::numbers::pi);
   tip_loss_radius_ = p.tip_loss_factor * p.rotor_radius;
@@ -236,57 +242,74 @@ double AutogyroModel::flap_bias(int rotor, int blade, const double* q, const dou
 
 namespace {
 
-// The blended polar with sin(alpha), cos(alpha) supplied (the element loop has them without trig).
-inline SectionCoefficients blended_polar(const AutogyroParameters& p, double stall_angle, double inverse_blend_width,
-                                         double alpha, double sin_alpha, double cos_alpha) {
-  const double magnitude = std::abs(alpha);
-  const double exponent = (magnitude - stall_angle) * inverse_blend_width;
-  const double attached_weight = exponent > 50 ? 0.0 : 1.0 / (1.0 + std::exp(exponent));
-  const double lift_attached = p.lift_slope * alpha;
-  const double drag_attached = p.drag_coefficient_0 + p.drag_coefficient_1 * magnitude + p.drag_coefficient_2 * alpha * alpha;
-  const double lift_plate = p.flat_plate_drag_max * sin_alpha * cos_alpha;
-  const double drag_plate = 0.02 + p.flat_plate_drag_max * sin_alpha * sin_alpha;
-  return {attached_weight * lift_attached + (1 - attached_weight) * lift_plate,
-          attached_weight * drag_attached + (1 - attached_weight) * drag_plate};
+using ElementArray = AutogyroModel::ElementArray;
+
+// The attached-flow weight 1 / (1 + e^x) of the blend (0 beyond x = 50), for a number or an array.
+inline double attached_weight(double exponent) { return exponent > 50 ? 0.0 : 1.0 / (1.0 + std::exp(exponent)); }
+inline ElementArray attached_weight(const ElementArray& exponent) {
+  return (exponent > 50.0).select(ElementArray::Zero(exponent.size()), 1.0 / (1.0 + exponent.min(50.0).exp()));
+}
+
+// The blended polar with sin(alpha), cos(alpha) supplied (the element loop has them without trig),
+// for one section (double) or for a blade's elements at once (ElementArray).
+template <typename T>
+void blended_polar(const AutogyroParameters& p, double stall_angle, double inverse_blend_width, const T& alpha,
+                   const T& sin_alpha, const T& cos_alpha, T& lift, T& drag) {
+  using std::abs;
+  const T magnitude = abs(alpha);
+  const T weight = attached_weight(T((magnitude - stall_angle) * inverse_blend_width));
+  const T lift_attached = p.lift_slope * alpha;
+  const T drag_attached = p.drag_coefficient_0 + p.drag_coefficient_1 * magnitude + p.drag_coefficient_2 * alpha * alpha;
+  const T lift_plate = p.flat_plate_drag_max * sin_alpha * cos_alpha;
+  const T drag_plate = 0.02 + p.flat_plate_drag_max * sin_alpha * sin_alpha;
+  lift = weight * lift_attached + (1 - weight) * lift_plate;
+  drag = weight * drag_attached + (1 - weight) * drag_plate;
 }
 
 }  // namespace
 
 SectionCoefficients AutogyroModel::section_coefficients(double alpha) const {
-  return blended_polar(parameters_, stall_angle_, inverse_blend_width_, alpha, std::sin(alpha), std::cos(alpha));
+  SectionCoefficients coefficients{};
+  blended_polar(parameters_, stall_angle_, inverse_blend_width_, alpha, std::sin(alpha), std::cos(alpha),
+                coefficients.lift, coefficients.drag);
+  return coefficients;
 }
 
 AutogyroModel::ElementSums AutogyroModel::element_sums(double tangential_0, double tangential_1, double normal_0,
                                                       double normal_1, double air_density_kg_m3) const {
+  // All elements at once (Eigen arrays, no allocation: at most kMaxElements); only atan2 is a loop.
   const AutogyroParameters& p = parameters_;
-  const double half_rho_c_ds = 0.5 * air_density_kg_m3 * p.chord * element_span_;
-  ElementSums sums;
-  for (int element = 0; element < p.elements_per_blade; ++element) {
-    const double s = (element + 0.5) * element_span_;
-    const double u_t = tangential_0 + s * tangential_1;
-    const double u_p = normal_0 + s * normal_1;
-    const double speed_squared = u_t * u_t + u_p * u_p;
-    if (speed_squared < 1e-24) continue;
-    const double speed = std::sqrt(speed_squared);
-    double alpha = p.blade_pitch + std::atan2(u_p, u_t);
-    if (alpha > std::numbers::pi) alpha -= 2.0 * std::numbers::pi;
-    // alpha = theta_bp + phi with cos(phi) = U_T / U, sin(phi) = U_P / U.
-    const double inverse_speed = 1.0 / speed;
-    const double cos_phi = u_t * inverse_speed, sin_phi = u_p * inverse_speed;
-    const double sin_alpha = sin_pitch_ * cos_phi + cos_pitch_ * sin_phi;
-    const double cos_alpha = cos_pitch_ * cos_phi - sin_pitch_ * sin_phi;
-    SectionCoefficients coefficients =
-        blended_polar(p, stall_angle_, inverse_blend_width_, alpha, sin_alpha, cos_alpha);
-    if (p.hub_radius + s > tip_loss_radius_) coefficients.lift = 0.0;
-    // Force along z_b and e_t: (1/2) rho c ds U [C_l (U_T, U_P) + C_d (U_P, -U_T)] rotated.
-    const double scale = half_rho_c_ds * speed;
-    const double f_normal = scale * (coefficients.lift * u_t + coefficients.drag * u_p);
-    const double f_tangential = scale * (coefficients.lift * u_p - coefficients.drag * u_t);
-    sums.normal_force += f_normal;
-    sums.normal_moment += s * f_normal;
-    sums.tangential_force += f_tangential;
-    sums.tangential_moment += s * f_tangential;
+  const int n = p.elements_per_blade;
+  const ElementArray& s = element_distance_;
+  const ElementArray u_t = tangential_0 + s * tangential_1;
+  const ElementArray u_p = normal_0 + s * normal_1;
+  const ElementArray speed_squared = u_t.square() + u_p.square();
+  // Sections in still air (|U| < 1e-12 m/s) carry nothing.
+  const ElementArray moving = (speed_squared >= 1e-24).select(ElementArray::Ones(n), ElementArray::Zero(n));
+  const ElementArray speed = speed_squared.sqrt();
+  const ElementArray inverse_speed = moving / speed.max(1e-12);
+  ElementArray alpha(n);
+  for (int element = 0; element < n; ++element) {
+    double angle = p.blade_pitch + std::atan2(u_p(element), u_t(element));
+    if (angle > std::numbers::pi) angle -= 2.0 * std::numbers::pi;
+    alpha(element) = angle;
   }
+  // alpha = theta_bp + phi with cos(phi) = U_T / U, sin(phi) = U_P / U.
+  const ElementArray cos_phi = u_t * inverse_speed, sin_phi = u_p * inverse_speed;
+  const ElementArray sin_alpha = sin_pitch_ * cos_phi + cos_pitch_ * sin_phi;
+  const ElementArray cos_alpha = cos_pitch_ * cos_phi - sin_pitch_ * sin_phi;
+  ElementArray lift(n), drag(n);
+  blended_polar(p, stall_angle_, inverse_blend_width_, alpha, sin_alpha, cos_alpha, lift, drag);
+  lift *= element_lift_factor_;  // no lift beyond the tip-loss radius
+  // Force along z_b and e_t: (1/2) rho c ds U [C_l (U_T, U_P) + C_d (U_P, -U_T)] rotated.
+  const ElementArray scale = (0.5 * air_density_kg_m3 * p.chord * element_span_) * speed * moving;
+  const ElementArray f_normal = scale * (lift * u_t + drag * u_p);
+  const ElementArray f_tangential = scale * (lift * u_p - drag * u_t);
+  ElementSums sums;
+  sums.normal_force = f_normal.sum();
+  sums.normal_moment = (s * f_normal).sum();
+  sums.tangential_force = f_tangential.sum();
+  sums.tangential_moment = (s * f_tangential).sum();
   return sums;
 }
 

@@ -75,6 +75,11 @@ struct SectionCoefficients {
 
 class AutogyroModel {
  public:
+  // Per-element values of one blade (elements_per_blade <= kMaxElements, parameters.cc): fixed
+  // capacity, so the element loop allocates nothing.
+  static constexpr int kMaxElements = 200;
+  using ElementArray = Eigen::Array<double, Eigen::Dynamic, 1, 0, kMaxElements, 1>;
+
   // @throws ParameterError if the parameters are invalid.
   explicit AutogyroModel(const AutogyroParameters& parameters);
 
@@ -175,6 +180,8 @@ class AutogyroModel {
   double total_mass_;
   double rotor_polar_inertia_;
   double element_span_;
+  ElementArray element_distance_;     // s of each element's midpoint from the hinge
+  ElementArray element_lift_factor_;  // 1, or 0 beyond the tip-loss radius
   double apparent_mass_;
   double tip_loss_radius_;
   double stall_angle_;
