@@ -1,7 +1,7 @@
 // One revolution of the followed blade's flap motion (rotor 1, blade 1 of core/autogyro_model.h)
 // at a constant rotor speed in a steady airflow: the periodic blade problem both equilibrium
-// solvers solve, the full model's trim (core/trim.cc, by marching revolutions with the inflow
-// relaxed between them) and the reduced model's load table (core/rotor_load_table.cc, by Newton on
+// solvers solve, the full model's trim (core/trim.cc, by Newton on the one-revolution map of the
+// flap state and the inflow) and the reduced model's load table (core/rotor_load_table.cc, by Newton on
 // the one-revolution map). Written once so that the two cannot drift apart.
 //
 // The blade's flap equation theta'' = (Q_theta - bias) / I_theta (blade_aerodynamics and

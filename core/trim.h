@@ -4,7 +4,9 @@
 // For a rotor whose shaft is tilted by beta in a steady horizontal wind, the periodic blade-element
 // solution of the same blade model as the full plant (elements, polars, flap dynamics with gravity,
 // hinge offset) is found at 1 deg azimuth steps (RK4), with Glauert uniform inflow; the rotor speed
-// is the stable root of the mean shaft torque balance <Q> = -u (u = 0 unbraked). Both rotors see the
+// is the stable root of the mean shaft torque balance <Q> = -u (u = 0 unbraked), searched on a 4 deg
+// azimuth grid first and refined by secant steps on the 1 deg grid (the answer is the 1 deg grid's;
+// each periodic solve is Newton's method on the flap state and inflow). Both rotors see the
 // same air, so the vehicle carries 2 (T cos beta - H sin beta) - M g upward and 2 (T sin beta +
 // H cos beta) downwind on the tether, and the elastic catenary gives the drift and the altitude.
 //

@@ -202,7 +202,8 @@ RunOutcome run_equilibrium_case(const SuiteCase& suite_case, const std::vector<s
       outcome.metrics.emplace_back(prefix + "mu", point.feasible ? point.advance_ratio : nan);
       outcome.metrics.emplace_back(prefix + "rotor_speed_rad_s", point.feasible ? point.rotor_speed_rad_s : nan);
       outcome.metrics.emplace_back(prefix + "thrust_n", point.feasible ? point.thrust_n : nan);
-      outcome.rhs_evaluations += point.torque_evaluations;
+      // Cost: blade revolutions integrated (in 1 deg grid equivalents), the trim's unit of work.
+      outcome.rhs_evaluations += point.blade_revolutions;
       if (point.feasible && (best == nullptr || point.z_m > best->z_m)) best = &point;
     }
     outcome.metrics.emplace_back(wind + "beta_zmax_deg", best != nullptr ? best->pitch_rad / kDegree : std::nan(""));
