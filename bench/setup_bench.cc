@@ -1,5 +1,6 @@
 // Cost of a flight's set-up (issue 15): what runs before the first integration step.
-//   BM_OneTrimPoint            one quasi-static trim of the full model (10 m/s, beta = 10 deg)
+//   BM_OneTrimPoint            one quasi-static trim of the full model (10 m/s, beta = 10 deg), cold
+//   BM_TrimPointFromNeighbour  the same started from the solution at 9.5 deg (a sweep's step)
 //   BM_AltitudeMaximumOneWind  the true maximum at 10 m/s (find_altitude_maximum)
 //   BM_EquilibriumMapFig3      the seed's Fig. 3 map: 3 winds x 37 pitches (2-20 deg every 0.5),
 //                              one continued sweep per wind, on one thread
@@ -39,6 +40,20 @@ void BM_OneTrimPoint(benchmark::State& state) {
 }
 BENCHMARK(BM_OneTrimPoint)->Unit(benchmark::kMillisecond);
 
+void BM_TrimPointFromNeighbour(benchmark::State& state) {
+  const AutogyroModel& model = default_model();
+  const TrimPoint neighbour = solve_trim(model, 10.0, 9.5 * kDegree);
+  TrimOptions options;
+  options.start = &neighbour;  // as TrimContinuation does: its mu, flap state and inflow
+  for (auto _ : state) {
+    const TrimPoint point = solve_trim(model, 10.0, 10.0 * kDegree, options);
+    benchmark::DoNotOptimize(point.z_m);
+    state.counters["torque_evaluations"] = point.torque_evaluations;
+    state.counters["blade_revolutions"] = static_cast<double>(point.blade_revolutions);
+  }
+}
+BENCHMARK(BM_TrimPointFromNeighbour)->Unit(benchmark::kMillisecond);
+
 void BM_AltitudeMaximumOneWind(benchmark::State& state) {
   for (auto _ : state) {
     const AltitudeMaximum top = find_altitude_maximum(default_model(), 10.0);
@@ -70,21 +85,4 @@ void BM_SeedFlightSetUp(benchmark::State& state) {
 }
 BENCHMARK(BM_SeedFlightSetUp)->Unit(benchmark::kMillisecond)->MeasureProcessCPUTime()->UseRealTime();
 
-}  // namespace
-
-namespace {
-void BM_TrimPointFromNeighbour(benchmark::State& state) {
-  using namespace autogyro::core;
-  const AutogyroModel& model = default_model();
-  const TrimPoint neighbour = solve_trim(model, 10.0, 9.5 * kDegree);
-  TrimOptions options;
-  options.advance_ratio_guess = neighbour.advance_ratio;
-  for (auto _ : state) {
-    const TrimPoint point = solve_trim(model, 10.0, 10.0 * kDegree, options);
-    benchmark::DoNotOptimize(point.z_m);
-    state.counters["torque_evaluations"] = point.torque_evaluations;
-    state.counters["blade_revolutions"] = static_cast<double>(point.blade_revolutions);
-  }
-}
-BENCHMARK(BM_TrimPointFromNeighbour)->Unit(benchmark::kMillisecond);
 }  // namespace
