@@ -85,13 +85,15 @@ void ProgressReporter::update(double done, const std::string& detail) {
   draw(done, text, first);
 }
 
-// The numbers after the set-up: rate over the work since the first update, ETA from it.
+// The numbers after the set-up: rate over the work since the first update, ETA from it. No rate
+// until max(1 s, 5 % of the set-up) has passed since: runs that started together finish together
+// right after the set-up, and their rate over a few milliseconds says nothing of the rest.
 void ProgressReporter::draw(double done, const std::string& detail, bool force) {
   if (quiet_) return;
   const double time = now();
   const double fraction = total_ > 0 ? std::min(done / total_, 1.0) : 1.0;
   double rate = NAN, remaining = NAN;
-  if (setup_end_ && time > *setup_end_ && done > done_at_setup_end_) {
+  if (setup_end_ && time - *setup_end_ >= std::max(1.0, 0.05 * (*setup_end_ - start_)) && done > done_at_setup_end_) {
     rate = (done - done_at_setup_end_) / (time - *setup_end_);
     remaining = std::max(total_ - done, 0.0) / rate;
   }

@@ -1,5 +1,6 @@
 #include "core/trim.h"
 
+#include <algorithm>
 #include <cmath>
 #include <functional>
 #include <optional>

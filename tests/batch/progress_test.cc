@@ -55,6 +55,21 @@ TEST(Progress, TheEtaCountsOnlyTheWorkAfterTheSetUp) {
   EXPECT_EQ(lines_of(f.out.str()).back(), "worker: done, 2 runs in 1m55s (set-up 1m40s), 0 failed");
 }
 
+TEST(Progress, RunsEndingTogetherAfterTheSetUpGiveNoRateYet) {
+  Fixture f;
+  ProgressReporter progress(f.out, "worker", 16, "runs", f.options("computing reference equilibria ..."));
+  f.now += 30;    // set-up 30 s; the first two runs, started together, end together
+  progress.update(1);
+  f.now += 0.5;   // without the wait this would be 2 runs/s and an ETA of 7 s
+  progress.update(2);
+  f.now += 39.5;  // then 2 more runs (3 in the 40 s since the set-up ended): 0.075 runs/s
+  progress.update(4);
+  const std::vector<std::string> lines = lines_of(f.out.str());
+  ASSERT_EQ(lines.size(), 4u) << f.out.str();
+  EXPECT_EQ(lines[2], "worker:  12% 2/16 runs, ETA ?");
+  EXPECT_EQ(lines[3], "worker:  25% 4/16 runs, 0.075 runs/s, ETA 2m40s");
+}
+
 TEST(Progress, PlainLinesComeEveryTenPercent) {
   Fixture f;
   ProgressReporter progress(f.out, "simulate x", 100, "s simulated", f.options());
