@@ -1,7 +1,9 @@
 #include "core/altitude_maximum.h"
 
+#include <algorithm>
 #include <cmath>
 #include <utility>
+#include <vector>
 
 #include "core/trim.h"
 
