@@ -603,6 +603,7 @@ IntegrationStatus Integrator::advance_to(double stop_time_s) noexcept {
   s.solver_text[0] = '\0';
   sunrealtype reached = s.time;
   int flag = 0;
+  bool one_step = false;
   if (s.erk) {
     if (s.fixed) {
       // n equal steps per interval, each <= fixed_step_s, so the last one lands on the stop time.
@@ -613,9 +614,19 @@ IntegrationStatus Integrator::advance_to(double stop_time_s) noexcept {
       const double ratio = interval / s.options.fixed_step_s;
       const double steps = std::max(1.0, std::ceil(ratio - 1e-9));
       flag = ERKStepSetFixedStep(s.memory, interval / steps);
+      // Exact landing needs stop - t exact: t >= stop / 2 (Sterbenz) or t = 0.
+      one_step = steps == 1.0 && (internal_time == 0.0 || (internal_time > 0.0 && internal_time >= 0.5 * stop_time_s));
     }
-    if (flag >= 0) flag = ERKStepSetStopTime(s.memory, stop_time_s);  // cleared by 6.4.1 once reached
-    if (flag >= 0) flag = ERKStepEvolve(s.memory, stop_time_s, s.y, &reached, ARK_NORMAL);
+    if (one_step) {
+      // One step of exactly the interval (the usual case: the step is the control period). It lands
+      // on the stop time exactly (t + (stop - t) == stop, see one_step), so no stop time is set and
+      // ARKODE returns the step's end state itself instead of evaluating its interpolant there
+      // (the same numbers at more cost: the CI and nightly suites are bitwise identical).
+      if (flag >= 0) flag = ERKStepEvolve(s.memory, stop_time_s, s.y, &reached, ARK_ONE_STEP);
+    } else {
+      if (flag >= 0) flag = ERKStepSetStopTime(s.memory, stop_time_s);  // cleared by 6.4.1 once reached
+      if (flag >= 0) flag = ERKStepEvolve(s.memory, stop_time_s, s.y, &reached, ARK_NORMAL);
+    }
   } else {
     flag = CVodeSetStopTime(s.memory, stop_time_s);  // cleared by 6.4.1 once reached
     if (flag >= 0) flag = CVode(s.memory, stop_time_s, s.y, &reached, CV_NORMAL);
