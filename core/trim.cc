@@ -89,6 +89,7 @@ class PeriodicRotor {
   double inflow() const { return inflow_; }
   long revolutions() const { return revolutions_; }
   int azimuth_steps() const { return steps_; }
+  void set_tolerance_scale(double scale) { tolerance_scale_ = scale; }
   void set_state(double flap_rad, double flap_rate_rad_s, double inflow_m_s) {
     flap_ = flap_rad;
     flap_rate_ = flap_rate_rad_s;
@@ -195,6 +196,8 @@ class PeriodicRotor {
 // The coarse search's periodic solves stop at tolerances this many times the fine ones: it only
 // has to place the root well enough for the fine secant steps.
 constexpr double kCoarseToleranceScale = 1e5;
+// A cold search's scan only needs the residual's sign: looser still.
+constexpr double kScanToleranceScale = 1e6;
 
 struct SecantRoot {
   double mu;
@@ -325,6 +328,23 @@ TrimPoint solve_trim(const AutogyroModel& model, double wind_speed_m_s, double p
     ++point.torque_evaluations;
     return rotor.solve(omega_of(mu)).torque_nm + options.brake_torque_nm;
   };
+  if (!(guess > 0.0)) {
+    // Cold: solve_autorotation's scan (mu = 0.03, then 20 % steps, up to 2) for the first sign
+    // change, the stable root, with periodic solves kScanToleranceScale looser still: only the
+    // signs are used, and the secant steps below start from the bracket's linear root.
+    coarse.set_tolerance_scale(kScanToleranceScale);
+    double a = 0.03, f_a = coarse_residual(a);
+    for (double b = a * 1.2; b < 2.0; b *= 1.2) {
+      const double f_b = coarse_residual(b);
+      if (f_a < 0 && f_b > 0) {
+        guess = a - f_a * (b - a) / (f_b - f_a);
+        break;
+      }
+      a = b;
+      f_a = f_b;
+    }
+    coarse.set_tolerance_scale(kCoarseToleranceScale);
+  }
 
   std::optional<double> root;
   PeriodicRotor* solution = &rotor;
