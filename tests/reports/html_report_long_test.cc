@@ -2,63 +2,25 @@
 // error, and every figure must be in the rendered DOM. Screenshots are written next to the pages
 // (kept when AUTOGYRO_KEEP_REPORTS is set, or when a test fails) for a person to look at.
 #include <gtest/gtest.h>
-#include <sys/wait.h>
 #include <unistd.h>
 
-#include <cstdlib>
 #include <filesystem>
-#include <fstream>
 #include <string>
 
 #include "reports/html_report.h"
 #include "tests/reports/report_test_database.h"
+#include "tests/support/browser.h"
 
 namespace autogyro::reports {
 namespace {
 
 namespace fs = std::filesystem;
 using testing::count_of;
-using testing::read_text;
 
-constexpr const char* kChromium = "/usr/bin/chromium";
-
-std::string quote(const std::string& word) {
-  std::string quoted = "'";
-  for (char c : word) quoted += c == '\'' ? std::string("'\\''") : std::string(1, c);
-  return quoted + "'";
-}
-
-struct BrowserRun {
-  int exit_status = -1;
-  std::string dom;
-  std::string log;
-};
-
-// chromium --headless with a fresh profile, no network services, logging to stderr.
-BrowserRun open_in_chromium(const fs::path& page, const fs::path& work, const std::string& mode) {
-  const fs::path profile = work / ("profile-" + mode);
-  fs::remove_all(profile);
-  fs::create_directories(profile);
-  const fs::path dom = work / (page.stem().string() + "-" + mode + ".dom");
-  const fs::path log = work / (page.stem().string() + "-" + mode + ".log");
-  std::string command = std::string("timeout 180 ") + kChromium +
-                        " --headless --no-sandbox --disable-gpu --disable-quic --no-first-run --disable-background-networking"
-                        " --disable-component-update --disable-sync --disable-dev-shm-usage --user-data-dir=" +
-                        quote(profile.string()) + " --enable-logging=stderr --v=0 ";
-  if (mode == "dom") {
-    command += "--dump-dom ";
-  } else {
-    command += "--hide-scrollbars --window-size=1400,2400 --screenshot=" +
-               quote((work / (page.stem().string() + ".png")).string()) + " ";
-  }
-  command += quote("file://" + fs::absolute(page).string()) + " >" + quote(dom.string()) + " 2>" + quote(log.string());
-  BrowserRun run;
-  const int status = std::system(command.c_str());
-  run.exit_status = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-  run.dom = read_text(dom.string());
-  run.log = read_text(log.string());
-  return run;
-}
+using test_support::BrowserMode;
+using test_support::BrowserRun;
+using test_support::kChromium;
+using test_support::open_in_chromium;
 
 class ReportBrowser : public ::testing::Test {
  protected:
@@ -83,18 +45,18 @@ class ReportBrowser : public ::testing::Test {
 
   void check_page(const ReportFiles& files) {
     ASSERT_TRUE(files.warnings.empty()) << files.warnings.front();
-    const BrowserRun dom = open_in_chromium(files.html_path, work_, "dom");
+    const BrowserRun dom = open_in_chromium(files.html_path, work_, BrowserMode::kDom);
     EXPECT_EQ(dom.exit_status, 0) << dom.log;
-    EXPECT_NE(dom.dom.find("</html>"), std::string::npos) << "no DOM dumped:\n" << dom.log;
-    EXPECT_EQ(count_of(dom.dom, "<svg"), static_cast<std::size_t>(files.figure_count)) << "figures missing from the DOM";
-    EXPECT_EQ(count_of(dom.dom, "<figure"), static_cast<std::size_t>(files.figure_count));
-    EXPECT_EQ(count_of(dom.dom, "<section id=\"verdict\" class=\"verdict-block"), 1u) << "no verdict block";
-    EXPECT_LT(dom.dom.find("id=\"verdict\""), dom.dom.find("<figure")) << "the verdict must come before the figures";
+    EXPECT_NE(dom.output.find("</html>"), std::string::npos) << "no DOM dumped:\n" << dom.log;
+    EXPECT_EQ(count_of(dom.output, "<svg"), static_cast<std::size_t>(files.figure_count)) << "figures missing from the DOM";
+    EXPECT_EQ(count_of(dom.output, "<figure"), static_cast<std::size_t>(files.figure_count));
+    EXPECT_EQ(count_of(dom.output, "<section id=\"verdict\" class=\"verdict-block"), 1u) << "no verdict block";
+    EXPECT_LT(dom.output.find("id=\"verdict\""), dom.output.find("<figure")) << "the verdict must come before the figures";
     EXPECT_EQ(dom.log.find("CONSOLE"), std::string::npos) << dom.log;
     EXPECT_EQ(dom.log.find("Uncaught"), std::string::npos) << dom.log;
     EXPECT_EQ(dom.log.find("ERR_"), std::string::npos) << "a resource failed to load:\n" << dom.log;
 
-    const BrowserRun shot = open_in_chromium(files.html_path, work_, "screenshot");
+    const BrowserRun shot = open_in_chromium(files.html_path, work_, BrowserMode::kScreenshot);
     EXPECT_EQ(shot.exit_status, 0) << shot.log;
     EXPECT_EQ(shot.log.find("CONSOLE"), std::string::npos) << shot.log;
     const fs::path png = work_ / (fs::path(files.html_path).stem().string() + ".png");
@@ -132,8 +94,8 @@ TEST_F(ReportBrowser, SingleRunPageRendersOfflineWithEveryFigure) {
 TEST_F(ReportBrowser, TheHarnessSeesConsoleErrors) {
   const fs::path page = work_ / "broken.html";
   std::ofstream(page) << "<!DOCTYPE html><html><body><svg></svg><script>console.error('boom'); missing();</script></body></html>";
-  const BrowserRun run = open_in_chromium(page, work_, "dom");
-  EXPECT_EQ(count_of(run.dom, "<svg"), 1u);
+  const BrowserRun run = open_in_chromium(page, work_, BrowserMode::kDom);
+  EXPECT_EQ(count_of(run.output, "<svg"), 1u);
   EXPECT_NE(run.log.find("CONSOLE"), std::string::npos) << run.log;
   EXPECT_NE(run.log.find("Uncaught"), std::string::npos) << run.log;
 }

@@ -19,6 +19,7 @@
 
 #include "storage/results_store.h"
 #include "tests/support/csv.h"
+#include "tests/support/text.h"
 
 namespace autogyro::reports::testing {
 
@@ -187,18 +188,11 @@ inline StoredJob add_job(storage::ResultsStore& store, std::int64_t run_count, s
 
 using autogyro::test_support::parse_csv;
 
-inline std::string read_text(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  std::ostringstream text;
-  text << in.rdbuf();
-  return text.str();
-}
+inline std::string read_text(const std::string& path) { return autogyro::test_support::file_text(path); }
 
 // Occurrences of `needle` in `text`.
 inline std::size_t count_of(const std::string& text, const std::string& needle) {
-  std::size_t count = 0;
-  for (std::size_t at = text.find(needle); at != std::string::npos; at = text.find(needle, at + needle.size())) ++count;
-  return count;
+  return autogyro::test_support::occurrences(text, needle);
 }
 
 }  // namespace autogyro::reports::testing
