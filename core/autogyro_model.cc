@@ -129,15 +129,15 @@ AutogyroModel::AutogyroModel(const AutogyroParameters& parameters) : parameters_
                              (std::pow(p.rotor_radius, 3) - std::pow(p.hub_radius, 3)) / (3.0 * blade_length_) +
                          hub_polar_inertia_;
   element_span_ = blade_length_ / p.elements_per_blade;
+  apparent_mass_ = p.inflow == InflowModel::kDynamicPittPeters ? 128.0 / (75.0 * std::numbers::pi)
+                                                                : 8.0 / (3.0 * std::numbers::pi);
+  tip_loss_radius_ = p.tip_loss_factor * p.rotor_radius;
   element_distance_.resize(p.elements_per_blade);
   element_lift_factor_.resize(p.elements_per_blade);
   for (int element = 0; element < p.elements_per_blade; ++element) {
     element_distance_(element) = (element + 0.5) * element_span_;
-    element_lift_factor_(element) = p.hub_radius + element_distance_(element) > p.tip_loss_factor * p.rotor_radius ? 0.0 : 1.0;
+    element_lift_factor_(element) = p.hub_radius + element_distance_(element) > tip_loss_radius_ ? 0.0 : 1.0;
   }
-  apparent_mass_ = p.inflow == InflowModel::kDynamicPittPeters ? 128.0 / (75.0 * std::numbers::pi)
-                                                                : 8.0 / (3.0 * std::numbers::pi);
-  tip_loss_radius_ = p.tip_loss_factor * p.rotor_radius;
   stall_angle_ = p.stall_angle;
   inverse_blend_width_ = 1.0 / p.stall_blend_width;
   sin_pitch_ = std::sin(p.blade_pitch);
