@@ -10,20 +10,20 @@
 // CPU time is the figure to read (bench/README.md); the flight one is also reported in wall time.
 #include <benchmark/benchmark.h>
 
-#include <numbers>
 #include <vector>
 
 #include "core/altitude_maximum.h"
 #include "core/closed_loop.h"
 #include "core/model_cache.h"
 #include "core/trim.h"
+#include "core/units.h"
 #include "jobs/scenario_file.h"
 
 namespace {
 
 using namespace autogyro::core;
 
-constexpr double kDegree = std::numbers::pi / 180.0;
+using autogyro::core::units::kDegree;
 
 const AutogyroModel& default_model() {
   static const AutogyroModel model{AutogyroParameters{}};

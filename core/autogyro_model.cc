@@ -234,12 +234,6 @@ void AutogyroModel::assemble(const double* q, const double* q_dot, MassMatrix* m
   }
 }
 
-double AutogyroModel::flap_bias(int rotor, int blade, const double* q, const double* q_dot) const {
-  const RotorFrame frame = rotor_frame(parameters_, q, q_dot, rotor);
-  const BladeKinematics k = blade_kinematics(parameters_, frame, q, q_dot, rotor, blade, true);
-  return k.z_b.dot(blade_first_moment_ * (k.a0 + parameters_.gravity * kUnitZ) + blade_second_moment_ * k.a1);
-}
-
 namespace {
 
 using ElementArray = AutogyroModel::ElementArray;
@@ -350,16 +344,6 @@ void AutogyroModel::inflow_dynamics(const detail::RotorFrame& frame, double infl
   const double safe_tip_speed = std::abs(tip_speed) > 1e-9 ? tip_speed : 1e-9;
   rotor_loads.advance_ratio = in_plane / safe_tip_speed;
   rotor_loads.inflow_ratio = through_disc / safe_tip_speed;
-}
-
-void AutogyroModel::blade_aerodynamics(int rotor, int blade, const double* q, const double* q_dot,
-                                       double inflow_m_s, const Vector3& wind_m_s, double air_density_kg_m3,
-                                       CoordinateVector& generalized_force, RotorLoads& blade_loads) const {
-  const RotorFrame frame = rotor_frame(parameters_, q, q_dot, rotor);
-  const BladeKinematics k = blade_kinematics(parameters_, frame, q, q_dot, rotor, blade, false);
-  const Reduced reduced = blade_aerodynamic_force(frame, k, inflow_m_s, wind_m_s, air_density_kg_m3, blade_loads);
-  generalized_force.setZero();
-  for (int row = 0; row < 5; ++row) generalized_force(k.columns[row]) = reduced(row);
 }
 
 AutogyroModel::BladeFlapTerms AutogyroModel::blade_flap_terms(int rotor, int blade, const double* q,

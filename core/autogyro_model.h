@@ -105,16 +105,11 @@ class AutogyroModel {
   void aerodynamics(const double* q, const double* q_dot, const double* inflow_m_s, const Vector3& wind_m_s,
                     double air_density_kg_m3, AerodynamicLoads& loads) const;
 
-  // Aerodynamic flap-moment-only variant for the trim solver: loads of one blade (rotor, blade)
-  // as its generalized force on the 13 coordinates; thrust, H and torque of that blade only.
-  void blade_aerodynamics(int rotor, int blade, const double* q, const double* q_dot, double inflow_m_s,
-                          const Vector3& wind_m_s, double air_density_kg_m3, CoordinateVector& generalized_force,
-                          RotorLoads& blade_loads) const;
-
   // What the periodic blade solver (core/periodic_blade.h) needs of one blade, from one evaluation
   // of its kinematics: its aerodynamic generalized force on its flap and on the pitch, its thrust,
-  // H and torque (as blade_aerodynamics) and its flap bias (as flap_bias). Same numbers, bit for
-  // bit, as those two calls.
+  // H and torque (as aerodynamics() sums them per blade), and its flap bias B_theta, the flap row of
+  // B (Coriolis, centrifugal, gravity): with the frame held and the rotor at constant speed the flap
+  // equation is I_s theta'' + B_theta = Q_theta.
   struct BladeFlapTerms {
     double flap_force_nm = 0.0;   // Q_theta
     double pitch_force_nm = 0.0;  // the blade's aerodynamic generalized force on beta
@@ -126,9 +121,6 @@ class AutogyroModel {
 
   SectionCoefficients section_coefficients(double angle_of_attack_rad) const;
 
-  // B_theta of blade (rotor, blade): the flap row of B (Coriolis, centrifugal, gravity). With the
-  // frame held and the rotor at constant speed the flap equation is I_s theta'' + B_theta = Q_theta.
-  double flap_bias(int rotor, int blade, const double* q, const double* q_dot) const;
   // I_s = m_b L_b^2 / 3, the blade's flap inertia about its hinge (the flap diagonal of A).
   double flap_inertia() const { return blade_second_moment_; }
 

@@ -120,15 +120,22 @@ ClosedLoopRun run_closed_loop(const ClosedLoopScenario& scenario, ModelCache& ca
   std::optional<ReducedOrderModel> reduced_model;
   if (reduced) reduced_model.emplace(scenario.parameters, cache.rotor_load_table(scenario.parameters));
   // The flown model's equilibria and true maxima.
-  // Full-model trims continue from the nearest pitch solved at the same wind (core/trim.h).
-  std::map<double, TrimContinuation> continuations;
-  auto trim_at = [&](double wind_m_s, double pitch, double advance_ratio_guess = 0.0) {
-    TrimOptions trim_options;
-    trim_options.advance_ratio_guess = advance_ratio_guess;
-    if (reduced) return solve_reduced_trim(*reduced_model, wind_m_s, pitch, trim_options);
+  // Full-model trims continue from the nearest pitch solved at the same wind (core/trim.h), within
+  // one set of continuations.
+  using Continuations = std::map<double, TrimContinuation>;
+  auto continued_trim = [&](Continuations& continuations, double wind_m_s, double pitch, double advance_ratio_guess) {
+    if (reduced) {
+      TrimOptions trim_options;
+      trim_options.advance_ratio_guess = advance_ratio_guess;
+      return solve_reduced_trim(*reduced_model, wind_m_s, pitch, trim_options);
+    }
     auto found = continuations.find(wind_m_s);
     if (found == continuations.end()) found = continuations.try_emplace(wind_m_s, model, wind_m_s).first;
     return found->second.solve(pitch, false, advance_ratio_guess);
+  };
+  Continuations continuations;
+  auto trim_at = [&](double wind_m_s, double pitch, double advance_ratio_guess = 0.0) {
+    return continued_trim(continuations, wind_m_s, pitch, advance_ratio_guess);
   };
   auto maximum_at = [&](double wind_m_s) {
     return reduced ? cache.altitude_maximum(*reduced_model, wind_m_s) : cache.altitude_maximum(model, wind_m_s);
@@ -160,12 +167,9 @@ ClosedLoopRun run_closed_loop(const ClosedLoopScenario& scenario, ModelCache& ca
     const std::string key = std::string(to_string(scenario.fidelity)) + "|" + parameters_fingerprint(scenario.parameters);
     // The map is shared through the cache: its trims continue only from each other (never from
     // this flight's own), so the map is the same whichever flight builds it.
-    std::map<double, TrimContinuation> map_continuations;
+    Continuations map_continuations;
     const EquilibriumAt map_trim_at = [&](double wind_m_s, double pitch, double advance_ratio_guess) {
-      if (reduced) return trim_at(wind_m_s, pitch, advance_ratio_guess);
-      auto found = map_continuations.find(wind_m_s);
-      if (found == map_continuations.end()) found = map_continuations.try_emplace(wind_m_s, model, wind_m_s).first;
-      return found->second.solve(pitch, false, advance_ratio_guess);
+      return continued_trim(map_continuations, wind_m_s, pitch, advance_ratio_guess);
     };
     run.tracking_map = cache.tracking_map(key, map_trim_at, tracking_map_grid(scenario.wind.schedule), constraints);
     TrackingContext context;

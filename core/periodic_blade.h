@@ -4,8 +4,8 @@
 // flap state and the inflow) and the reduced model's load table (core/rotor_load_table.cc, by Newton on
 // the one-revolution map). Written once so that the two cannot drift apart.
 //
-// The blade's flap equation theta'' = (Q_theta - bias) / I_theta (blade_aerodynamics and
-// flap_bias of the full model, every other coordinate held: frame at rest at pitch beta, the
+// The blade's flap equation theta'' = (Q_theta - bias) / I_theta (AutogyroModel::blade_flap_terms
+// of the full model, every other coordinate held: frame at rest at pitch beta, the
 // shaft turning at Omega) is integrated by classical RK4 in `azimuth_steps` equal azimuth steps.
 // The loads of the step starts are summed (the rectangle rule on a periodic function: spectrally
 // accurate means once the orbit is periodic).

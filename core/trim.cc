@@ -37,6 +37,8 @@ class PeriodicRotor {
     density_ = model.air_density(z_guess);
     const double radius = model.parameters().rotor_radius;
     disc_area_ = std::numbers::pi * radius * radius;
+    wind_normal_m_s_ = wind_speed_m_s * std::sin(pitch_rad);
+    wind_in_plane_m_s_ = wind_speed_m_s * std::cos(pitch_rad);
   }
 
   struct Averages {
@@ -147,9 +149,7 @@ class PeriodicRotor {
     Revolution r;
     r.averages = {blades * sum.shaft_torque_nm / steps_, blades * sum.thrust_n / steps_,
                   blades * sum.h_force_n / steps_};
-    const double normal = wind_.x() * std::sin(pitch_);
-    const double in_plane = wind_.x() * std::cos(pitch_);
-    const double resultant = std::max(std::hypot(in_plane, normal - x(2)), 0.1);
+    const double resultant = std::max(std::hypot(wind_in_plane_m_s_, wind_normal_m_s_ - x(2)), 0.1);
     r.image = Eigen::Vector3d(flap, rate, r.averages.thrust_n / (2.0 * density_ * disc_area_ * resultant));
     return r;
   }
@@ -178,6 +178,8 @@ class PeriodicRotor {
   double tolerance_scale_;
   double density_;
   double disc_area_;
+  double wind_normal_m_s_;    // the wind's components through and in the disc (Glauert's V')
+  double wind_in_plane_m_s_;
   double flap_ = 0.03;
   double flap_rate_ = 0.0;
   double inflow_ = 0.5;
@@ -191,18 +193,33 @@ class PeriodicRotor {
   std::array<double, kTrimAzimuthSteps> flap_rate_table_{};
 };
 
-// The fine grid's root from the coarse grid's: secant steps from mu0 with the coarse slope, each
-// required to shrink |r|. nullopt when they do not (the caller falls back to the full search).
 // The coarse search's periodic solves stop at tolerances this many times the fine ones: it only
 // has to place the root well enough for the fine secant steps.
 constexpr double kCoarseToleranceScale = 1e5;
 // A cold search's scan only needs the residual's sign: looser still.
 constexpr double kScanToleranceScale = 1e6;
 
+// A sign change of the torque residual: r(low) < 0 < r(high).
+struct Bracket {
+  double low, high, f_low, f_high;
+};
+
+// The scan for the stable autorotation root: mu = 0.03, then steps of 20 % below mu = 2, up to the
+// first sign change from - to +. nullopt when there is none.
+std::optional<Bracket> scan_for_stable_root(const std::function<double(double)>& residual) {
+  double a = 0.03, f_a = residual(a);
+  for (double b = a * 1.2; b < 2.0; b *= 1.2) {
+    const double f_b = residual(b);
+    if (f_a < 0 && f_b > 0) return Bracket{a, b, f_a, f_b};
+    a = b;
+    f_a = f_b;
+  }
+  return std::nullopt;
+}
+
 struct SecantRoot {
   double mu;
-  double residual_nm;  // r(mu)
-  double slope;        // the last secant's dr/dmu
+  double slope;  // the last secant's dr/dmu
 };
 
 // Secant steps from (mu0, f0) with a first slope (f0 NaN: evaluated here) until |r| < target_nm;
@@ -212,11 +229,11 @@ std::optional<SecantRoot> refine_autorotation(const std::function<double(double)
                                               double slope, double tolerance_nm, double target_nm) {
   double mu = mu0, f = std::isnan(f0) ? residual(mu) : f0;
   auto settle = [&]() -> std::optional<SecantRoot> {
-    if (std::abs(f) < tolerance_nm) return SecantRoot{mu, f, slope};
+    if (std::abs(f) < tolerance_nm) return SecantRoot{mu, slope};
     return std::nullopt;
   };
   for (int iteration = 0; iteration < 12; ++iteration) {
-    if (std::abs(f) < target_nm) return SecantRoot{mu, f, slope};
+    if (std::abs(f) < target_nm) return SecantRoot{mu, slope};
     if (!(slope > 0.0)) return settle();
     const double next = mu - f / slope;
     if (!(next > 0.0)) return settle();
@@ -249,12 +266,9 @@ std::optional<double> solve_autorotation(const std::function<double(double)>& re
     if (fa < 0 && fb > 0) { low = a; high = b; f_low = fa; f_high = fb; bracketed = true; }
   }
   if (!bracketed) {
-    double a = 0.03, fa = residual(a);
-    for (double b = a * 1.2; b < 2.0; b *= 1.2) {
-      const double fb = residual(b);
-      if (fa < 0 && fb > 0) { low = a; high = b; f_low = fa; f_high = fb; bracketed = true; break; }
-      a = b;
-      fa = fb;
+    if (const std::optional<Bracket> scanned = scan_for_stable_root(residual)) {
+      low = scanned->low; high = scanned->high; f_low = scanned->f_low; f_high = scanned->f_high;
+      bracketed = true;
     }
   }
   if (!bracketed) return std::nullopt;
@@ -333,15 +347,8 @@ TrimPoint solve_trim(const AutogyroModel& model, double wind_speed_m_s, double p
     // change, the stable root, with periodic solves kScanToleranceScale looser still: only the
     // signs are used, and the secant steps below start from the bracket's linear root.
     coarse.set_tolerance_scale(kScanToleranceScale);
-    double a = 0.03, f_a = coarse_residual(a);
-    for (double b = a * 1.2; b < 2.0; b *= 1.2) {
-      const double f_b = coarse_residual(b);
-      if (f_a < 0 && f_b > 0) {
-        guess = a - f_a * (b - a) / (f_b - f_a);
-        break;
-      }
-      a = b;
-      f_a = f_b;
+    if (const std::optional<Bracket> scanned = scan_for_stable_root(coarse_residual)) {
+      guess = scanned->low - scanned->f_low * (scanned->high - scanned->low) / (scanned->f_high - scanned->f_low);
     }
     coarse.set_tolerance_scale(kCoarseToleranceScale);
   }
@@ -364,7 +371,7 @@ TrimPoint solve_trim(const AutogyroModel& model, double wind_speed_m_s, double p
       const double mu1 = *bracketed * (1.0 + 1e-4);
       const double r1 = coarse_residual(mu1);
       const double r0 = coarse_residual(*bracketed);
-      coarse_root = SecantRoot{*bracketed, r0, (r1 - r0) / (mu1 - *bracketed)};
+      coarse_root = SecantRoot{*bracketed, (r1 - r0) / (mu1 - *bracketed)};
     }
   }
   if (coarse_root && options.coarse_only) {
