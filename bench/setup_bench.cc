@@ -7,9 +7,13 @@
 //   BM_SeedFlightSetUp         examples/seed-paper.toml flown for 1 s with an empty cache: the
 //                              start trim, the initial-estimate fit, the three levels' true and
 //                              constrained maxima (what `simulate` pays before the first step)
+//   BM_TetherVariantSetUp      the same for flights that change only the tether (the main job's
+//                              tether mass and stiffness), each on a cache that has flown the
+//                              seed's tether: what the 2nd..Nth runs of such a batch pay
 // CPU time is the figure to read (bench/README.md); the flight one is also reported in wall time.
 #include <benchmark/benchmark.h>
 
+#include <cmath>
 #include <vector>
 
 #include "core/altitude_maximum.h"
@@ -84,5 +88,25 @@ void BM_SeedFlightSetUp(benchmark::State& state) {
   }
 }
 BENCHMARK(BM_SeedFlightSetUp)->Unit(benchmark::kMillisecond)->MeasureProcessCPUTime()->UseRealTime();
+
+void BM_TetherVariantSetUp(benchmark::State& state) {
+  ClosedLoopScenario scenario = autogyro::jobs::load_scenario_file(AUTOGYRO_SOURCE_DIR "/examples/seed-paper.toml");
+  scenario.duration_s = 1.0;
+  ModelCache cache;
+  run_closed_loop(scenario, cache);  // the seed's tether first
+  // Tether variations as the main job draws them (mass and stiffness within +-10 %), a new one
+  // each iteration so that no flight finds its own maxima in the cache.
+  int variant = 0;
+  for (auto _ : state) {
+    ++variant;
+    ClosedLoopScenario varied = scenario;
+    varied.parameters.tether_mass_per_length *= 1.0 + 0.1 * std::sin(1.7 * variant);
+    varied.parameters.tether_axial_stiffness *= 1.0 + 0.1 * std::cos(2.3 * variant);
+    const ClosedLoopRun run = run_closed_loop(varied, cache);
+    benchmark::DoNotOptimize(run.level_maxima.back().altitude_m);
+  }
+  state.counters["rotor_curves"] = static_cast<double>(cache.statistics().rotor_curves);
+}
+BENCHMARK(BM_TetherVariantSetUp)->Unit(benchmark::kMillisecond)->MeasureProcessCPUTime()->UseRealTime();
 
 }  // namespace

@@ -208,11 +208,15 @@ ClosedLoopRun run_closed_loop(const ClosedLoopScenario& scenario, ModelCache& ca
   for (const WindLevel& level : scenario.wind.schedule.levels) {
     AltitudeMaximum top = maximum_at(level.speed_m_s);
     run.level_maxima.push_back(top);
+    // A maximum within the constraints is its own constrained maximum (no trim); else the
+    // boundary is searched below it.
+    const bool top_meets = top.found && top.advance_ratio >= constraints.mu_min && top.tension_n <= constraints.tension_limit_n;
     run.level_constrained_maxima.push_back(
-        top.found ? altitude_maximum_at(find_constrained_maximum([&](double pitch) { return trim_at(level.speed_m_s, pitch); },
-                                                                 top.pitch_rad, 0.0349065850398866, constraints),
-                                        level.speed_m_s)
-                  : top);
+        top.found && !top_meets
+            ? altitude_maximum_at(find_constrained_maximum([&](double pitch) { return trim_at(level.speed_m_s, pitch); },
+                                                           top.pitch_rad, 0.0349065850398866, constraints),
+                                  level.speed_m_s)
+            : top);
   }
   run.maxima.reserve(run.simulation.samples.size());
   for (const TimeSample& sample : run.simulation.samples) {

@@ -95,7 +95,7 @@ bool archivable(const AltitudeMaximum& maximum) {
 
 struct ModelCache::Impl {
   Impl(const ModelCacheLimits& limits, MaximumArchive* archive)
-      : tables(limits.load_tables), maxima(limits.maxima), maps(limits.tracking_maps), archive(archive) {}
+      : tables(limits.load_tables), curves(limits.rotor_curves), maxima(limits.maxima), maps(limits.tracking_maps), archive(archive) {}
 
   template <typename Compute>
   AltitudeMaximum maximum(const std::string& key, double wind_speed_m_s, Compute&& compute) {
@@ -127,6 +127,7 @@ struct ModelCache::Impl {
   }
 
   OnceCache<std::shared_ptr<const RotorLoadTable>> tables;
+  OnceCache<std::shared_ptr<RotorPitchCurve>> curves;
   OnceCache<AltitudeMaximum> maxima;
   OnceCache<std::shared_ptr<const TrackingMap>> maps;
   MaximumArchive* archive;
@@ -146,14 +147,27 @@ std::string ModelCache::maximum_key(const char* fidelity, const AutogyroParamete
 std::shared_ptr<const RotorLoadTable> ModelCache::rotor_load_table(const AutogyroParameters& parameters) {
   bool built = false;
   auto table = impl_->tables.get(
-      parameters_fingerprint(parameters), [&] { return std::make_shared<const RotorLoadTable>(parameters); }, built);
+      rotor_fingerprint(parameters), [&] { return std::make_shared<const RotorLoadTable>(parameters); }, built);
   impl_->count(built, false);
   return table;
 }
 
+std::shared_ptr<RotorPitchCurve> ModelCache::rotor_curve(const AutogyroParameters& parameters, double wind_speed_m_s) {
+  bool built = false;
+  auto curve = impl_->curves.get(
+      with_wind(rotor_fingerprint(parameters), wind_speed_m_s),
+      [&] { return std::make_shared<RotorPitchCurve>(parameters, wind_speed_m_s); }, built);
+  if (built) {
+    std::lock_guard<std::mutex> lock(impl_->statistics_mutex);
+    ++impl_->statistics.rotor_curves;
+  }
+  return curve;
+}
+
 AltitudeMaximum ModelCache::altitude_maximum(const AutogyroModel& model, double wind_speed_m_s) {
-  return impl_->maximum(maximum_key("full", model.parameters()), wind_speed_m_s,
-                        [&] { return find_altitude_maximum(model, wind_speed_m_s); });
+  return impl_->maximum(maximum_key("full", model.parameters()), wind_speed_m_s, [&] {
+    return find_altitude_maximum(*rotor_curve(model.parameters(), wind_speed_m_s), model);
+  });
 }
 
 AltitudeMaximum ModelCache::altitude_maximum(const ReducedOrderModel& model, double wind_speed_m_s) {

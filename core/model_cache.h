@@ -4,11 +4,15 @@
 // (a worker, a campaign, a regression suite) and handed to core::run_closed_loop(); there is no
 // process-wide state. A flight run without one gets a cache of its own.
 //
-// Keys: what each value depends on, as text.
-//   load table        parameters_fingerprint(parameters)
-//   altitude maximum  fidelity "|" parameters_fingerprint(parameters), and the wind speed
+// Keys: what each value depends on, as text (rotor_fingerprint() leaves the tether out: core/trim.h).
+//   load table        rotor_fingerprint(parameters)
+//   rotor curve       rotor_fingerprint(parameters), and the wind speed: the full model's rotor
+//                     solutions on the maximum search's pitch grid (RotorPitchCurve), shared by
+//                     every flight whose parameters differ only in the tether
+//   altitude maximum  fidelity "|" parameters_fingerprint(parameters), and the wind speed (a
+//                     full-model maximum is found on the rotor curve: a flight that changes only
+//                     the tether pays its catenaries, not its trims)
 //   tracking map      the caller's key (fidelity and fingerprint) and the grid and constraints
-// (issue 15 narrows the keys to the parameters each value really depends on.)
 //
 // Archive: an optional second tier for the maxima (MaximumArchive), e.g. the results file's
 // equilibrium_cache table (batch/maximum_archive.h), so the workers of a batch on one results file
@@ -50,6 +54,7 @@ class MaximumArchive {
 
 struct ModelCacheLimits {
   std::size_t load_tables = 4;     // a table is about 0.2 MB and takes seconds to build
+  std::size_t rotor_curves = 32;   // (rotor, wind) pairs; a curve holds up to 94 trims, about 0.6 MB
   std::size_t maxima = 4096;       // (fidelity, parameters, wind) triples
   std::size_t tracking_maps = 16;  // a map is a few hundred equilibria
 };
@@ -58,6 +63,7 @@ struct ModelCacheStatistics {
   std::int64_t hits = 0;           // found in memory
   std::int64_t archive_hits = 0;   // maxima read from the archive
   std::int64_t builds = 0;         // computed here
+  std::int64_t rotor_curves = 0;   // rotor curves made (not counted above; their trims are solved lazily)
 };
 
 class ModelCache {
@@ -70,6 +76,9 @@ class ModelCache {
 
   // The reduced model's load table for these parameters. @throws what RotorLoadTable throws.
   std::shared_ptr<const RotorLoadTable> rotor_load_table(const AutogyroParameters& parameters);
+
+  // The full model's rotor solutions at a mean wind speed for these parameters' rotor.
+  std::shared_ptr<RotorPitchCurve> rotor_curve(const AutogyroParameters& parameters, double wind_speed_m_s);
 
   // The true maximum (find_altitude_maximum) of the full model, or of the reduced model on its own
   // equilibria, at a mean wind speed.

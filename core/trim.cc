@@ -312,6 +312,17 @@ void hang_from_tether(const AutogyroParameters& parameters, double total_mass_kg
   point.feasible = true;
 }
 
+std::string rotor_fingerprint(const AutogyroParameters& parameters) {
+  // The tether's fields at fixed values, so that only what the rotor sees differs.
+  AutogyroParameters rotor = parameters;
+  const AutogyroParameters defaults;
+  rotor.tether_mass_per_length = defaults.tether_mass_per_length;
+  rotor.tether_axial_stiffness = defaults.tether_axial_stiffness;
+  rotor.tether_diameter = defaults.tether_diameter;
+  if (rotor.atmosphere == AtmosphereModel::kConstant) rotor.tether_length = defaults.tether_length;
+  return "rotor|" + parameters_fingerprint(rotor);
+}
+
 TrimPoint solve_trim(const AutogyroModel& model, double wind_speed_m_s, double pitch_rad, const TrimOptions& options) {
   const AutogyroParameters& p = model.parameters();
   TrimPoint point;

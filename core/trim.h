@@ -90,6 +90,14 @@ std::optional<double> solve_autorotation(const std::function<double(double)>& re
 // tensions and sets feasible, or sets reason when the rotors do not lift the weight.
 void hang_from_tether(const AutogyroParameters& parameters, double total_mass_kg, TrimPoint& point);
 
+// What a trim's rotor solution (everything but the tether-end forces, x_m, z_m, the tensions and
+// feasibility, which hang_from_tether derives from it) depends on besides the wind, the pitch and
+// the options: parameters_fingerprint() of the parameters with the tether's mass per length,
+// stiffness and diameter left out, and its length left out too unless the atmosphere is ISA (the
+// trim takes the density at half the tether length). Equal texts give bit-identical rotor
+// solutions; the cache key of rotor curves and load tables (core/model_cache.h).
+std::string rotor_fingerprint(const AutogyroParameters& parameters);
+
 TrimPoint solve_trim(const AutogyroModel& model, double wind_speed_m_s, double pitch_rad,
                      const TrimOptions& options = {});
 
