@@ -573,6 +573,10 @@ Integrator::Integrator(OdeSystem& system, const IntegratorOptions& options, doub
   }
   s.y = N_VNew_Serial(n, s.context);
   if (s.y == nullptr) throw std::runtime_error("Integrator: N_VNew_Serial failed");
+  // The fused vector operations (one pass for a stage's linear combination instead of one
+  // N_VScale and a chain of N_VLinearSum): the same sums in the same order, fewer passes and calls.
+  // The steppers' internal vectors are clones of y and inherit them.
+  if (N_VEnableFusedOps_Serial(s.y, SUNTRUE) != 0) throw std::runtime_error("Integrator: N_VEnableFusedOps_Serial failed");
   std::fill(N_VGetArrayPointer(s.y), N_VGetArrayPointer(s.y) + n, 0.0);  // warm_up() starts from y = 0
   if (s.erk) {
     s.setup_erk(initial_time_s);
