@@ -19,6 +19,7 @@ add_library(autogyro_core
   simulation.cc
   statistics.cc
   tether.cc
+  tether_drag.cc
   tracking_map.cc
   tracking_supervisor.cc
   trim.cc
