@@ -27,26 +27,35 @@
 //
 // Scheme: piecewise-uniform-load elastic catenary segments. The tether is cut into N equal
 // unstretched segments from the vehicle down. On each, the load is held at its value at the
-// segment's midpoint, predicted by a half step with the previous segment's load (the first uses
-// the load at the vehicle); with a constant load f the segment is EXACTLY an elastic catenary in
-// the frame of f: T is linear in s, and with p = T.f^, c = T.n^ (n^ = f^ turned +90 deg, c constant)
+// segment's midpoint, predicted by a half step with the previous midpoint's load extrapolated by
+// its slope along the tether (the first segment uses the load at the vehicle). With a constant
+// load f a segment is EXACTLY an elastic catenary in the frame of f: T is linear in s, and with
+// p = T_top.f^, c = T.n^ (n^ = f^ turned +90 deg; c is constant), q = p + |f| ds,
 //   r_top - r_bottom = n^ (c/|f|) [asinh(q/|c|) - asinh(p/|c|)] + f^ (|T_bottom| - |T_top|)/|f|
-//                      + (T_top ds + f ds^2/2)/EA,          q = p + |f| ds,
-// evaluated in cancellation-free forms (log1p, sums of roots). Hence:
-//   - without drag (f = (0, -w) on every segment) the spans are the elastic catenary's for any N,
-//     to rounding (tests: 1e-9 L, in practice ~1e-13 L), and so is any uniform load;
-//   - with drag the scheme is second order in 1/N (the load varies along a segment); the touchdown
-//     (Tz = 0) is found exactly inside its segment (Tz is linear there), so the spans are
-//     continuous and the map is C1 up to a derivative jump of O(ds (L - s_t)/EA) in the load's
-//     x-change across a segment boundary (~1e-6 relative) when the touchdown crosses one.
-//   - derivatives: forward-mode differentiation of the discrete scheme (exact to rounding) with
-//     respect to H, V, the vehicle height (the shear makes the load depend on absolute height) and
-//     U_ref, carried alongside in one pass.
-// Accuracy study (tests DragTetherAccuracy.*; L = 1000 m, 0.01 kg/m, EA = 4e5 N, C_n = 1.2,
-// d = 4 mm, power-law shear 0.2 at z_ref = 1000 m, 10 m/s; forces at (l, h) of the H = 300 N,
-// V = 600 N catenary), relative error in the solved H and V against N = 4096:
-//   N = 4: 1.1e-4, N = 8: 2.8e-5, N = 12: 1.3e-5, N = 16: 7e-6, N = 32: 1.8e-6   (second order)
-// and against an independent 800-segment lumped-mass model within 2e-5 at N = 12 (the default).
+//                      + (T_top ds + f ds^2/2)/EA,
+// evaluated in cancellation-free forms (log1p, sums of roots), plus a first-order correction for
+// the bending of T by the load's slope f' (estimated from consecutive segments) inside the
+// segment: -(ds^3/12) [(I - t t')/|T| + I/EA] f'. Hence:
+//   - without drag (f = (0, -w) on every segment, f' = 0) the spans are the elastic catenary's for
+//     any N, to rounding (4.6e-13 m over the test grid), and so are those of any uniform load;
+//   - T_bottom = T_top + f ds exactly, so the force balance of the whole tether holds to rounding;
+//   - with drag the scheme is second order in 1/N; the touchdown (Tz = 0) is found exactly inside
+//     its segment (Tz is linear there), so the spans are continuous in (H, V, h) and the map is C1
+//     up to small derivative jumps when the touchdown crosses a segment boundary;
+//   - derivatives: forward-mode differentiation of the discrete scheme (exact to rounding) by H, V,
+//     the vehicle height (the shear makes the load depend on absolute height) and U_ref, in the
+//     same pass.
+// Accuracy study (test DragTetherAccuracy; L = 1000 m, 0.01 kg/m, EA = 4e5 N, C_n = 1.2, d = 4 mm,
+// power-law shear 0.2 at z_ref = 1000 m, 10 m/s; the vehicle where the H = 300 N, V = 600 N
+// zero-drag catenary puts it, (480, 879) m), max relative error of H, V and |T(0)| against N = 4096:
+//   N = 4: 3.5e-4, 8: 9.2e-5, 12: 6.2e-5, 16: 4.3e-5, 32: 1.6e-5, 64: 5.1e-6.
+// Against the 400-segment lumped-mass model of the tests, N = 8: H 445.71 / 445.67 N,
+// V 1062.31 / 1062.24 N, anchor (583.36, 892.18) / (582.94, 892.43) N (all within 1e-4 and 5e-4).
+// Partly grounded, low-tension states are less accurate (H ~ 90 N, 250 m on the ground, 10 m/s:
+// 3.6e-3 at N = 8, 1.6e-3 at N = 12): the load changes fast near the touchdown.
+// N = 8 (the default) is chosen for speed: on the 2-core development VM (loaded) a warm solve costs
+// ~2.1 us with drag at the flight point (one integration with derivatives and one without),
+// ~0.16 us without drag (delegated); the forward map ~5.8 us (bench/tether_drag_bench.cc).
 //
 // Units: SI throughout: metres, newtons, newtons per metre, m/s, kg/m^3.
 //
@@ -76,7 +85,7 @@ void validate_air_load(const TetherAirLoad& air_load);
 
 // Numerics and test hooks.
 struct DragTetherOptions {
-  // N, the number of segments; [1, 100000]. 12: see the accuracy study above.
+  // N, the number of segments; [1, 100000]. 8: see the accuracy study above (cost ~ N).
   int segments = 8;
   // With no drag (C_n = C_t = 0 or U_ref = 0) use core/tether.h's closed form (catenary_span,
   // TetherSolver): results bit-identical to today's. false: integrate anyway (tests).
@@ -130,6 +139,7 @@ struct DragTetherSolution : TetherSolution {
   double drag_horizontal_n;          // air force on the tether, x [N] (tether's frame: times sgn x_c)
   double drag_vertical_n;            // air force on the tether, z [N]
   int integrations;                  // integrations of the tether (the cost; 0 when closed_form)
+  // (iterations counts Newton steps, the warm start's first step from the kept derivatives too.)
   bool closed_form;                  // true: solved by the embedded TetherSolver (no drag)
 };
 
@@ -138,21 +148,27 @@ struct DragTetherSolution : TetherSolution {
 // scheme's exact Jacobian, a backtracking line search on |residual|^2 and H, V kept positive by a
 // fraction-to-the-boundary rule, as TetherSolver.
 //   1. Warm start: the last converged solution's spans and their derivatives with respect to
-//      (H, V, h, U_ref) are kept, so the first Newton step to the new target costs no integration;
-//      after an integrator stage's small move (mm, a wind ramp) the one integration that follows
-//      usually meets the tolerance: one integration per warm solve. No polishing step: the forces
-//      are accurate to the tolerance (tangent stiffness x 1e-9 L), usually far better (the
-//      predictor's error is quadratic in the move).
-//   2. Cold (after construction, reset(), or a failed warm start): from the zero-drag catenary
-//      solution of the embedded TetherSolver (itself warm-started), then a straight stretched line.
+//      (H, V, h, U_ref) are kept, so the first Newton step to the new target (a move of mm, a wind
+//      ramp) costs no integration. Then one integration with derivatives, and if that misses the
+//      tolerance (the map bends on the scale of the tether's stretch, ~1 m, so a 4 mm move leaves
+//      ~1e-5 m) one Newton step checked by an integration without derivatives: two integrations
+//      per warm solve; the derivatives kept are those of the first (~1e-5 m away). No polishing
+//      step: the forces are accurate to the tolerance times the tangent stiffness, usually far
+//      better (quadratic convergence).
+//   2. Cold (after construction, reset(), or a failed warm start): from the elastic catenary under
+//      the uniform load "weight + drag of the straight chord at mid-height", solved in the frame of
+//      that load by a TetherSolver and turned back (exact for a uniform load); then the zero-drag
+//      catenary (the embedded TetherSolver); then a straight stretched line.
 // Iterations are capped (25 warm, 60 per cold attempt); non-convergence is reported
 // (converged = false, residual_m, the best forces found), never thrown.
 //   - No drag (C_n = C_t = 0 or U_ref = 0, closed_form_without_drag): delegated to the embedded
 //     TetherSolver, bit-identical to it (closed_form = true; the drag-path warm start is kept).
 //   - h <= 0: the tether can only lie on the ground, where it has no air load: delegated too.
 //   - x_c < 0 (vehicle upwind of the anchor): solved in the mirrored frame with the wind reversed.
-//   - With drag, a vehicle nearly above or upwind of the anchor may need H <= 0 (the drag bows the
-//     tether downwind past the vehicle): outside this model, converged = false.
+//   - With drag, a vehicle nearly above or upwind of the anchor, or low and far downwind, may need
+//     H <= 0 (the drag blows the tether downwind past the vehicle; e.g. (900, 150) m in 10 m/s):
+//     outside this model, converged = false. Upwind low-tension states (H < ~200 N) are not found
+//     reliably from cold; very low, mostly grounded states in strong wind can have a second root.
 //   - Non-finite input: converged = false, residual_m = +inf, the warm start kept.
 // No heap allocation; no exceptions out of solve(); one solver per simulation.
 class DragTetherSolver {
