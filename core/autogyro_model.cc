@@ -149,11 +149,7 @@ double AutogyroModel::lock_number() const {
   return p.air_density * p.lift_slope * p.chord * std::pow(p.rotor_radius, 4) / blade_second_moment_;
 }
 
-double AutogyroModel::air_density(double altitude_m) const {
-  if (parameters_.atmosphere == AtmosphereModel::kConstant) return parameters_.air_density;
-  const double base = std::max(1.0 - 2.25577e-5 * altitude_m, 0.05);
-  return parameters_.air_density * std::pow(base, 4.2559);
-}
+double AutogyroModel::air_density(double altitude_m) const { return air_density_at(parameters_, altitude_m); }
 
 Vector3 AutogyroModel::hub_position(const double* q, int rotor) const {
   const double zero[kCoordinateCount] = {};

@@ -1,5 +1,6 @@
 #include "core/parameters.h"
 
+#include <algorithm>
 #include <charconv>
 #include <cstdio>
 #include <cmath>
@@ -85,7 +86,9 @@ const Entry kEntries[] = {
     {"tether_length_m", "tether unstretched length L_t", Kind::kReal, &P::tether_length, nullptr, 0, true, kInf, true},
     {"tether_mass_per_length_kg_m", "tether mass per length mu_t", Kind::kReal, &P::tether_mass_per_length, nullptr, 0, true, kInf, true},
     {"tether_axial_stiffness_n", "tether axial stiffness EA", Kind::kReal, &P::tether_axial_stiffness, nullptr, 0, true, kInf, true},
-    {"tether_diameter_m", "tether diameter (unused: no tether aerodynamics)", Kind::kReal, &P::tether_diameter, nullptr, 0, true, kInf, true},
+    {"tether_diameter_m", "tether diameter d_t (the air load's reference width)", Kind::kReal, &P::tether_diameter, nullptr, 0, true, kInf, true},
+    {"tether_drag_coefficient", "tether normal drag coefficient C_n (0: no air load, the seed's tether; a round cable 1.0-1.2)", Kind::kReal, &P::tether_drag_coefficient, nullptr, 0, false, 3, false},
+    {"tether_tangential_drag_coefficient", "tether tangential (skin-friction) drag coefficient C_t, per wetted area pi d_t", Kind::kReal, &P::tether_tangential_drag_coefficient, nullptr, 0, false, 1, false},
 };
 
 const Entry* find_entry(std::string_view name) {
@@ -238,6 +241,12 @@ std::string get_parameter_text(const AutogyroParameters& parameters, std::string
     default:
       return format_number(user_value(*entry, parameters));
   }
+}
+
+double air_density_at(const AutogyroParameters& parameters, double altitude_m) {
+  if (parameters.atmosphere == AtmosphereModel::kConstant) return parameters.air_density;
+  const double base = std::max(1.0 - 2.25577e-5 * altitude_m, 0.05);
+  return parameters.air_density * std::pow(base, 4.2559);
 }
 
 std::string parameters_fingerprint(const AutogyroParameters& parameters) {

@@ -58,7 +58,12 @@ struct AutogyroParameters {
   double tether_length = 1000.0;           // L_t, unstretched [m]
   double tether_mass_per_length = 0.01;    // mu_t [kg/m]
   double tether_axial_stiffness = 4.0e5;   // EA [N]
-  double tether_diameter = 0.004;          // d_t [m]; unused (no tether aerodynamics)
+  double tether_diameter = 0.004;          // d_t [m]: the air load's reference width
+  // Air load on the tether (core/tether_drag.h): normal drag rho/2 C_n d_t |v_n| v_n and tangential
+  // rho/2 C_t pi d_t |v_t| v_t per stretched metre in the mean wind. Both 0 (the default): the
+  // seed's elastic catenary, bit for bit.
+  double tether_drag_coefficient = 0.0;             // C_n [-], [0, 3]
+  double tether_tangential_drag_coefficient = 0.0;  // C_t [-], [0, 1]
 };
 
 // Thrown for any invalid parameter; what() names the parameter, the value and what is allowed.
@@ -66,6 +71,10 @@ class ParameterError : public std::invalid_argument {
  public:
   using std::invalid_argument::invalid_argument;
 };
+
+// Air density at altitude z [kg/m^3]: air_density, or ISA from it at the ground
+// (AtmosphereModel). Pure.
+double air_density_at(const AutogyroParameters& parameters, double altitude_m);
 
 // Checks every parameter and the cross-conditions (R > r_h, ...).
 // @throws ParameterError naming the first offending parameter.

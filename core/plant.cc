@@ -18,7 +18,7 @@ AutogyroPlant::AutogyroPlant(const AutogyroModel& model, const WindField& wind, 
     : model_(model),
       wind_(wind),
       configuration_(configuration) {
-  if (configuration_.tether) tether_solver_.emplace(tether_properties(model.parameters()));
+  if (configuration_.tether) tether_.emplace(model.parameters(), wind.mean_wind_shear());
 }
 
 void AutogyroPlant::set_brake_torques(double rotor_1_nm, double rotor_2_nm) {
@@ -53,7 +53,7 @@ void AutogyroPlant::evaluate(double time_s, const double* state, double* derivat
   }
   if (configuration_.tether) {
     const double horizontal = q[kHorizontalPosition];
-    outputs.tether = tether_solver_->solve(std::max(std::abs(horizontal), 1e-4), q[kAltitude]);
+    outputs.tether = tether_->solve(horizontal, q[kAltitude], wind_.mean_speed_m_s(time_s));
     if (!outputs.tether.converged) last_failure_ = PlantFailure::kTetherNotConverged;
     generalized_force(kHorizontalPosition) -= std::copysign(outputs.tether.horizontal_force_n, horizontal);
     generalized_force(kAltitude) -= outputs.tether.vertical_force_n;

@@ -16,7 +16,7 @@
 
 #include "core/autogyro_model.h"
 #include "core/integrator.h"
-#include "core/tether.h"
+#include "core/tether_drag.h"
 #include "core/wind.h"
 
 namespace autogyro::core {
@@ -78,7 +78,7 @@ class AutogyroPlant final : public ClosedLoopPlant {
   const AutogyroModel& model_;
   const WindField& wind_;
   PlantConfiguration configuration_;
-  std::optional<TetherSolver> tether_solver_;  // only with the tether on
+  std::optional<TetherStatics> tether_;  // only with the tether on
   std::array<double, kRotorCount> brake_torque_nm_{};
   PlantOutputs scratch_;
   MassMatrix mass_;

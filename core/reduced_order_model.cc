@@ -64,7 +64,7 @@ double ReducedOrderModel::rotor_loads(double rotor_speed_rad_s, double in_plane_
 
 ReducedOrderPlant::ReducedOrderPlant(const ReducedOrderModel& model, const WindField& wind, PlantConfiguration configuration)
     : model_(model), wind_(wind), configuration_(configuration) {
-  if (configuration_.tether) tether_solver_.emplace(tether_properties(model.parameters()));
+  if (configuration_.tether) tether_.emplace(model.parameters(), wind.mean_wind_shear());
 }
 
 int ReducedOrderPlant::right_hand_side(double time_s, const double* state, double* derivative) noexcept {
@@ -130,7 +130,7 @@ void ReducedOrderPlant::evaluate(double time_s, const double* state, double* der
 
   if (configuration_.tether) {
     const double horizontal = q[kHorizontalPosition];
-    outputs.tether = tether_solver_->solve(std::max(std::abs(horizontal), 1e-4), q[kAltitude]);
+    outputs.tether = tether_->solve(horizontal, q[kAltitude], wind_.mean_speed_m_s(time_s));
     if (!outputs.tether.converged) last_failure_ = PlantFailure::kTetherNotConverged;
     force_x -= std::copysign(outputs.tether.horizontal_force_n, horizontal);
     force_z -= outputs.tether.vertical_force_n;

@@ -96,7 +96,7 @@ class ReducedOrderPlant final : public ClosedLoopPlant {
   const ReducedOrderModel& model_;
   const WindField& wind_;
   PlantConfiguration configuration_;
-  std::optional<TetherSolver> tether_solver_;
+  std::optional<TetherStatics> tether_;
   std::array<double, kRotorCount> brake_torque_nm_{};
   PlantOutputs scratch_;
   PlantFailure last_failure_ = PlantFailure::kNone;

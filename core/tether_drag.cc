@@ -8,6 +8,8 @@
 #include <string>
 #include <type_traits>
 
+#include "core/parameters.h"
+
 namespace autogyro::core {
 namespace {
 
@@ -447,6 +449,20 @@ DragTetherSolution from_catenary(const TetherSolution& s, double weight) {
 
 }  // namespace
 
+bool has_air_load(const AutogyroParameters& parameters) {
+  return parameters.tether_drag_coefficient > 0.0 || parameters.tether_tangential_drag_coefficient > 0.0;
+}
+
+TetherAirLoad tether_air_load(const AutogyroParameters& parameters, double air_density_kg_m3, const WindShear& shear) {
+  TetherAirLoad air;
+  air.normal_drag_coefficient = parameters.tether_drag_coefficient;
+  air.tangential_drag_coefficient = parameters.tether_tangential_drag_coefficient;
+  air.diameter_m = parameters.tether_diameter;
+  air.air_density_kg_m3 = air_density_kg_m3;
+  air.shear = shear;
+  return air;
+}
+
 void validate_air_load(const TetherAirLoad& air) {
   const auto non_negative = [](const char* field, double value) {
     if (!(std::isfinite(value) && value >= 0.0)) fail(field, value, "must be finite and >= 0");
@@ -708,6 +724,21 @@ DragTetherSolution DragTetherSolver::solve(double horizontal_span_m, double vert
   out.residual_m = e.residual;
   out.closed_form = false;
   return out;
+}
+
+TetherStatics::TetherStatics(const AutogyroParameters& parameters, const WindShear* shear) {
+  const TetherProperties tether = tether_properties(parameters);
+  if (autogyro::core::has_air_load(parameters)) {
+    drag_.emplace(tether, tether_air_load(parameters, air_density_at(parameters, 0.5 * parameters.tether_length),
+                                          shear != nullptr ? *shear : WindShear{}));
+  } else {
+    catenary_.emplace(tether);
+  }
+}
+
+TetherSolution TetherStatics::solve(double horizontal_position_m, double altitude_m, double mean_wind_m_s) noexcept {
+  if (catenary_) return catenary_->solve(std::max(std::abs(horizontal_position_m), 1e-4), altitude_m);
+  return drag_->solve(horizontal_position_m, altitude_m, mean_wind_m_s);
 }
 
 }  // namespace autogyro::core

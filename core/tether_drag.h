@@ -65,6 +65,8 @@
 // per simulation (one per thread); sharing one between threads is a data race.
 #pragma once
 
+#include <optional>
+
 #include "core/tether.h"
 #include "core/turbulent_wind.h"
 
@@ -82,6 +84,14 @@ struct TetherAirLoad {
 // @throws std::invalid_argument naming the field (TetherAirLoad.<field> or shear.<field>), the
 // value and what is allowed.
 void validate_air_load(const TetherAirLoad& air_load);
+
+// True when the parameters give the tether an air load (tether_drag_coefficient > 0 or
+// tether_tangential_drag_coefficient > 0); false keeps the seed's catenary everywhere.
+bool has_air_load(const AutogyroParameters& parameters);
+
+// The air load of the parameters' tether (C_n, C_t, d_t) in air of this density and this shear.
+TetherAirLoad tether_air_load(const AutogyroParameters& parameters, double air_density_kg_m3,
+                              const WindShear& shear = {});
 
 // Numerics and test hooks.
 struct DragTetherOptions {
@@ -200,6 +210,27 @@ class DragTetherSolver {
   double warm_wind_speed_m_s_ = 0.0;
   double warm_span_[2] = {0.0, 0.0};
   double warm_derivative_[2][4] = {{0.0, 0.0, 0.0, 0.0}, {0.0, 0.0, 0.0, 0.0}};
+};
+
+// The tether as a plant sees it (core/plant.h, core/reduced_order_model.h): the elastic catenary
+// (TetherSolver, the seed's tether, bit for bit) when the parameters have no air load, else a
+// DragTetherSolver in the mean wind's profile (`shear`, null: uniform) and the density at half the
+// tether length (as the trim). One per plant (it keeps the solvers' warm starts); no allocation in
+// solve(); never throws from solve().
+class TetherStatics {
+ public:
+  // @throws std::invalid_argument (or ParameterError) for invalid tether or air-load parameters.
+  TetherStatics(const AutogyroParameters& parameters, const WindShear* shear);
+
+  // The tether's pull on a vehicle at (x, z) [m] (x signed: the vehicle pulled with
+  // (-H sgn x, -V)), in a mean wind of `mean_wind_m_s` at the shear's reference height.
+  TetherSolution solve(double horizontal_position_m, double altitude_m, double mean_wind_m_s) noexcept;
+
+  bool has_air_load() const { return drag_.has_value(); }
+
+ private:
+  std::optional<TetherSolver> catenary_;
+  std::optional<DragTetherSolver> drag_;
 };
 
 }  // namespace autogyro::core

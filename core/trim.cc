@@ -10,6 +10,7 @@
 
 #include "core/periodic_blade.h"
 #include "core/tether.h"
+#include "core/tether_drag.h"
 
 namespace autogyro::core {
 namespace {
@@ -302,10 +303,26 @@ void hang_from_tether(const AutogyroParameters& parameters, double total_mass_kg
     return;
   }
   const TetherProperties tether = tether_properties(parameters);
+  point.tension_n = std::hypot(point.tether_horizontal_force_n, point.tether_vertical_force_n);
+  if (has_air_load(parameters)) {
+    // The tether in the trim's wind, uniform along it as the rotors see it, in the density the
+    // rotors' trim takes (at half the tether length).
+    const TetherAirLoad air = tether_air_load(parameters, air_density_at(parameters, 0.5 * parameters.tether_length));
+    const DragTetherSpan span = drag_tether_span(tether, air, point.wind_speed_m_s, point.tether_horizontal_force_n,
+                                                 point.tether_vertical_force_n);
+    if (!span.converged || !std::isfinite(span.horizontal_m) || !std::isfinite(span.vertical_m)) {
+      point.reason = "no tether shape with the air load for these end forces";
+      return;
+    }
+    point.x_m = span.horizontal_m;
+    point.z_m = span.vertical_m;
+    point.anchor_tension_n = std::hypot(span.anchor_horizontal_force_n, span.anchor_vertical_force_n);
+    point.feasible = true;
+    return;
+  }
   const TetherSpan span = catenary_span(tether, point.tether_horizontal_force_n, point.tether_vertical_force_n);
   point.x_m = span.horizontal_m;
   point.z_m = span.vertical_m;
-  point.tension_n = std::hypot(point.tether_horizontal_force_n, point.tether_vertical_force_n);
   const double hanging =
       std::max(point.tether_vertical_force_n - tether.weight_per_length_n_m * tether.unstretched_length_m, 0.0);
   point.anchor_tension_n = std::hypot(point.tether_horizontal_force_n, hanging);
@@ -319,6 +336,8 @@ std::string rotor_fingerprint(const AutogyroParameters& parameters) {
   rotor.tether_mass_per_length = defaults.tether_mass_per_length;
   rotor.tether_axial_stiffness = defaults.tether_axial_stiffness;
   rotor.tether_diameter = defaults.tether_diameter;
+  rotor.tether_drag_coefficient = defaults.tether_drag_coefficient;
+  rotor.tether_tangential_drag_coefficient = defaults.tether_tangential_drag_coefficient;
   if (rotor.atmosphere == AtmosphereModel::kConstant) rotor.tether_length = defaults.tether_length;
   return "rotor|" + parameters_fingerprint(rotor);
 }

@@ -87,13 +87,15 @@ std::optional<double> solve_autorotation(const std::function<double(double)>& re
 
 // Hangs a trimmed rotor pair from the elastic catenary: from point.pitch_rad, thrust_n and
 // h_force_n (per rotor) and the vehicle's weight, fills the tether-end forces, x_m, z_m and both
-// tensions and sets feasible, or sets reason when the rotors do not lift the weight.
+// tensions and sets feasible, or sets reason when the rotors do not lift the weight. With an air
+// load on the tether (has_air_load) the tether is core/tether_drag.h's, in the point's wind speed
+// uniform along its length (the trim's wind has no shear) and the density at half its length.
 void hang_from_tether(const AutogyroParameters& parameters, double total_mass_kg, TrimPoint& point);
 
 // What a trim's rotor solution (everything but the tether-end forces, x_m, z_m, the tensions and
 // feasibility, which hang_from_tether derives from it) depends on besides the wind, the pitch and
 // the options: parameters_fingerprint() of the parameters with the tether's mass per length,
-// stiffness and diameter left out, and its length left out too unless the atmosphere is ISA (the
+// stiffness, diameter and drag coefficients left out, and its length left out too unless the atmosphere is ISA (the
 // trim takes the density at half the tether length). Equal texts give bit-identical rotor
 // solutions; the cache key of rotor curves and load tables (core/model_cache.h).
 std::string rotor_fingerprint(const AutogyroParameters& parameters);

@@ -285,6 +285,10 @@ class TurbulentWind final : public WindField {
   Vector3 velocity_m_s(double time_s, double altitude_m) const noexcept override;
   // V(t): the schedule at the reference height, without turbulence and shear.
   double mean_speed_m_s(double time_s) const noexcept override;
+  // The specification's shear (null for ShearProfile::kNone).
+  const WindShear* mean_wind_shear() const noexcept override {
+    return specification_.shear.profile == ShearProfile::kNone ? nullptr : &specification_.shear;
+  }
 
   // The turbulence alone: u'(t) or w'(t) [m/s] (0 for a disabled component or no turbulence).
   double turbulence_m_s(TurbulenceComponent component, double time_s) const noexcept;

@@ -10,6 +10,8 @@
 
 namespace autogyro::core {
 
+struct WindShear;  // core/turbulent_wind.h
+
 class WindField {
  public:
   virtual ~WindField() = default;
@@ -17,6 +19,9 @@ class WindField {
   virtual Vector3 velocity_m_s(double time_s, double altitude_m) const noexcept = 0;
   // The mean horizontal speed at time t (without turbulence), used to look up equilibria.
   virtual double mean_speed_m_s(double time_s) const noexcept = 0;
+  // The mean wind's profile with height, mean_speed_m_s(t) times its factor(z) (what the tether's
+  // air load sees, core/tether_drag.h); null: uniform with height.
+  virtual const WindShear* mean_wind_shear() const noexcept { return nullptr; }
 };
 
 // Uniform steady wind along +X.

@@ -13,6 +13,8 @@
 #include <sstream>
 #include <stdexcept>
 
+#include "core/altitude_maximum.h"
+#include "core/tether_drag.h"
 #include "core/equilibrium.h"
 #include "core/trim.h"
 #include "core/units.h"
@@ -208,6 +210,41 @@ int run_equilibrium(const EquilibriumArguments& arguments, std::ostream& out, st
                        marched ? best->marched.tension_n : best->trim.tension_n,
                        marched ? best->marched.advance_ratio : best->trim.advance_ratio,
                        fmt::format("{}/{}", feasible, map[w].size()));
+  }
+  if (core::has_air_load(parameters)) {
+    // What the tether's air load does: the true maxima (core/altitude_maximum.h) of the flown
+    // tether beside the same tether without its air load (the seed's catenary).
+    core::AutogyroParameters seed_tether = parameters;
+    seed_tether.tether_drag_coefficient = 0.0;
+    seed_tether.tether_tangential_drag_coefficient = 0.0;
+    const core::AutogyroModel seed_model(seed_tether);
+    std::vector<core::AltitudeMaximum> with(winds.size()), without(winds.size());
+#pragma omp parallel for schedule(dynamic)
+    for (long k = 0; k < 2 * static_cast<long>(winds.size()); ++k) {
+      const std::size_t w = static_cast<std::size_t>(k / 2);
+      try {
+        if (k % 2 == 0) with[w] = core::find_altitude_maximum(model, winds[w]);
+        else without[w] = core::find_altitude_maximum(seed_model, winds[w]);
+      } catch (const std::exception&) {
+        // left as not found
+      }
+    }
+    out << fmt::format("True maxima with the tether's air load (C_n {:.3g}, C_t {:.3g}, d {:.3g} mm) and without it\n",
+                       parameters.tether_drag_coefficient, parameters.tether_tangential_drag_coefficient,
+                       parameters.tether_diameter * 1e3);
+    out << fmt::format("{:>9} {:>14} {:>14} {:>11} {:>10} {:>11} {:>8}\n", "wind_m_s", "tether", "beta_zmax_deg", "z_max_m",
+                       "x_m", "tension_n", "mu");
+    for (std::size_t w = 0; w < winds.size(); ++w) {
+      for (const auto& [label, top] : {std::pair<const char*, const core::AltitudeMaximum&>{"with drag", with[w]},
+                                       std::pair<const char*, const core::AltitudeMaximum&>{"without drag", without[w]}}) {
+        if (!top.found) {
+          out << fmt::format("{:>9.3g} {:>14} {:>14} {:>11} {:>10} {:>11} {:>8}\n", winds[w], label, "-", "-", "-", "-", "-");
+          continue;
+        }
+        out << fmt::format("{:>9.3g} {:>14} {:>14.2f} {:>11.2f} {:>10.2f} {:>11.1f} {:>8.4f}\n", winds[w], label,
+                           top.pitch_rad / kDegree, top.altitude_m, top.drift_m, top.tension_n, top.advance_ratio);
+      }
+    }
   }
   const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall_start).count();
   out << fmt::format("{} points in {:.2f} s", winds.size() * betas.size(), wall);

@@ -9,6 +9,7 @@
 #include <filesystem>
 #include <ostream>
 
+#include "core/tether_drag.h"
 #include "core/reduced_order_model.h"
 #include "core/trim.h"
 #include "core/units.h"
@@ -36,11 +37,12 @@ void add_report_options(CLI::App& command, ReportArguments& arguments) {
       ->capture_default_str();
 }
 
-std::vector<reports::EquilibriumCurve> equilibrium_curves(const core::ClosedLoopScenario& scenario,
-                                                          const std::vector<double>& level_winds, core::ModelCache& cache) {
+namespace {
+
+std::vector<reports::EquilibriumCurve> curves_of(const core::ClosedLoopScenario& scenario, const core::AutogyroParameters& parameters,
+                                                 const std::vector<double>& level_winds, core::ModelCache& cache) {
   using core::units::kDegree;
   std::vector<reports::EquilibriumCurve> curves;
-  const core::AutogyroParameters& parameters = scenario.parameters;
   const core::AutogyroModel model(parameters);
   const bool reduced = scenario.fidelity == core::ModelFidelity::kReduced;
   std::optional<core::ReducedOrderModel> reduced_model;
@@ -81,6 +83,24 @@ std::vector<reports::EquilibriumCurve> equilibrium_curves(const core::ClosedLoop
       curves.push_back(std::move(curve));
     } catch (const std::exception&) {
       continue;  // this level's curve is left out
+    }
+  }
+  return curves;
+}
+
+}  // namespace
+
+std::vector<reports::EquilibriumCurve> equilibrium_curves(const core::ClosedLoopScenario& scenario,
+                                                          const std::vector<double>& level_winds, core::ModelCache& cache) {
+  std::vector<reports::EquilibriumCurve> curves = curves_of(scenario, scenario.parameters, level_winds, cache);
+  if (core::has_air_load(scenario.parameters)) {
+    // The same tether without its air load (the seed's catenary), to read what the drag costs.
+    core::AutogyroParameters seed_tether = scenario.parameters;
+    seed_tether.tether_drag_coefficient = 0.0;
+    seed_tether.tether_tangential_drag_coefficient = 0.0;
+    for (reports::EquilibriumCurve& curve : curves_of(scenario, seed_tether, level_winds, cache)) {
+      curve.without_tether_air_load = true;
+      curves.push_back(std::move(curve));
     }
   }
   return curves;

@@ -135,6 +135,9 @@ struct EquilibriumCurve {
   double wind_m_s = 0.0;           // the level's mean wind
   std::vector<double> pitch_deg;   // ascending
   std::vector<double> altitude_m;  // per pitch; NaN where there is no equilibrium
+  // The same level's curve with the tether's air load left out (drawn dotted beside the flown
+  // model's when the parameters have one: jobs/report_command.h).
+  bool without_tether_air_load = false;
 };
 
 struct ReportOptions {

@@ -66,16 +66,18 @@ void ReportBuilder::single_run_section(std::int64_t run_index) {
                              "3 '#5ec962', 4 '#fde725')\nset key outside top center horizontal\n";
       std::vector<std::string> items;
       for (const EquilibriumCurve& curve : options_.equilibrium_curves) {
-        Datablock block{fmt::format("eq{}", curve.level), {}};
+        const bool dry = curve.without_tether_air_load;
+        Datablock block{fmt::format("eq{}{}", dry ? "dry" : "", curve.level), {}};
         for (std::size_t k = 0; k < curve.pitch_deg.size() && k < curve.altitude_m.size(); ++k) {
           block.rows.push_back({curve.pitch_deg[k], curve.altitude_m[k]});
         }
         if (block.rows.empty()) continue;
         plot.data.push_back(block);
-        items.push_back(fmt::format("${} using 1:2 with lines dt 2 lw 1.6 lc rgb '{}' title {}", block.name,
-                                    page::colour(static_cast<std::size_t>(curve.level)),
-                                    page::gnuplot_quote(fmt::format("equilibria z(beta), level {} ({} m/s)", curve.level,
-                                                                    display(curve.wind_m_s)))));
+        items.push_back(fmt::format("${} using 1:2 with lines dt {} lw {} lc rgb '{}' title {}", block.name, dry ? 3 : 2,
+                                    dry ? 1.0 : 1.6, page::colour(static_cast<std::size_t>(curve.level)),
+                                    page::gnuplot_quote(fmt::format("equilibria z(beta), level {} ({} m/s){}", curve.level,
+                                                                    display(curve.wind_m_s),
+                                                                    dry ? ", tether without air load" : ""))));
       }
       items.push_back("$flight using 1:2:3 with lines lw 1.4 lc palette title 'flight (colour: time)'");
       const auto beta_max = data_.per_level(run_index, "beta_max_deg"), z_max = data_.per_level(run_index, "z_max_m");

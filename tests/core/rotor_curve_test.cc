@@ -23,11 +23,12 @@ namespace {
 constexpr double kDegree = std::numbers::pi / 180.0;
 
 bool is_tether_only(const std::string& name) {
-  return name == "tether_mass_per_length_kg_m" || name == "tether_axial_stiffness_n" || name == "tether_diameter_m";
+  return name == "tether_mass_per_length_kg_m" || name == "tether_axial_stiffness_n" || name == "tether_diameter_m" ||
+         name == "tether_drag_coefficient" || name == "tether_tangential_drag_coefficient";
 }
 
 // A parameter changed to another allowed value: numbers by 10 % up, or down where up is not
-// allowed (integers by one), choices to the other one.
+// allowed, or from 0 to 0.5 (integers by one), choices to the other one.
 AutogyroParameters changed(const AutogyroParameters& base, const std::string& name) {
   AutogyroParameters result = base;
   if (name == "inflow_model") {
@@ -37,10 +38,11 @@ AutogyroParameters changed(const AutogyroParameters& base, const std::string& na
   } else if (name == "elements_per_blade") {
     set_parameter(result, name, get_parameter(base, name) + 1.0);
   } else {
+    const double value = get_parameter(base, name);
     try {
-      set_parameter(result, name, get_parameter(base, name) * 1.1);
+      set_parameter(result, name, value == 0.0 ? 0.5 : value * 1.1);
     } catch (const ParameterError&) {
-      set_parameter(result, name, get_parameter(base, name) * 0.9);
+      set_parameter(result, name, value * 0.9);
     }
   }
   return result;
