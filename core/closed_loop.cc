@@ -164,12 +164,33 @@ ClosedLoopRun run_closed_loop(const ClosedLoopScenario& scenario, ModelCache& ca
   PitchSupervisor supervisor(supervisor_options, scenario.pi_period_s);
   std::optional<TrackingSupervisor> tracker;
   if (is_tracking_mode(supervisor_options.mode)) {
-    const std::string key = std::string(to_string(scenario.fidelity)) + "|" + parameters_fingerprint(scenario.parameters);
+    // The map's model: the flown one, or the same without the tether's air load (a map error).
+    AutogyroParameters map_parameters = scenario.parameters;
+    if (supervisor_options.tracking.map_without_tether_air_load) {
+      map_parameters.tether_drag_coefficient = 0.0;
+      map_parameters.tether_tangential_drag_coefficient = 0.0;
+    }
+    const bool map_is_flown_model = parameters_fingerprint(map_parameters) == parameters_fingerprint(scenario.parameters);
+    std::optional<AutogyroModel> other_map_model;
+    std::optional<ReducedOrderModel> other_map_reduced_model;
+    if (!map_is_flown_model) {
+      other_map_model.emplace(map_parameters);
+      if (reduced) other_map_reduced_model.emplace(map_parameters, cache.rotor_load_table(map_parameters));
+    }
+    const std::string key = std::string(to_string(scenario.fidelity)) + "|" + parameters_fingerprint(map_parameters);
     // The map is shared through the cache: its trims continue only from each other (never from
     // this flight's own), so the map is the same whichever flight builds it.
     Continuations map_continuations;
     const EquilibriumAt map_trim_at = [&](double wind_m_s, double pitch, double advance_ratio_guess) {
-      return continued_trim(map_continuations, wind_m_s, pitch, advance_ratio_guess);
+      if (map_is_flown_model) return continued_trim(map_continuations, wind_m_s, pitch, advance_ratio_guess);
+      if (reduced) {
+        TrimOptions trim_options;
+        trim_options.advance_ratio_guess = advance_ratio_guess;
+        return solve_reduced_trim(*other_map_reduced_model, wind_m_s, pitch, trim_options);
+      }
+      auto found = map_continuations.find(wind_m_s);
+      if (found == map_continuations.end()) found = map_continuations.try_emplace(wind_m_s, *other_map_model, wind_m_s).first;
+      return found->second.solve(pitch, false, advance_ratio_guess);
     };
     run.tracking_map = cache.tracking_map(key, map_trim_at, tracking_map_grid(scenario.wind.schedule), constraints);
     TrackingContext context;

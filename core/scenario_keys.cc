@@ -98,6 +98,7 @@ constexpr const char* kTurbulenceModels[] = {"none", "kaimal", "von_karman", "dr
 constexpr const char* kTurbulenceClasses[] = {"A", "B", "C", nullptr};
 constexpr const char* kAmplitudes[] = {"deterministic", "random", nullptr};
 constexpr const char* kShearProfiles[] = {"none", "power", "log", nullptr};
+constexpr const char* kMapTethers[] = {"flown", "without_air_load", nullptr};
 constexpr const char* kModes[] = {"adaptive", "hold", "pid_altitude", "map_schedule", "slope_seeking", "extremum_seeking", nullptr};
 constexpr const char* kBrakingLaws[] = {"seed", "command_sign", nullptr};
 constexpr const char* kEstimatorMethods[] = {"closed_form", "iterate", nullptr};
@@ -239,6 +240,9 @@ const std::vector<Entry>& entries() {
              [](S& s) -> double& { return s.supervisor.tracking.authority_time_constant_s; }),
       degrees("controller.tracking.map_bias_deg", "bias added to the map's pitch", -10, 10, false,
               [](S& s) -> double& { return s.supervisor.tracking.map_bias_rad; }),
+      choice("controller.tracking.map_tether",
+             "the tether the tracking map is built with: the flown one, or the same without its air load (a map error)",
+             kMapTethers, [](S& s, std::size_t k) { s.supervisor.tracking.map_without_tether_air_load = k == 1; }),
       degrees("controller.tracking.dither_amplitude_deg", "extremum seeking dither amplitude", 0, 3, false,
               [](S& s) -> double& { return s.supervisor.tracking.dither_amplitude_rad; }),
       number("controller.tracking.dither_period_s", "extremum seeking dither period", 5, 3600, false,

@@ -61,6 +61,10 @@ struct TrackingOptions {
   double authority_time_constant_s = 20.0;    // low-pass of the differential brake torque
   // map_schedule
   double map_bias_rad = 0.0;                  // a deliberate map error, for robustness studies
+  // Build the map (core/closed_loop.h) from the flown parameters with the tether's air load left
+  // out: the map error of a controller designed on the seed's catenary flying a real tether
+  // (scenario key controller.tracking.map_tether = "without_air_load"; default "flown").
+  bool map_without_tether_air_load = false;
   // slope_seeking and extremum_seeking
   double dither_amplitude_rad = 0.005235987755982988;   // 0.3 deg
   double dither_period_s = 300.0;             // well beyond the altitude's ~60 s time constant

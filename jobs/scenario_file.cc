@@ -231,7 +231,7 @@ void read_controller(TableReader& root, core::ClosedLoopScenario& scenario) {
   if (auto tracking = table->table("tracking")) {
     map_keys(*tracking, "controller.tracking.",
              {"wind_time_constant_s", "max_reference_rate_deg_s", "mu_margin", "tension_margin_n", "authority_margin",
-              "authority_time_constant_s", "map_bias_deg", "dither_amplitude_deg", "dither_period_s", "gain", "warmup_s",
+              "authority_time_constant_s", "map_bias_deg", "map_tether", "dither_amplitude_deg", "dither_period_s", "gain", "warmup_s",
               "feedforward", "max_correction_deg", "max_correction_rate_deg_s", "wind_gate_m_s", "window_s", "response_time_s",
               "max_step_deg", "phase_deg"},
              scenario);
