@@ -123,15 +123,20 @@ ClosedLoopRun run_closed_loop(const ClosedLoopScenario& scenario, ModelCache& ca
   // Full-model trims continue from the nearest pitch solved at the same wind (core/trim.h), within
   // one set of continuations.
   using Continuations = std::map<double, TrimContinuation>;
-  auto continued_trim = [&](Continuations& continuations, double wind_m_s, double pitch, double advance_ratio_guess) {
+  // A trim of `full` (or of `reduced_of` for the reduced fidelity) continued within `continuations`.
+  auto trim_of = [&](const AutogyroModel& full, const ReducedOrderModel* reduced_of, Continuations& continuations,
+                     double wind_m_s, double pitch, double advance_ratio_guess) {
     if (reduced) {
       TrimOptions trim_options;
       trim_options.advance_ratio_guess = advance_ratio_guess;
-      return solve_reduced_trim(*reduced_model, wind_m_s, pitch, trim_options);
+      return solve_reduced_trim(*reduced_of, wind_m_s, pitch, trim_options);
     }
     auto found = continuations.find(wind_m_s);
-    if (found == continuations.end()) found = continuations.try_emplace(wind_m_s, model, wind_m_s).first;
+    if (found == continuations.end()) found = continuations.try_emplace(wind_m_s, full, wind_m_s).first;
     return found->second.solve(pitch, false, advance_ratio_guess);
+  };
+  auto continued_trim = [&](Continuations& continuations, double wind_m_s, double pitch, double advance_ratio_guess) {
+    return trim_of(model, reduced ? &*reduced_model : nullptr, continuations, wind_m_s, pitch, advance_ratio_guess);
   };
   Continuations continuations;
   auto trim_at = [&](double wind_m_s, double pitch, double advance_ratio_guess = 0.0) {
@@ -183,14 +188,8 @@ ClosedLoopRun run_closed_loop(const ClosedLoopScenario& scenario, ModelCache& ca
     Continuations map_continuations;
     const EquilibriumAt map_trim_at = [&](double wind_m_s, double pitch, double advance_ratio_guess) {
       if (map_is_flown_model) return continued_trim(map_continuations, wind_m_s, pitch, advance_ratio_guess);
-      if (reduced) {
-        TrimOptions trim_options;
-        trim_options.advance_ratio_guess = advance_ratio_guess;
-        return solve_reduced_trim(*other_map_reduced_model, wind_m_s, pitch, trim_options);
-      }
-      auto found = map_continuations.find(wind_m_s);
-      if (found == map_continuations.end()) found = map_continuations.try_emplace(wind_m_s, *other_map_model, wind_m_s).first;
-      return found->second.solve(pitch, false, advance_ratio_guess);
+      return trim_of(*other_map_model, reduced ? &*other_map_reduced_model : nullptr, map_continuations, wind_m_s, pitch,
+                     advance_ratio_guess);
     };
     run.tracking_map = cache.tracking_map(key, map_trim_at, tracking_map_grid(scenario.wind.schedule), constraints);
     TrackingContext context;

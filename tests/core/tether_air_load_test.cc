@@ -7,6 +7,8 @@
 #include <cmath>
 
 #include "core/altitude_maximum.h"
+#include "core/closed_loop.h"
+#include "core/model_cache.h"
 #include "core/parameters.h"
 #include "core/tether.h"
 #include "core/tether_drag.h"
@@ -100,6 +102,32 @@ TEST(TetherAirLoad, ThePlantsTetherSeesTheShearOfTheWind) {
   ASSERT_TRUE(a.converged && b.converged);
   EXPECT_NE(a.horizontal_force_n, b.horizontal_force_n);
   EXPECT_LT(b.tension_at_anchor_n, a.tension_at_anchor_n);
+}
+
+// The map error of issue 16: a map built without the air load holds the catenary's altitudes, and
+// at 12 m/s its constrained maximum lies at a lower pitch than the flown tether's (table 3 of
+// docs/tether.md); the flown tether's map is the default.
+TEST(TetherAirLoad, AMapBuiltWithoutTheAirLoadIsTheCatenarysMap) {
+  ClosedLoopScenario scenario;
+  scenario.parameters.tether_drag_coefficient = 1.2;
+  scenario.fidelity = ModelFidelity::kReduced;
+  scenario.duration_s = 1.0;
+  scenario.supervisor.mode = SupervisorMode::kMapSchedule;
+  scenario.wind = constant_wind_specification(12.0);
+  ModelCache cache;
+  const ClosedLoopRun flown = run_closed_loop(scenario, cache);
+  scenario.supervisor.tracking.map_without_tether_air_load = true;
+  const ClosedLoopRun dry = run_closed_loop(scenario, cache);
+  ASSERT_TRUE(flown.tracking_map && dry.tracking_map);
+  EXPECT_GT(flown.tracking_map->constrained_pitch(12.0), dry.tracking_map->constrained_pitch(12.0) + 2.0 * kDegree);
+  // The truth the flights are judged against is the flown tether's either way.
+  EXPECT_EQ(flown.level_maxima.front().altitude_m, dry.level_maxima.front().altitude_m);
+  // ... and the dry map is the catenary's own.
+  ClosedLoopScenario catenary = scenario;
+  catenary.parameters.tether_drag_coefficient = 0.0;
+  catenary.supervisor.tracking.map_without_tether_air_load = false;
+  const ClosedLoopRun seed = run_closed_loop(catenary, cache);
+  EXPECT_EQ(seed.tracking_map.get(), dry.tracking_map.get());
 }
 
 }  // namespace

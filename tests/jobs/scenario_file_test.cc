@@ -102,6 +102,8 @@ TEST(ScenarioFile, BadScenariosNameTheKeyTheValueAndWhatIsAllowed) {
        "controller.tracking.max_correction_rate_deg_s = 3"},
       {"[controller]\nmode = \"extremum_seeking\"\n[controller.tracking]\nwind_gate_m_s = 0", "controller.tracking.wind_gate_m_s = 0"},
       {"[controller.tracking]\nwobble = 1", "unknown key"},
+      {"[controller]\nmode = \"map_schedule\"\n[controller.tracking]\nmap_tether = \"wet\"", "controller.tracking.map_tether"},
+      {"[model]\ntether_drag_coefficient = 4", "tether_drag_coefficient"},
       {"[controller]\nmin_pitch_reference_deg = 10\nmax_pitch_reference_deg = 5", "above min_pitch_reference_deg"},
       {"[controller.pi]\ntorque_max_nm = 1", "controller.pi.torque_max_nm = 1"},
       {"[controller.adaptive]\nk1 = 0\nk2 = 0\nk3 = -1", "k1 + k2 + k3 > 0"},
