@@ -24,6 +24,7 @@ constexpr double kBoundaryFraction = 0.1;               // a step may shrink H o
 constexpr double kArmijoSlope = 1e-4;
 constexpr int kMaximumHalvings = 40;
 constexpr int kWarmIterations = 25;
+constexpr int kChordSteps = 2;  // integrations without derivatives tried before refreshing them
 constexpr int kColdIterations = 60;
 constexpr int kMaximumSegments = 100000;
 constexpr int kHeightIterations = 12;  // forward map's inner solve for the vehicle height
@@ -600,6 +601,8 @@ DragTetherSolution DragTetherSolver::solve(double horizontal_span_m, double vert
   };
 
   bool converged = false;
+  double iterate_h = warm_horizontal_force_n_;  // the warm path's iterate
+  double iterate_v = warm_vertical_force_n_;
   if (has_warm_start_) {
     // The first Newton step from the kept spans and derivatives, linearised in the moves of the
     // target height and of the wind: no integration.
@@ -607,23 +610,62 @@ DragTetherSolution DragTetherSolver::solve(double horizontal_span_m, double vert
     const double du = wind - warm_wind_speed_m_s_;
     const double r_l = warm_span_[0] + warm_derivative_[0][2] * dh + warm_derivative_[0][3] * du - l;
     const double r_h = warm_span_[1] + warm_derivative_[1][2] * dh + warm_derivative_[1][3] * du - h;
-    double h_force = warm_horizontal_force_n_;
-    double v_force = warm_vertical_force_n_;
     if (newton_step(warm_derivative_[0][0], warm_derivative_[0][1], warm_derivative_[1][0], warm_derivative_[1][1],
-                    r_l, r_h, h_force, v_force)) {
+                    r_l, r_h, iterate_h, iterate_v)) {
       ++iterations;
     }
+    // Chord steps: the kept derivatives (from an earlier solve nearby) with integrations without
+    // derivatives, about a fifth of the cost of one with them. Between the right-hand sides of a
+    // flight the moves are millimetres and the kept derivatives stay good for many solves; the
+    // answer is accepted only on a measured residual within the tolerance.
+    for (int chord = 0; chord < kChordSteps && !converged; ++chord) {
+      const Integration<double> plain = integrate(m, iterate_h, iterate_v, h, q.v);
+      ++integrations;
+      const double c_l = plain.horizontal - l;
+      const double c_h = plain.vertical - h;
+      const double residual = max_abs(c_l, c_h);
+      if (!std::isfinite(residual)) break;
+      if (residual <= tolerance) {
+        Evaluation e{};
+        e.integration.horizontal.v = plain.horizontal;
+        e.integration.vertical.v = plain.vertical;
+        // The derivatives kept are the earlier solve's, moved with it (a chord).
+        for (int k = 0; k < kDirections; ++k) {
+          e.integration.horizontal.d[k] = warm_derivative_[0][k];
+          e.integration.vertical.d[k] = warm_derivative_[1][k];
+        }
+        e.integration.anchor_x = plain.anchor_x;
+        e.integration.anchor_z = plain.anchor_z;
+        e.integration.grounded_length = plain.grounded_length;
+        e.integration.drag_x = plain.drag_x;
+        e.integration.drag_z = plain.drag_z;
+        e.r_l = c_l;
+        e.r_h = c_h;
+        e.residual = residual;
+        best = NewtonOutcome{iterate_h, iterate_v, e, iterations, integrations, true};
+        converged = true;
+        break;
+      }
+      if (!newton_step(warm_derivative_[0][0], warm_derivative_[0][1], warm_derivative_[1][0], warm_derivative_[1][1],
+                       c_l, c_h, iterate_h, iterate_v)) {
+        break;
+      }
+      ++iterations;
+    }
+  }
+  if (has_warm_start_ && !converged) {
+    // The chord stalled (a large move, a wind ramp): fresh derivatives from the chord's iterate.
     // Then, usually, one integration with derivatives and one Newton step checked by an
     // integration without: the derivatives kept for the next solve are those of the first (a few
     // 1e-5 m away, far closer than the next move).
-    const Evaluation first = evaluate(m, h_force, v_force, l, h, q);
-    integrations = 1;
+    const Evaluation first = evaluate(m, iterate_h, iterate_v, l, h, q);
+    ++integrations;
     if (first.residual <= tolerance) {
-      best = NewtonOutcome{h_force, v_force, first, iterations, integrations, true};
+      best = NewtonOutcome{iterate_h, iterate_v, first, iterations, integrations, true};
       converged = true;
     } else if (std::isfinite(first.residual)) {
-      double next_h = h_force;
-      double next_v = v_force;
+      double next_h = iterate_h;
+      double next_v = iterate_v;
       const Integration<Dual>& i = first.integration;
       if (newton_step(i.horizontal.d[0], i.horizontal.d[1], i.vertical.d[0], i.vertical.d[1], first.r_l, first.r_h,
                       next_h, next_v)) {
@@ -650,8 +692,8 @@ DragTetherSolution DragTetherSolver::solve(double horizontal_span_m, double vert
         }
       }
       if (!converged) {
-        best = NewtonOutcome{h_force, v_force, first, iterations, integrations, false};
-        converged = attempt(h_force, v_force, kWarmIterations);
+        best = NewtonOutcome{iterate_h, iterate_v, first, iterations, integrations, false};
+        converged = attempt(iterate_h, iterate_v, kWarmIterations);
       }
     }
   }

@@ -53,8 +53,8 @@
 // V 1062.31 / 1062.24 N, anchor (583.36, 892.18) / (582.94, 892.43) N (all within 1e-4 and 5e-4).
 // Partly grounded, low-tension states are less accurate (H ~ 90 N, 250 m on the ground, 10 m/s:
 // 3.6e-3 at N = 8, 1.6e-3 at N = 12): the load changes fast near the touchdown.
-// N = 8 (the default) is chosen for speed: on the 2-core development VM (loaded) a warm solve costs
-// ~2.1 us with drag at the flight point (one integration with derivatives and one without),
+// N = 8 (the default) is chosen for speed: on the 2-core development VM a warm solve after a small
+// move costs ~0.8 us with drag at the flight point (one integration without derivatives),
 // ~0.16 us without drag (delegated); the forward map ~5.8 us (bench/tether_drag_bench.cc).
 //
 // Units: SI throughout: metres, newtons, newtons per metre, m/s, kg/m^3.
@@ -159,12 +159,14 @@ struct DragTetherSolution : TetherSolution {
 // fraction-to-the-boundary rule, as TetherSolver.
 //   1. Warm start: the last converged solution's spans and their derivatives with respect to
 //      (H, V, h, U_ref) are kept, so the first Newton step to the new target (a move of mm, a wind
-//      ramp) costs no integration. Then one integration with derivatives, and if that misses the
-//      tolerance (the map bends on the scale of the tether's stretch, ~1 m, so a 4 mm move leaves
-//      ~1e-5 m) one Newton step checked by an integration without derivatives: two integrations
-//      per warm solve; the derivatives kept are those of the first (~1e-5 m away). No polishing
-//      step: the forces are accurate to the tolerance times the tangent stiffness, usually far
-//      better (quadratic convergence).
+//      ramp) costs no integration. Then up to two chord steps: an integration without
+//      derivatives (about a fifth of the cost of one with them) checks the residual, and if it
+//      misses the tolerance a Newton step with the kept derivatives follows. Between a flight's
+//      right-hand sides one such integration is usually all a solve costs; the derivatives kept
+//      are then an earlier solve's, which is harmless (a chord method: only the measured residual
+//      decides convergence). If the chord stalls (a large move), one integration with
+//      derivatives refreshes them, and a Newton step checked by an integration without follows.
+//      No polishing step: the forces are accurate to the tolerance times the tangent stiffness.
 //   2. Cold (after construction, reset(), or a failed warm start): from the elastic catenary under
 //      the uniform load "weight + drag of the straight chord at mid-height", solved in the frame of
 //      that load by a TetherSolver and turned back (exact for a uniform load); then the zero-drag
