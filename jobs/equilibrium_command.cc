@@ -7,6 +7,7 @@
 #include <CLI/CLI.hpp>
 #include <chrono>
 #include <cmath>
+#include <filesystem>
 #include <fstream>
 #include <numbers>
 #include <ostream>
@@ -155,33 +156,35 @@ int run_equilibrium(const EquilibriumArguments& arguments, std::ostream& out, st
     }
   }
 
-  if (csv) {
-    csv << "wind_m_s,beta_deg,feasible,mu,rotor_speed_rad_s,inflow_m_s,thrust_n,h_force_n,tension_n,anchor_tension_n,"
-           "x_m,z_m,coning_deg,a1_deg,b1_deg";
-    if (time_march) csv << ",method,settled,trim_mu,trim_z_m,trim_x_m,trim_tension_n,brake_torque_1_n_m,brake_torque_2_n_m,simulated_s";
-    csv << ",reason\n";
-    for (const auto& wind_rows : map) {
+  // One row per (wind, beta); the time-march columns when `marched_columns`.
+  auto write_csv = [&](std::ostream& file, const std::vector<std::vector<MapRow>>& rows_by_wind, bool marched_columns) {
+    file << "wind_m_s,beta_deg,feasible,mu,rotor_speed_rad_s,inflow_m_s,thrust_n,h_force_n,tension_n,anchor_tension_n,"
+            "x_m,z_m,coning_deg,a1_deg,b1_deg";
+    if (marched_columns) file << ",method,settled,trim_mu,trim_z_m,trim_x_m,trim_tension_n,brake_torque_1_n_m,brake_torque_2_n_m,simulated_s";
+    file << ",reason\n";
+    for (const auto& wind_rows : rows_by_wind) {
       for (const MapRow& row : wind_rows) {
         const core::TrimPoint& t = row.trim;
         const bool marched = row.time_marched;
         const core::TimeMarchedEquilibrium& m = row.marched;
-        csv << fmt::format("{:.6g},{:.6g},{},{:.8g},{:.8g},{:.8g},{:.8g},{:.8g},{:.8g},{:.8g},{:.8g},{:.8g},{:.6g},{:.6g},{:.6g}",
-                           t.wind_speed_m_s, t.pitch_rad / kDegree, t.feasible ? 1 : 0,
-                           marched ? m.advance_ratio : t.advance_ratio,
-                           marched ? m.rotor_speed_rad_s : t.rotor_speed_rad_s, t.inflow_m_s, t.thrust_n, t.h_force_n,
-                           marched ? m.tension_n : t.tension_n, t.anchor_tension_n, marched ? m.x_m : t.x_m,
-                           marched ? m.z_m : t.z_m, t.coning_rad / kDegree, t.longitudinal_flap_rad / kDegree,
-                           t.lateral_flap_rad / kDegree);
-        if (time_march) {
-          csv << fmt::format(",{},{},{:.8g},{:.8g},{:.8g},{:.8g},{:.6g},{:.6g},{:.1f}", marched ? "timemarch" : "trim",
-                             marched && m.settled ? 1 : 0, t.advance_ratio, t.z_m, t.x_m, t.tension_n,
-                             m.brake_torque_nm[0], m.brake_torque_nm[1], m.simulated_s);
+        file << fmt::format("{:.6g},{:.6g},{},{:.8g},{:.8g},{:.8g},{:.8g},{:.8g},{:.8g},{:.8g},{:.8g},{:.8g},{:.6g},{:.6g},{:.6g}",
+                            t.wind_speed_m_s, t.pitch_rad / kDegree, t.feasible ? 1 : 0,
+                            marched ? m.advance_ratio : t.advance_ratio,
+                            marched ? m.rotor_speed_rad_s : t.rotor_speed_rad_s, t.inflow_m_s, t.thrust_n, t.h_force_n,
+                            marched ? m.tension_n : t.tension_n, t.anchor_tension_n, marched ? m.x_m : t.x_m,
+                            marched ? m.z_m : t.z_m, t.coning_rad / kDegree, t.longitudinal_flap_rad / kDegree,
+                            t.lateral_flap_rad / kDegree);
+        if (marched_columns) {
+          file << fmt::format(",{},{},{:.8g},{:.8g},{:.8g},{:.8g},{:.6g},{:.6g},{:.1f}", marched ? "timemarch" : "trim",
+                              marched && m.settled ? 1 : 0, t.advance_ratio, t.z_m, t.x_m, t.tension_n,
+                              m.brake_torque_nm[0], m.brake_torque_nm[1], m.simulated_s);
         }
         const std::string reason = !t.feasible ? t.reason : (marched && !m.settled ? m.reason : "");
-        csv << ",\"" << reason << "\"\n";
+        file << ",\"" << reason << "\"\n";
       }
     }
-  }
+  };
+  if (csv) write_csv(csv, map, time_march);
 
   // The seed's Fig. 3(c) as a table: per wind, the pitch of maximum altitude.
   out << fmt::format("Equilibrium map ({}), tether {:.0f} m, chord {:.4g} m, blade pitch {:.3g} deg\n",
@@ -211,6 +214,7 @@ int run_equilibrium(const EquilibriumArguments& arguments, std::ostream& out, st
                        marched ? best->marched.advance_ratio : best->trim.advance_ratio,
                        fmt::format("{}/{}", feasible, map[w].size()));
   }
+  std::string dry_csv_path;
   if (core::has_air_load(parameters)) {
     // What the tether's air load does: the true maxima (core/altitude_maximum.h) of the flown
     // tether beside the same tether without its air load (the seed's catenary).
@@ -228,6 +232,24 @@ int run_equilibrium(const EquilibriumArguments& arguments, std::ostream& out, st
       } catch (const std::exception&) {
         // left as not found
       }
+    }
+    if (!arguments.csv_path.empty()) {
+      // The same map without the air load (trims), beside the flown one's file.
+      std::filesystem::path dry_path(arguments.csv_path);
+      dry_path.replace_filename(dry_path.stem().string() + "-without-air-load" + dry_path.extension().string());
+      std::vector<std::vector<MapRow>> dry_map(winds.size());
+#pragma omp parallel for schedule(dynamic)
+      for (long w = 0; w < static_cast<long>(winds.size()); ++w) {
+        try {
+          for (const core::TrimPoint& trim : core::solve_trim_sweep(seed_model, winds[w], betas)) dry_map[w].push_back({trim, false, {}});
+        } catch (const std::exception&) {
+          // this wind's rows are left out
+        }
+      }
+      std::ofstream dry_csv(dry_path);
+      if (!dry_csv) throw std::invalid_argument("--csv: cannot write '" + dry_path.string() + "'");
+      write_csv(dry_csv, dry_map, false);
+      dry_csv_path = dry_path.string();
     }
     out << fmt::format("True maxima with the tether's air load (C_n {:.3g}, C_t {:.3g}, d {:.3g} mm) and without it\n",
                        parameters.tether_drag_coefficient, parameters.tether_tangential_drag_coefficient,
@@ -254,6 +276,7 @@ int run_equilibrium(const EquilibriumArguments& arguments, std::ostream& out, st
   }
   out << "\n";
   if (!arguments.csv_path.empty()) out << "wrote " << arguments.csv_path << "\n";
+  if (!dry_csv_path.empty()) out << "wrote " << dry_csv_path << " (the same map without the tether's air load)\n";
   if (unsettled > 0) {
     err << unsettled << " time-marched point(s) did not settle; see the reason column\n";
     return 1;

@@ -82,6 +82,38 @@ TEST(CliEquilibrium, WritesOneRowPerPointAndTheMaximumTable) {
   EXPECT_EQ(lines[5].rfind("10,10,1,", 0), 0u) << lines[5];
 }
 
+// With the tether's air load: the maxima with and without it, and the map without it beside the
+// flown one's file (docs/tether.md).
+TEST(CliEquilibrium, WithTetherDragPrintsBothMaximaAndWritesTheMapWithoutIt) {
+  const std::string csv = ::testing::TempDir() + "/equilibrium-drag.csv";
+  const CliOutcome outcome =
+      run({"equilibrium", "--wind", "10", "--beta", "10:14:2", "--set", "tether_drag_coefficient=1.2", "--csv", csv});
+  ASSERT_EQ(outcome.exit_code, 0) << outcome.err;
+  EXPECT_NE(outcome.out.find("with drag"), std::string::npos) << outcome.out;
+  EXPECT_NE(outcome.out.find("without drag"), std::string::npos) << outcome.out;
+  auto altitude_at_12 = [](const std::string& path) {
+    std::FILE* file = std::fopen(path.c_str(), "r");
+    EXPECT_NE(file, nullptr) << path;
+    if (file == nullptr) return 0.0;
+    char line[4096];
+    double z = 0.0;
+    while (std::fgets(line, sizeof line, file) != nullptr) {
+      const std::string text(line);
+      if (text.rfind("10,12,1,", 0) != 0) continue;
+      // z_m is the 12th column.
+      std::size_t position = 0;
+      for (int column = 0; column < 11; ++column) position = text.find(',', position) + 1;
+      z = std::stod(text.substr(position));
+    }
+    std::fclose(file);
+    return z;
+  };
+  const double wet = altitude_at_12(csv);
+  const double dry = altitude_at_12(::testing::TempDir() + "/equilibrium-drag-without-air-load.csv");
+  EXPECT_GT(wet, 800.0);
+  EXPECT_GT(dry, wet + 20.0);  // the air load bows the tether: lower at the same pitch
+}
+
 TEST(CliEquilibrium, BadInputNamesTheFieldAndExitsTwo) {
   struct Case {
     std::vector<std::string> arguments;
