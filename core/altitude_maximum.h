@@ -78,9 +78,11 @@ class RotorPitchCurve {
 // unimodal there), and the fine trims at the five grid points around it give the rotor's thrust,
 // H-force, advance ratio, rotor speed and inflow as quartic polynomials in beta; the altitude of
 // that interpolated rotor hung from the tether is maximised by golden section to 1e-10 rad over
-// the two grid intervals around the best fine point. The interpolation's error in the rotor
-// loads is below 1e-8 relative (tests/core/trim_test.cc), so z_max and beta at the maximum are
-// those of the fine trims to far below the old 1e-4 rad golden section on fine trims.
+// the two grid intervals around the best fine point. Against a golden section to 1e-7 rad on
+// fine trims, beta at the maximum agrees to about 1e-6 rad and z_max to a few micrometres at
+// 6-14 m/s (tested to 5e-6 rad and 5 um: RotorPitchCurve.TheMaximumAgreesWithAGoldenSection...
+// in tests/core/rotor_curve_test.cc); the old 1e-4 rad golden section on fine trims was off by
+// up to 3e-5 rad.
 // A maximum on a pitch bound, or one whose neighbours have no autorotation, is the best fine
 // grid point.
 AltitudeMaximum find_altitude_maximum(RotorPitchCurve& curve, const AutogyroModel& model);
