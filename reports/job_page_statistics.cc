@@ -1,5 +1,6 @@
 // The job page's batch statistics: KPI tables, failures, inputs, distributions and the per-level table.
 #include "reports/job_page.h"
+#include "reports/failure_reasons.h"
 
 namespace autogyro::reports::job_page {
 
@@ -115,16 +116,19 @@ void ReportBuilder::failure_section() {
   add_table(table, html, {"event", "meaning", "runs", "of", "rate", fmt::format("Wilson {:g} % CI", 100 * options_.confidence)},
             {"text", "text"}, "Failure and constraint-violation rates with Wilson score intervals.");
 
-  std::map<std::string, std::vector<std::int64_t>> reasons;
+  std::vector<std::pair<std::string, std::int64_t>> failed_runs;
   for (const RunRecord& run : data_.runs) {
-    if (run.status == RunStatus::kFailed) reasons[run.failure_reason.empty() ? "(no reason stored)" : run.failure_reason].push_back(run.run_index);
+    if (run.status == RunStatus::kFailed) {
+      failed_runs.emplace_back(run.failure_reason.empty() ? "(no reason stored)" : run.failure_reason, run.run_index);
+    }
   }
-  if (!reasons.empty()) {
-    std::vector<std::pair<std::string, std::vector<std::int64_t>>> sorted(reasons.begin(), reasons.end());
-    std::stable_sort(sorted.begin(), sorted.end(), [](const auto& a, const auto& b) { return a.second.size() > b.second.size(); });
+  if (!failed_runs.empty()) {
+    // Grouped by kind (reports/failure_reasons.h): each run's own reason is in the runs table.
     CsvTable reason_table{"failure-reasons", {"reason", "count", "runs"}, {}};
     std::vector<std::vector<std::string>> rows;
-    for (const auto& [reason, indices] : sorted) {
+    for (const FailureReasonGroup& group : group_failure_reasons(failed_runs)) {
+      const std::string& reason = group.text;
+      const std::vector<std::int64_t>& indices = group.runs;
       std::string list;
       for (std::size_t k = 0; k < indices.size(); ++k) {
         if (k) list += ' ';
@@ -142,7 +146,9 @@ void ReportBuilder::failure_section() {
       reason_table.rows.push_back({reason, std::to_string(indices.size()), list});
       rows.push_back({html_escape(reason), std::to_string(indices.size()), html_escape(shown)});
     }
-    add_table(reason_table, rows, {"reason", "runs", "run indices"}, {"text", "", "text"}, "Why runs failed.");
+    add_table(reason_table, rows, {"reason", "runs", "run indices"}, {"text", "", "text"},
+              "Why runs failed, by kind: reasons that differ only in their numbers form one row, with those numbers' "
+              "ranges.");
   }
   end_section();
 }

@@ -8,6 +8,7 @@
 #include <cctype>
 
 #include "reports/job_page.h"
+#include "reports/failure_reasons.h"
 
 namespace autogyro::reports::job_page {
 
@@ -140,7 +141,7 @@ void ReportBuilder::level_verdict_table(const std::vector<FlownLaw>& laws, bool 
 
 void ReportBuilder::batch_verdict() {
   std::int64_t failed = 0, pending = 0;
-  std::map<std::string, std::int64_t> reasons;
+  std::vector<std::pair<std::string, std::int64_t>> reason_parts;
   std::vector<double> flown;
   for (const RunRecord& run : data_.runs) {
     if (run.status == RunStatus::kFailed) {
@@ -149,7 +150,7 @@ void ReportBuilder::batch_verdict() {
       std::string text = run.failure_reason.empty() ? "(no reason stored)" : run.failure_reason;
       for (std::size_t at = 0; at <= text.size();) {
         const std::size_t end = std::min(text.find("; ", at), text.size());
-        ++reasons[text.substr(at, end - at)];
+        reason_parts.emplace_back(text.substr(at, end - at), run.run_index);
         at = end + 2;
       }
     }
@@ -168,14 +169,14 @@ void ReportBuilder::batch_verdict() {
   verdict.points.push_back(
       fmt::format("<b>Failed flights: {}</b> finished (rate {}, Wilson {} interval {}){}", fraction_text(failed, finished),
                   html_escape(display(finished > 0 ? static_cast<double>(failed) / static_cast<double>(finished) : kNaN)),
-                  level, html_escape(interval_text(failure_ci)), reasons.empty() ? "." : ". Reasons:"));
-  if (!reasons.empty()) {
-    std::vector<std::pair<std::string, std::int64_t>> sorted(reasons.begin(), reasons.end());
-    std::stable_sort(sorted.begin(), sorted.end(), [](const auto& a, const auto& b) { return a.second > b.second; });
+                  level, html_escape(interval_text(failure_ci)), reason_parts.empty() ? "." : ". Reasons:"));
+  if (!reason_parts.empty()) {
+    // Grouped by kind: reasons that differ only in their numbers, with those numbers' ranges.
+    const std::vector<FailureReasonGroup> sorted = group_failure_reasons(reason_parts);
     std::string list;
     for (std::size_t k = 0; k < sorted.size() && k < 6; ++k) {
-      list += fmt::format("{}{} ({} run{})", k ? "; " : " ", html_escape(sorted[k].first), sorted[k].second,
-                          sorted[k].second == 1 ? "" : "s");
+      const std::size_t count = sorted[k].runs.size();
+      list += fmt::format("{}{} ({} run{})", k ? "; " : " ", html_escape(sorted[k].text), count, count == 1 ? "" : "s");
     }
     if (sorted.size() > 6) list += fmt::format("; {} other reasons (table Failure reasons)", sorted.size() - 6);
     verdict.points.back() += list + ".";
