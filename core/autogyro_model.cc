@@ -1,5 +1,7 @@
 #include "core/autogyro_model.h"
 
+#include <Eigen/Cholesky>
+
 #include <cmath>
 #include <numbers>
 
@@ -29,6 +31,7 @@ struct RotorFrame {
   Vector3 frame_velocity;  // r_C'
   double pitch_rate;
   double spin_rate;
+  double cos_azimuth, sin_azimuth;  // of the rotor's azimuth psi (blade 1's); blade b is psi + b pi/2
 };
 
 // Kinematics of one blade as an affine function of the distance s from its hinge:
@@ -58,6 +61,8 @@ RotorFrame rotor_frame(const AutogyroParameters& p, const double* q, const doubl
   frame.hub_offset = side * 0.5 * p.hub_separation * frame.x_f + p.mast_height * frame.z_f;
   frame.pitch_rate = q_dot[kPitch];
   frame.spin_rate = q_dot[azimuth_index(rotor)];
+  frame.cos_azimuth = std::cos(q[azimuth_index(rotor)]);
+  frame.sin_azimuth = std::sin(q[azimuth_index(rotor)]);
   frame.frame_velocity = Vector3(q_dot[kHorizontalPosition], 0, q_dot[kAltitude]);
   frame.hub_velocity = frame.frame_velocity + frame.pitch_rate * y_cross(frame.hub_offset);
   return frame;
@@ -74,8 +79,14 @@ BladeKinematics blade_kinematics(const AutogyroParameters& p, const RotorFrame& 
   k.columns[3] = psi;
   k.columns[4] = theta;
 
-  const double azimuth = q[psi] + blade * (std::numbers::pi / 2.0);
-  const double ca = std::cos(azimuth), sa = std::sin(azimuth);
+  // The blades are a quarter turn apart: (cos, sin) of psi + b pi/2 by exact quarter rotations of
+  // the rotor's (cos psi, sin psi), once per rotor instead of a sincos per blade.
+  double ca = frame.cos_azimuth, sa = frame.sin_azimuth;
+  for (int quarter = 0; quarter < blade; ++quarter) {
+    const double turned = -sa;
+    sa = ca;
+    ca = turned;
+  }
   const double ct = std::cos(q[theta]), st = std::sin(q[theta]);
   k.e_r = ca * frame.x_f + sa * kUnitY;
   k.e_t = -sa * frame.x_f + ca * kUnitY;
@@ -204,10 +215,10 @@ void AutogyroModel::assemble(const double* q, const double* q_dot, MassMatrix* m
     for (int blade = 0; blade < kBladesPerRotor; ++blade) {
       const BladeKinematics k = blade_kinematics(p, frame, q, q_dot, rotor, blade, inertia);
       if (inertia) {
-        const ReducedMatrix j0tj1 = k.j0.transpose() * k.j1;
-        const ReducedMatrix block = p.blade_mass * k.j0.transpose() * k.j0 +
-                                    blade_first_moment_ * (j0tj1 + j0tj1.transpose()) +
-                                    blade_second_moment_ * k.j1.transpose() * k.j1;
+        // m J0'J0 + S (J0'J1 + J1'J0) + I J1'J1 = J0'(m J0 + S J1) + J1'(S J0 + I J1): two products.
+        const Eigen::Matrix<double, 3, 5> near = p.blade_mass * k.j0 + blade_first_moment_ * k.j1;
+        const Eigen::Matrix<double, 3, 5> far = blade_first_moment_ * k.j0 + blade_second_moment_ * k.j1;
+        const ReducedMatrix block = k.j0.transpose() * near + k.j1.transpose() * far;
         const Reduced reduced_bias =
             k.j0.transpose() * (p.blade_mass * (k.a0 + g * kUnitZ) + blade_first_moment_ * k.a1) +
             k.j1.transpose() * (blade_first_moment_ * (k.a0 + g * kUnitZ) + blade_second_moment_ * k.a1);
@@ -385,6 +396,82 @@ double AutogyroModel::potential_energy(const double* q) const {
     }
   }
   return p.gravity * height_weighted;
+}
+
+bool solve_mass_system(const MassMatrix& mass, const CoordinateVector& right, CoordinateVector& acceleration) {
+  constexpr int kFrame = 3;
+  // Per rotor: the arrow block D = [[p, c'], [c, diag(d)]] of (psi, theta_1..4) and the products
+  // D^-1 [A_RF | b_R] (three columns of the frame coupling and the right-hand side).
+  struct RotorBlock {
+    double inverse_flap[kBladesPerRotor];
+    double coupling[kBladesPerRotor];  // c
+    double schur;                      // p - sum c^2 / d
+    double solved[kBladesPerRotor + 1][kFrame + 1];  // D^-1 [A_RF | b_R]
+  };
+  RotorBlock blocks[kRotorCount];
+  for (int rotor = 0; rotor < kRotorCount; ++rotor) {
+    RotorBlock& block = blocks[rotor];
+    const int psi = azimuth_index(rotor);
+    double schur = mass(psi, psi);
+    for (int blade = 0; blade < kBladesPerRotor; ++blade) {
+      const int theta = flap_index(rotor, blade);
+      const double d = mass(theta, theta);
+      if (!(d > 0.0) || !std::isfinite(d)) return false;
+      block.inverse_flap[blade] = 1.0 / d;
+      block.coupling[blade] = mass(theta, psi);
+      schur -= block.coupling[blade] * block.coupling[blade] * block.inverse_flap[blade];
+    }
+    if (!(schur > 0.0) || !std::isfinite(schur)) return false;
+    block.schur = schur;
+    // Columns: the frame couplings A_RF(:, j), then b_R.
+    for (int column = 0; column <= kFrame; ++column) {
+      auto entry = [&](int row) { return column < kFrame ? mass(row, column) : right(row); };
+      double u = entry(psi);
+      for (int blade = 0; blade < kBladesPerRotor; ++blade) {
+        u -= block.coupling[blade] * block.inverse_flap[blade] * entry(flap_index(rotor, blade));
+      }
+      const double x_psi = u / schur;
+      block.solved[0][column] = x_psi;
+      for (int blade = 0; blade < kBladesPerRotor; ++blade) {
+        block.solved[1 + blade][column] =
+            (entry(flap_index(rotor, blade)) - block.coupling[blade] * x_psi) * block.inverse_flap[blade];
+      }
+    }
+  }
+  // The frame's Schur complement S = A_FF - sum A_FR D^-1 A_RF and its right-hand side.
+  Eigen::Matrix3d schur_frame;
+  Eigen::Vector3d right_frame;
+  for (int i = 0; i < kFrame; ++i) {
+    right_frame(i) = right(i);
+    for (int j = 0; j < kFrame; ++j) schur_frame(i, j) = mass(i, j);
+  }
+  for (int rotor = 0; rotor < kRotorCount; ++rotor) {
+    const RotorBlock& block = blocks[rotor];
+    for (int r = 0; r <= kBladesPerRotor; ++r) {
+      const int row = r == 0 ? azimuth_index(rotor) : flap_index(rotor, r - 1);
+      for (int i = 0; i < kFrame; ++i) {
+        const double coupling = mass(i, row);
+        for (int j = 0; j < kFrame; ++j) schur_frame(i, j) -= coupling * block.solved[r][j];
+        right_frame(i) -= coupling * block.solved[r][kFrame];
+      }
+    }
+  }
+  const Eigen::LLT<Eigen::Matrix3d> frame_cholesky(schur_frame);
+  if (frame_cholesky.info() != Eigen::Success) return false;
+  const Eigen::Vector3d frame_acceleration = frame_cholesky.solve(right_frame);
+  if (!frame_acceleration.allFinite()) return false;
+  for (int i = 0; i < kFrame; ++i) acceleration(i) = frame_acceleration(i);
+  // Each rotor's coordinates: D^-1 (b_R - A_RF a_F) = solved[:, b] - solved[:, F] a_F.
+  for (int rotor = 0; rotor < kRotorCount; ++rotor) {
+    const RotorBlock& block = blocks[rotor];
+    for (int r = 0; r <= kBladesPerRotor; ++r) {
+      const int row = r == 0 ? azimuth_index(rotor) : flap_index(rotor, r - 1);
+      double value = block.solved[r][kFrame];
+      for (int j = 0; j < kFrame; ++j) value -= block.solved[r][j] * frame_acceleration(j);
+      acceleration(row) = value;
+    }
+  }
+  return true;
 }
 
 }  // namespace autogyro::core

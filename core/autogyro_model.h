@@ -73,6 +73,16 @@ struct SectionCoefficients {
   double drag;
 };
 
+// Solves A a = b for a mass matrix of this model's structure, by block elimination: the frame's
+// coordinates (x, z, beta) couple with everything, each rotor's azimuth with its own four flaps,
+// and nothing else couples (no rotor with the other, no flap with another flap; the blade blocks
+// of assemble() have columns (x, z, beta, psi_r, theta_b) only). Each rotor's 5x5 block is an arrow
+// matrix, eliminated in O(5); the frame's 3x3 Schur complement is factored by Cholesky. About a
+// fifth of a dense 13x13 Cholesky's work, and the same solution to rounding.
+// Returns false (acceleration unspecified) when a pivot is not positive and finite, i.e. A is not
+// positive definite. Pure; no allocation.
+bool solve_mass_system(const MassMatrix& mass, const CoordinateVector& right, CoordinateVector& acceleration);
+
 class AutogyroModel {
  public:
   // Per-element values of one blade (elements_per_blade <= kMaxElements, parameters.cc): fixed

@@ -75,12 +75,11 @@ void AutogyroPlant::evaluate(double time_s, const double* state, double* derivat
       right(locked) = 0.0;
     }
   }
-  cholesky_.compute(mass_);
-  if (cholesky_.info() != Eigen::Success) {
+  CoordinateVector acceleration;
+  if (!solve_mass_system(mass_, right, acceleration)) {
     last_failure_ = PlantFailure::kMassMatrixNotPositiveDefinite;
     return;
   }
-  const CoordinateVector acceleration = cholesky_.solve(right);
   for (int k = 0; k < kCoordinateCount; ++k) {
     derivative[k] = q_dot[k];
     derivative[kCoordinateCount + k] = acceleration(k);

@@ -1,5 +1,6 @@
 // The plant as an ODE: the 28 states [q, q', v_1, v_2] of the autogyro under aerodynamics, the
-// elastic catenary tether, brake torques and gravity, q'' = A^{-1}(Q - B) by Cholesky.
+// elastic catenary tether, brake torques and gravity, q'' = A^{-1}(Q - B) by the mass matrix's
+// block structure (solve_mass_system, core/autogyro_model.h).
 //
 // Brake torques are zero-order-hold inputs set between integrator calls (set_brake_torques);
 // they enter only the psi_i equations (seed eq. EOM_con). Parts can be switched off for
@@ -83,7 +84,6 @@ class AutogyroPlant final : public ClosedLoopPlant {
   PlantOutputs scratch_;
   MassMatrix mass_;
   CoordinateVector bias_;
-  Eigen::LLT<MassMatrix> cholesky_;
   PlantFailure last_failure_ = PlantFailure::kNone;
 };
 

@@ -116,7 +116,8 @@ TEST_F(TuneMpi, TwoAndThreeRanksStoreTheSameCampaignAsOneProcess) {
 TEST_F(TuneMpi, SigtermToMpirunEndsEveryRankAndTheCampaignResumes) {
   const std::string dir = fresh_directory("tune-mpi-sigterm");
   const std::string spec = dir + "/campaign.toml";
-  write_text(spec, tiny_campaign(120.0, 5));
+  // Long enough that the campaign cannot finish between the second stored evaluation and the signal.
+  write_text(spec, tiny_campaign(240.0, 8));
   const std::string db = dir + "/mpi.db";
   const pid_t child = start(2, spec, db, dir, "first");
   // Wait for the second stored evaluation, then stop mpirun as a Ctrl-C would.

@@ -7,6 +7,7 @@
 
 #include <Eigen/Eigenvalues>
 #include <cmath>
+#include <cstdint>
 #include <numbers>
 #include <random>
 
@@ -206,6 +207,63 @@ TEST(AutogyroModel, BrakelessRotorTorqueIsDriveInAutorotationFlow) {
   q_dot[azimuth_index(0)] = q_dot[azimuth_index(1)] = 60.0;
   model.aerodynamics(q, q_dot, inflow, Vector3(10, 0, 0), 1.225, loads);
   EXPECT_LT(loads.rotor[0].shaft_torque_nm, 0.0);
+}
+
+}  // namespace
+}  // namespace autogyro::core
+
+namespace autogyro::core {
+namespace {
+
+// The structured solve (solve_mass_system) against a dense Cholesky of the same mass matrix, at
+// states spread over the flight envelope, and its refusal of a matrix that is not positive
+// definite. The zero pattern it relies on is checked at the same states.
+TEST(MassSystem, TheBlockEliminationEqualsADenseCholeskyAndTheZerosItAssumesAreZero) {
+  const AutogyroModel model{AutogyroParameters{}};
+  std::uint64_t state = 12345;
+  auto uniform = [&](double low, double high) {
+    state = state * 6364136223846793005ULL + 1442695040888963407ULL;
+    return low + (high - low) * static_cast<double>(state >> 11) / 9007199254740992.0;
+  };
+  for (int trial = 0; trial < 50; ++trial) {
+    double q[kCoordinateCount], q_dot[kCoordinateCount];
+    for (int k = 0; k < kCoordinateCount; ++k) {
+      q[k] = uniform(-1.0, 1.0);
+      q_dot[k] = uniform(-3.0, 3.0);
+    }
+    q[kAltitude] = uniform(100.0, 1000.0);
+    MassMatrix mass;
+    CoordinateVector bias;
+    model.mass_matrix_and_bias(q, q_dot, mass, bias);
+    for (int rotor = 0; rotor < kRotorCount; ++rotor) {
+      for (int blade = 0; blade < kBladesPerRotor; ++blade) {
+        for (int other = 0; other < kBladesPerRotor; ++other) {
+          if (other != blade) {
+            EXPECT_EQ(mass(flap_index(rotor, blade), flap_index(rotor, other)), 0.0);
+          }
+        }
+        for (int k = 0; k <= kBladesPerRotor; ++k) {
+          const int far = k == 0 ? azimuth_index(1 - rotor) : flap_index(1 - rotor, k - 1);
+          EXPECT_EQ(mass(flap_index(rotor, blade), far), 0.0);
+          EXPECT_EQ(mass(azimuth_index(rotor), far), 0.0);
+        }
+      }
+    }
+    CoordinateVector right;
+    for (int k = 0; k < kCoordinateCount; ++k) right(k) = uniform(-100.0, 100.0);
+    CoordinateVector structured;
+    ASSERT_TRUE(solve_mass_system(mass, right, structured));
+    const CoordinateVector dense = mass.llt().solve(right);
+    EXPECT_LT((structured - dense).norm(), 1e-11 * dense.norm()) << trial;
+    EXPECT_LT((mass * structured - right).norm(), 1e-11 * right.norm()) << trial;
+  }
+  MassMatrix indefinite = MassMatrix::Identity();
+  indefinite(flap_index(0, 2), flap_index(0, 2)) = -1.0;
+  CoordinateVector out;
+  EXPECT_FALSE(solve_mass_system(indefinite, CoordinateVector::Ones(), out));
+  MassMatrix frame_singular = MassMatrix::Identity();
+  frame_singular(kAltitude, kAltitude) = 0.0;
+  EXPECT_FALSE(solve_mass_system(frame_singular, CoordinateVector::Ones(), out));
 }
 
 }  // namespace
