@@ -366,6 +366,23 @@ Evaluation evaluate(const Model& m, double h_force, double v_force, double l, do
   return e;
 }
 
+// `e` with the values of an integration without derivatives for the same target: its derivatives
+// are kept (the same forces', or an earlier solve's for a chord step).
+Evaluation with_values_of(Evaluation e, const Integration<double>& plain, double l, double h) {
+  e.integration.horizontal.v = plain.horizontal;
+  e.integration.vertical.v = plain.vertical;
+  e.integration.anchor_x = plain.anchor_x;
+  e.integration.anchor_z = plain.anchor_z;
+  e.integration.grounded_length = plain.grounded_length;
+  e.integration.drag_x = plain.drag_x;
+  e.integration.drag_z = plain.drag_z;
+  e.r_l = plain.horizontal - l;
+  e.r_h = plain.vertical - h;
+  e.residual = max_abs(e.r_l, e.r_h);
+  if (!std::isfinite(e.residual)) e.residual = kInf;
+  return e;
+}
+
 struct NewtonOutcome {
   double horizontal_force;
   double vertical_force;
@@ -618,36 +635,23 @@ DragTetherSolution DragTetherSolver::solve(double horizontal_span_m, double vert
     // derivatives, about a fifth of the cost of one with them. Between the right-hand sides of a
     // flight the moves are millimetres and the kept derivatives stay good for many solves; the
     // answer is accepted only on a measured residual within the tolerance.
+    // The derivatives kept are the earlier solve's, moved with it (a chord).
+    Evaluation chord_base{};
+    for (int k = 0; k < kDirections; ++k) {
+      chord_base.integration.horizontal.d[k] = warm_derivative_[0][k];
+      chord_base.integration.vertical.d[k] = warm_derivative_[1][k];
+    }
     for (int chord = 0; chord < kChordSteps && !converged; ++chord) {
-      const Integration<double> plain = integrate(m, iterate_h, iterate_v, h, q.v);
+      const Evaluation e = with_values_of(chord_base, integrate(m, iterate_h, iterate_v, h, q.v), l, h);
       ++integrations;
-      const double c_l = plain.horizontal - l;
-      const double c_h = plain.vertical - h;
-      const double residual = max_abs(c_l, c_h);
-      if (!std::isfinite(residual)) break;
-      if (residual <= tolerance) {
-        Evaluation e{};
-        e.integration.horizontal.v = plain.horizontal;
-        e.integration.vertical.v = plain.vertical;
-        // The derivatives kept are the earlier solve's, moved with it (a chord).
-        for (int k = 0; k < kDirections; ++k) {
-          e.integration.horizontal.d[k] = warm_derivative_[0][k];
-          e.integration.vertical.d[k] = warm_derivative_[1][k];
-        }
-        e.integration.anchor_x = plain.anchor_x;
-        e.integration.anchor_z = plain.anchor_z;
-        e.integration.grounded_length = plain.grounded_length;
-        e.integration.drag_x = plain.drag_x;
-        e.integration.drag_z = plain.drag_z;
-        e.r_l = c_l;
-        e.r_h = c_h;
-        e.residual = residual;
+      if (!std::isfinite(e.residual)) break;
+      if (e.residual <= tolerance) {
         best = NewtonOutcome{iterate_h, iterate_v, e, iterations, integrations, true};
         converged = true;
         break;
       }
       if (!newton_step(warm_derivative_[0][0], warm_derivative_[0][1], warm_derivative_[1][0], warm_derivative_[1][1],
-                       c_l, c_h, iterate_h, iterate_v)) {
+                       e.r_l, e.r_h, iterate_h, iterate_v)) {
         break;
       }
       ++iterations;
@@ -669,25 +673,11 @@ DragTetherSolution DragTetherSolver::solve(double horizontal_span_m, double vert
       const Integration<Dual>& i = first.integration;
       if (newton_step(i.horizontal.d[0], i.horizontal.d[1], i.vertical.d[0], i.vertical.d[1], first.r_l, first.r_h,
                       next_h, next_v)) {
-        const Integration<double> check = integrate(m, next_h, next_v, h, q.v);
+        const Evaluation check = with_values_of(first, integrate(m, next_h, next_v, h, q.v), l, h);
         ++iterations;
         ++integrations;
-        const double c_l = check.horizontal - l;
-        const double c_h = check.vertical - h;
-        const double residual = max_abs(c_l, c_h);
-        if (residual <= tolerance) {
-          Evaluation e = first;
-          e.integration.horizontal.v = check.horizontal;
-          e.integration.vertical.v = check.vertical;
-          e.integration.anchor_x = check.anchor_x;
-          e.integration.anchor_z = check.anchor_z;
-          e.integration.grounded_length = check.grounded_length;
-          e.integration.drag_x = check.drag_x;
-          e.integration.drag_z = check.drag_z;
-          e.r_l = c_l;
-          e.r_h = c_h;
-          e.residual = residual;
-          best = NewtonOutcome{next_h, next_v, e, iterations, integrations, true};
+        if (check.residual <= tolerance) {
+          best = NewtonOutcome{next_h, next_v, check, iterations, integrations, true};
           converged = true;
         }
       }
