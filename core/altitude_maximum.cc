@@ -37,6 +37,20 @@ double quartic(const double (&y)[5], double t) {
   return value;
 }
 
+// Golden-section search for the maximum of a unimodal f on [low, high], down to a bracket of
+// `width`; returns the bracket's midpoint.
+template <typename Function>
+double golden_section_maximum(Function&& f, double low, double high, double width) {
+  const double ratio = (std::sqrt(5.0) - 1.0) / 2.0;
+  double x1 = high - ratio * (high - low), x2 = low + ratio * (high - low);
+  double f1 = f(x1), f2 = f(x2);
+  while (high - low > width) {
+    if (f1 < f2) { low = x1; x1 = x2; f1 = f2; x2 = low + ratio * (high - low); f2 = f(x2); }
+    else { high = x2; x2 = x1; f2 = f1; x1 = high - ratio * (high - low); f1 = f(x1); }
+  }
+  return 0.5 * (low + high);
+}
+
 }  // namespace
 
 struct RotorPitchCurve::Impl {
@@ -121,33 +135,27 @@ AltitudeMaximum find_altitude_maximum(RotorPitchCurve& curve, const AutogyroMode
   none.wind_speed_m_s = curve.wind_speed_m_s();
   const int count = curve.size();
   if (count == 0) return none;
-  // Rank on coarse points: the stride points, then those within 2 deg of the best of them.
-  auto best_of = [&](int low, int high, auto&& point_at) {
+  // The highest feasible point of grid points low..high (only the stride points if asked), or -1.
+  auto best_of = [&](int low, int high, auto&& point_at, bool stride_points_only) {
     int best = -1;
     double best_z = 0.0;
     for (int k = std::max(low, 0); k <= std::min(high, count - 1); ++k) {
+      if (stride_points_only && !curve.is_stride_point(k)) continue;
       const TrimPoint point = rehung(point_at(k), model);
       if (point.feasible && (best < 0 || point.z_m > best_z)) { best = k; best_z = point.z_m; }
     }
     return best;
   };
+  // Rank on coarse points: the stride points, then those within 2 deg of the best of them.
   auto coarse = [&](int k) { return curve.coarse(k); };
-  int best = -1;
-  {
-    double best_z = 0.0;
-    for (int k = 0; k < count; ++k) {
-      if (!curve.is_stride_point(k)) continue;
-      const TrimPoint point = rehung(curve.coarse(k), model);
-      if (point.feasible && (best < 0 || point.z_m > best_z)) { best = k; best_z = point.z_m; }
-    }
-  }
-  best = best < 0 ? best_of(0, count - 1, coarse)
-                  : best_of(best - RotorPitchCurve::kStride, best + RotorPitchCurve::kStride, coarse);
+  int best = best_of(0, count - 1, coarse, true);
+  best = best < 0 ? best_of(0, count - 1, coarse, false)
+                  : best_of(best - RotorPitchCurve::kStride, best + RotorPitchCurve::kStride, coarse, false);
   if (best < 0) return none;
   // The best fine point, searched from the coarse one (the two grids agree to about 1e-6).
   auto fine = [&](int k) { return curve.fine(k); };
   for (int moves = 0; moves < count; ++moves) {
-    const int next = best_of(best - 1, best + 1, fine);
+    const int next = best_of(best - 1, best + 1, fine, false);
     if (next < 0 || next == best) break;
     best = next;
   }
@@ -185,15 +193,8 @@ AltitudeMaximum find_altitude_maximum(RotorPitchCurve& curve, const AutogyroMode
     const TrimPoint point = interpolated(pitch);
     return point.feasible ? point.z_m : -1e9;
   };
-  double low = curve.pitch_rad(best - 1), high = curve.pitch_rad(best + 1);
-  const double ratio = (std::sqrt(5.0) - 1.0) / 2.0;
-  double x1 = high - ratio * (high - low), x2 = low + ratio * (high - low);
-  double f1 = altitude(x1), f2 = altitude(x2);
-  while (high - low > 1e-10) {
-    if (f1 < f2) { low = x1; x1 = x2; f1 = f2; x2 = low + ratio * (high - low); f2 = altitude(x2); }
-    else { high = x2; x2 = x1; f2 = f1; x1 = high - ratio * (high - low); f1 = altitude(x1); }
-  }
-  const TrimPoint refined = interpolated(0.5 * (low + high));
+  const TrimPoint refined =
+      interpolated(golden_section_maximum(altitude, curve.pitch_rad(best - 1), curve.pitch_rad(best + 1), 1e-10));
   // The interpolant cannot be below the fine grid's best point near a true interior maximum.
   if (!refined.feasible || refined.z_m < top.z_m) return altitude_maximum_at(top, curve.wind_speed_m_s());
   return altitude_maximum_at(refined, curve.wind_speed_m_s());
@@ -244,21 +245,14 @@ AltitudeMaximum find_altitude_maximum(const EquilibriumAtPitch& equilibrium, dou
   best_index = best_solved();
   if (best_index < 0) return best;
   // Golden section on [beta_{k-1}, beta_{k+1}] (the sweep is unimodal near its maximum).
-  double low = grid[std::max(best_index - 1, 0)];
-  double high = grid[std::min(best_index + 1, static_cast<int>(grid.size()) - 1)];
+  const double low = grid[std::max(best_index - 1, 0)];
+  const double high = grid[std::min(best_index + 1, static_cast<int>(grid.size()) - 1)];
   const double guess = sweep[best_index].advance_ratio;
   auto altitude = [&](double pitch) {
     const TrimPoint point = equilibrium(pitch, guess);
     return point.feasible ? point.z_m : -1e9;
   };
-  const double ratio = (std::sqrt(5.0) - 1.0) / 2.0;
-  double x1 = high - ratio * (high - low), x2 = low + ratio * (high - low);
-  double f1 = altitude(x1), f2 = altitude(x2);
-  while (high - low > 1e-4) {
-    if (f1 < f2) { low = x1; x1 = x2; f1 = f2; x2 = low + ratio * (high - low); f2 = altitude(x2); }
-    else { high = x2; x2 = x1; f2 = f1; x1 = high - ratio * (high - low); f1 = altitude(x1); }
-  }
-  const TrimPoint top = equilibrium(0.5 * (low + high), guess);
+  const TrimPoint top = equilibrium(golden_section_maximum(altitude, low, high, 1e-4), guess);
   if (!top.feasible) return best;
   return altitude_maximum_at(top, wind_speed_m_s);
 }
