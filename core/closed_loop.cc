@@ -8,6 +8,7 @@
 #include <stdexcept>
 
 #include "core/reduced_order_model.h"
+#include "core/tether_drag.h"
 #include "core/units.h"
 
 namespace autogyro::core {
@@ -170,11 +171,9 @@ ClosedLoopRun run_closed_loop(const ClosedLoopScenario& scenario, ModelCache& ca
   std::optional<TrackingSupervisor> tracker;
   if (is_tracking_mode(supervisor_options.mode)) {
     // The map's model: the flown one, or the same without the tether's air load (a map error).
-    AutogyroParameters map_parameters = scenario.parameters;
-    if (supervisor_options.tracking.map_without_tether_air_load) {
-      map_parameters.tether_drag_coefficient = 0.0;
-      map_parameters.tether_tangential_drag_coefficient = 0.0;
-    }
+    const AutogyroParameters map_parameters = supervisor_options.tracking.map_without_tether_air_load
+                                                  ? without_air_load(scenario.parameters)
+                                                  : scenario.parameters;
     const bool map_is_flown_model = parameters_fingerprint(map_parameters) == parameters_fingerprint(scenario.parameters);
     std::optional<AutogyroModel> other_map_model;
     std::optional<ReducedOrderModel> other_map_reduced_model;

@@ -471,6 +471,13 @@ bool has_air_load(const AutogyroParameters& parameters) {
   return parameters.tether_drag_coefficient > 0.0 || parameters.tether_tangential_drag_coefficient > 0.0;
 }
 
+AutogyroParameters without_air_load(const AutogyroParameters& parameters) {
+  AutogyroParameters dry = parameters;
+  dry.tether_drag_coefficient = 0.0;
+  dry.tether_tangential_drag_coefficient = 0.0;
+  return dry;
+}
+
 TetherAirLoad tether_air_load(const AutogyroParameters& parameters, double air_density_kg_m3, const WindShear& shear) {
   TetherAirLoad air;
   air.normal_drag_coefficient = parameters.tether_drag_coefficient;

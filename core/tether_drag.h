@@ -67,6 +67,7 @@
 
 #include <optional>
 
+#include "core/parameters.h"
 #include "core/tether.h"
 #include "core/turbulent_wind.h"
 
@@ -88,6 +89,10 @@ void validate_air_load(const TetherAirLoad& air_load);
 // True when the parameters give the tether an air load (tether_drag_coefficient > 0 or
 // tether_tangential_drag_coefficient > 0); false keeps the seed's catenary everywhere.
 bool has_air_load(const AutogyroParameters& parameters);
+
+// The same parameters with the tether's air load left out (both coefficients 0): the seed's
+// catenary, for the maps and curves "without drag" beside the flown tether's.
+AutogyroParameters without_air_load(const AutogyroParameters& parameters);
 
 // The air load of the parameters' tether (C_n, C_t, d_t) in air of this density and this shear.
 TetherAirLoad tether_air_load(const AutogyroParameters& parameters, double air_density_kg_m3,

@@ -218,10 +218,7 @@ int run_equilibrium(const EquilibriumArguments& arguments, std::ostream& out, st
   if (core::has_air_load(parameters)) {
     // What the tether's air load does: the true maxima (core/altitude_maximum.h) of the flown
     // tether beside the same tether without its air load (the seed's catenary).
-    core::AutogyroParameters seed_tether = parameters;
-    seed_tether.tether_drag_coefficient = 0.0;
-    seed_tether.tether_tangential_drag_coefficient = 0.0;
-    const core::AutogyroModel seed_model(seed_tether);
+    const core::AutogyroModel seed_model(core::without_air_load(parameters));
     std::vector<core::AltitudeMaximum> with(winds.size()), without(winds.size());
 #pragma omp parallel for schedule(dynamic)
     for (long k = 0; k < 2 * static_cast<long>(winds.size()); ++k) {

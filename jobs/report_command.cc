@@ -95,10 +95,7 @@ std::vector<reports::EquilibriumCurve> equilibrium_curves(const core::ClosedLoop
   std::vector<reports::EquilibriumCurve> curves = curves_of(scenario, scenario.parameters, level_winds, cache);
   if (core::has_air_load(scenario.parameters)) {
     // The same tether without its air load (the seed's catenary), to read what the drag costs.
-    core::AutogyroParameters seed_tether = scenario.parameters;
-    seed_tether.tether_drag_coefficient = 0.0;
-    seed_tether.tether_tangential_drag_coefficient = 0.0;
-    for (reports::EquilibriumCurve& curve : curves_of(scenario, seed_tether, level_winds, cache)) {
+    for (reports::EquilibriumCurve& curve : curves_of(scenario, core::without_air_load(scenario.parameters), level_winds, cache)) {
       curve.without_tether_air_load = true;
       curves.push_back(std::move(curve));
     }
