@@ -11,7 +11,6 @@
 // one plant per simulation. It only reads the shared AutogyroModel and WindField.
 #pragma once
 
-#include <Eigen/Cholesky>
 #include <array>
 #include <optional>
 
