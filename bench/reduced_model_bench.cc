@@ -8,6 +8,7 @@
 
 #include "core/reduced_order_model.h"
 #include "core/simulation.h"
+#include "pi_hold_flight.h"
 
 namespace {
 
@@ -68,27 +69,9 @@ BENCHMARK(BM_RotorLoadTableBuild)->Iterations(1)->Unit(benchmark::kSecond)->Meas
 
 // Argument: 0 full model, 1 reduced model; RK4 at 10 ms (one step per PI sample).
 void BM_ClosedLoopSimulatedSecondsPerCpuSecond(benchmark::State& state) {
-  const ConstantWind wind(10.0);
-  SimulationOptions options;
-  options.duration_s = 60.0;
-  options.record_period_s = 1.0;
-  options.integrator = default_integrator_options(IntegratorMethod::kFixedStepRk4);
-  options.integrator.fixed_step_s = 0.01;
   const bool reduced = state.range(0) == 1;
-  if (reduced) reduced_trim();
-  else full_trim();
-  double simulated = 0;
-  for (auto _ : state) {
-    SimulationResult result;
-    if (reduced) {
-      ReducedOrderPlant plant(reduced_model(), wind);
-      result = simulate(plant, wind, reduced_initial_state(reduced_trim()), options);
-    } else {
-      result = simulate(full_model(), wind, initial_state_from_trim(full_trim()), options);
-    }
-    simulated += result.end_time_s;
-  }
-  state.counters["sim_s_per_cpu_s"] = benchmark::Counter(simulated, benchmark::Counter::kIsRate);
+  autogyro::bench::fly_pi_hold(state, full_model(), reduced ? &reduced_model() : nullptr,
+                               reduced ? reduced_trim() : full_trim());
 }
 BENCHMARK(BM_ClosedLoopSimulatedSecondsPerCpuSecond)
     ->Arg(0)

@@ -16,6 +16,7 @@
 #include "core/reduced_order_model.h"
 #include "core/simulation.h"
 #include "core/trim.h"
+#include "pi_hold_flight.h"
 
 namespace {
 
@@ -95,7 +96,7 @@ BENCHMARK(BM_DragTetherForwardMap);
 }  // namespace
 
 // The closed loop with the tether's air load on and off (issue 16's cost row): the PI-hold flight
-// of BM_ClosedLoopSimulatedSecondsPerCpuSecond (RK4 at 10 ms, 60 s) at 10 m/s and beta = 14 deg
+// of BM_ClosedLoopSimulatedSecondsPerCpuSecond (pi_hold_flight.h) at 10 m/s and beta = 14 deg
 // (an equilibrium with and without drag), from each tether's own trim, in uniform wind.
 // Arguments: fidelity (0 full, 1 reduced), 10 C_n (0 or 12).
 namespace {
@@ -111,24 +112,7 @@ void BM_ClosedLoopWithTetherDrag(benchmark::State& state) {
   const ReducedOrderModel reduced_model(parameters, table);
   const double pitch = 14.0 * 3.141592653589793 / 180.0;
   const TrimPoint trim = reduced ? solve_reduced_trim(reduced_model, 10.0, pitch) : solve_trim(full, 10.0, pitch);
-  const ConstantWind wind(10.0);
-  SimulationOptions options;
-  options.duration_s = 60.0;
-  options.record_period_s = 1.0;
-  options.integrator = default_integrator_options(IntegratorMethod::kFixedStepRk4);
-  options.integrator.fixed_step_s = 0.01;
-  double simulated = 0;
-  for (auto _ : state) {
-    SimulationResult result;
-    if (reduced) {
-      ReducedOrderPlant plant(reduced_model, wind);
-      result = simulate(plant, wind, reduced_initial_state(trim), options);
-    } else {
-      result = simulate(full, wind, initial_state_from_trim(trim), options);
-    }
-    simulated += result.end_time_s;
-  }
-  state.counters["sim_s_per_cpu_s"] = benchmark::Counter(simulated, benchmark::Counter::kIsRate);
+  autogyro::bench::fly_pi_hold(state, full, reduced ? &reduced_model : nullptr, trim);
 }
 BENCHMARK(BM_ClosedLoopWithTetherDrag)
     ->Args({0, 0})
