@@ -229,7 +229,7 @@ ClosedLoopRun run_closed_loop(const ClosedLoopScenario& scenario, ModelCache& ca
     run.level_maxima.push_back(top);
     // A maximum within the constraints is its own constrained maximum (no trim); else the
     // boundary is searched below it.
-    const bool top_meets = top.found && top.advance_ratio >= constraints.mu_min && top.tension_n <= constraints.tension_limit_n;
+    const bool top_meets = top.found && within_constraints(top.advance_ratio, top.tension_n, constraints);
     run.level_constrained_maxima.push_back(
         top.found && !top_meets
             ? altitude_maximum_at(find_constrained_maximum([&](double pitch) { return trim_at(level.speed_m_s, pitch); },

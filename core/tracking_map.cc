@@ -12,7 +12,7 @@ namespace {
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 
 bool meets(const TrimPoint& point, const TrackingConstraints& constraints) {
-  return point.feasible && point.advance_ratio >= constraints.mu_min && point.tension_n <= constraints.tension_limit_n;
+  return point.feasible && within_constraints(point.advance_ratio, point.tension_n, constraints);
 }
 
 // Vertex of the parabola through (x0 - h, y0), (x0, y1), (x0 + h, y2); x0 when it is not concave.

@@ -29,6 +29,12 @@ struct TrackingConstraints {
   double tension_limit_n = 1500.0;
 };
 
+// An equilibrium with this advance ratio and tension meets the constraints: mu >= mu_min and
+// tension <= tension_limit_n (what the constrained maxima are searched for).
+inline bool within_constraints(double advance_ratio, double tension_n, const TrackingConstraints& constraints) {
+  return advance_ratio >= constraints.mu_min && tension_n <= constraints.tension_limit_n;
+}
+
 struct TrackingMapGrid {
   double lowest_wind_m_s = 6.0;
   double highest_wind_m_s = 14.0;
