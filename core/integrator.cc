@@ -350,6 +350,16 @@ struct Integrator::Impl {
     return 0;
   }
 
+  // Fixed-step RK4 estimates no error and ERKStep then reads the weights for nothing but a
+  // diagnostic it ignores in fixed-step mode ("too much accuracy requested"), yet asks for them
+  // every step: unit weights, at no cost. Non-finite states are caught by rhs() and advance_to().
+  static int unit_weights(N_Vector /*y_vector*/, N_Vector weight_vector, void* user_data) noexcept {
+    const Impl& self = *static_cast<const Impl*>(user_data);
+    double* weight = N_VGetArrayPointer(weight_vector);
+    for (int i = 0; i < self.n; ++i) weight[i] = 1.0;
+    return 0;
+  }
+
   // Dense difference-quotient Jacobian with CVODE's own increments (cvLsDenseDQJac):
   //   inc_j = max(sqrt(uround) |y_j|, min_inc / ewt_j),
   //   min_inc = 1000 |h| uround N ||f||_wrms (or 1 when f = 0),
@@ -431,7 +441,11 @@ struct Integrator::Impl {
     // evaluations for degree > 3 (DP 5(4): +1, Verner: +4 per advance_to). The output is only ever
     // requested at the end of a step, where the cubic interpolant is exact, so use degree 3.
     check(ERKStepSetInterpolantDegree(memory, 3), "ERKStepSetInterpolantDegree");
-    if (!absolute_tolerance.empty()) check(ERKStepWFtolerances(memory, &Impl::error_weights), "ERKStepWFtolerances");
+    if (fixed) {
+      check(ERKStepWFtolerances(memory, &Impl::unit_weights), "ERKStepWFtolerances");
+    } else if (!absolute_tolerance.empty()) {
+      check(ERKStepWFtolerances(memory, &Impl::error_weights), "ERKStepWFtolerances");
+    }
     check(ERKStepSetMaxNumSteps(memory, options.max_steps_per_advance), "ERKStepSetMaxNumSteps");
   }
 

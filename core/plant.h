@@ -13,6 +13,7 @@
 
 #include <array>
 #include <optional>
+#include <span>
 
 #include "core/autogyro_model.h"
 #include "core/integrator.h"
@@ -53,6 +54,11 @@ class ClosedLoopPlant : public OdeSystem {
   // Why the last right-hand side failed (kNone when it did not).
   virtual PlantFailure last_failure() const = 0;
   virtual double rotor_radius() const = 0;  // R [m], for the recorded advance ratio
+  // The states that evolve, as increasing indices into the 28-state layout; every other state has
+  // a derivative of exactly 0 at every state, so it keeps its initial value. simulate() integrates
+  // only these (the solver's vector operations then run over them alone, with the same numbers
+  // for the fixed-step method). Empty (the default) means all 28.
+  virtual std::span<const int> evolving_states() const { return {}; }
 };
 
 class AutogyroPlant final : public ClosedLoopPlant {

@@ -67,6 +67,15 @@ ReducedOrderPlant::ReducedOrderPlant(const ReducedOrderModel& model, const WindF
   if (configuration_.tether) tether_.emplace(model.parameters(), wind.mean_wind_shear());
 }
 
+std::span<const int> ReducedOrderPlant::evolving_states() const {
+  static constexpr std::array<int, 12> kEvolving = {
+      kHorizontalPosition, kAltitude, kPitch, azimuth_index(0), azimuth_index(1),
+      kCoordinateCount + kHorizontalPosition, kCoordinateCount + kAltitude, kCoordinateCount + kPitch,
+      kCoordinateCount + azimuth_index(0), kCoordinateCount + azimuth_index(1),
+      inflow_state_index(0), inflow_state_index(1)};
+  return kEvolving;
+}
+
 int ReducedOrderPlant::right_hand_side(double time_s, const double* state, double* derivative) noexcept {
   evaluate(time_s, state, derivative, scratch_);
   switch (last_failure_) {

@@ -88,6 +88,9 @@ class ReducedOrderPlant final : public ClosedLoopPlant {
   void evaluate(double time_s, const double* state, double* derivative, PlantOutputs& outputs) noexcept override;
   PlantFailure last_failure() const override { return last_failure_; }
   double rotor_radius() const override { return model_.parameters().rotor_radius; }
+  // x_c, z_c, beta, psi_1, psi_2, their rates and v_1, v_2: the flap states and their rates are
+  // constant (derivative 0).
+  std::span<const int> evolving_states() const override;
 
   // Right-hand sides whose (mu, lambda) fell outside the load table (clamped to its edge).
   long table_excursions() const { return table_excursions_; }

@@ -1,8 +1,10 @@
 #include "core/simulation.h"
 
 #include <chrono>
-#include <limits>
 #include <cmath>
+#include <limits>
+#include <optional>
+#include <span>
 #include <stdexcept>
 
 namespace autogyro::core {
@@ -83,6 +85,51 @@ TimeSample make_sample(double time_s, const double* state, double pitch_referenc
   return sample;
 }
 
+// The plant's evolving states as the ODE the integrator advances (ClosedLoopPlant::evolving_states):
+// the right-hand side scatters them into the full 28-state layout, whose other states keep their
+// initial values, and gathers their derivatives. All buffers are allocated here, none per call.
+class EvolvingStates final : public OdeSystem {
+ public:
+  EvolvingStates(ClosedLoopPlant& plant, std::span<const int> indices, const PlantState& initial_state)
+      : plant_(plant), indices_(indices), trial_(initial_state), current_(initial_state) {}
+
+  int dimension() const override { return static_cast<int>(indices_.size()); }
+  int right_hand_side(double time_s, const double* state, double* derivative) noexcept override {
+    for (std::size_t i = 0; i < indices_.size(); ++i) trial_[indices_[i]] = state[i];
+    const int code = plant_.right_hand_side(time_s, trial_.data(), full_derivative_.data());
+    for (std::size_t i = 0; i < indices_.size(); ++i) derivative[i] = full_derivative_[indices_[i]];
+    return code;
+  }
+
+  // The evolving states in the order of indices (for the integrator's initial state and options).
+  std::vector<double> gather(const double* full) const {
+    std::vector<double> out(indices_.size());
+    for (std::size_t i = 0; i < indices_.size(); ++i) out[i] = full[indices_[i]];
+    return out;
+  }
+  // The full state for the integrator's evolving states; valid until the next call.
+  const double* expand(const double* state) noexcept {
+    for (std::size_t i = 0; i < indices_.size(); ++i) current_[indices_[i]] = state[i];
+    return current_.data();
+  }
+
+ private:
+  ClosedLoopPlant& plant_;
+  std::span<const int> indices_;
+  PlantState trial_;
+  PlantState current_;
+  PlantState full_derivative_{};
+};
+
+template <typename T>
+std::vector<T> select(const std::vector<T>& values, std::span<const int> indices) {
+  if (values.empty()) return values;
+  std::vector<T> out;
+  out.reserve(indices.size());
+  for (const int index : indices) out.push_back(values[static_cast<std::size_t>(index)]);
+  return out;
+}
+
 }  // namespace
 
 SimulationResult simulate(const AutogyroModel& model, const WindField& wind, const PlantState& initial_state,
@@ -106,7 +153,19 @@ SimulationResult simulate(ClosedLoopPlant& plant, const WindField& wind, const P
 
   BrakingController controller(options.braking);
   controller.reset(options.initial_brake_integral_rad_s);
-  Integrator integrator(plant, integrator_options, 0.0, initial_state.data());
+  // The integrator advances the plant's evolving states only; `full_state` gives every state.
+  std::optional<EvolvingStates> evolving;
+  const std::span<const int> evolving_indices = plant.evolving_states();
+  if (!evolving_indices.empty()) {
+    evolving.emplace(plant, evolving_indices, initial_state);
+    integrator_options.absolute_tolerances = select(integrator_options.absolute_tolerances, evolving_indices);
+    integrator_options.no_relative_tolerance = select(integrator_options.no_relative_tolerance, evolving_indices);
+  }
+  const std::vector<double> integrated_initial =
+      evolving ? evolving->gather(initial_state.data()) : std::vector<double>(initial_state.begin(), initial_state.end());
+  OdeSystem& system = evolving ? static_cast<OdeSystem&>(*evolving) : plant;
+  Integrator integrator(system, integrator_options, 0.0, integrated_initial.data());
+  auto full_state = [&]() { return evolving ? evolving->expand(integrator.state()) : integrator.state(); };
 
   const long sample_count = static_cast<long>(std::ceil(options.duration_s / options.controller_period_s - 1e-9));
   const long record_every =
@@ -130,7 +189,7 @@ SimulationResult simulate(ClosedLoopPlant& plant, const WindField& wind, const P
   for (long k = 0; k < sample_count; ++k) {
     const double time_s = k * options.controller_period_s;
     if (options.progress && k % progress_every == 0) options.progress(time_s);
-    const double* state = integrator.state();
+    const double* state = full_state();
     pitch_reference =
         options.pitch_reference != nullptr ? options.pitch_reference->pitch_reference(time_s, state) : initial_pitch;
     BrakeCommand command;
@@ -146,11 +205,16 @@ SimulationResult simulate(ClosedLoopPlant& plant, const WindField& wind, const P
     const double azimuth_before[kRotorCount] = {state[azimuth_index(0)], state[azimuth_index(1)]};
     const double stop_time = std::min((k + 1) * options.controller_period_s, options.duration_s);
     const IntegrationStatus status = integrator.advance_to(stop_time);
-    state = integrator.state();
+    state = full_state();
     if (status != IntegrationStatus::kOk) {
       result.status = status == IntegrationStatus::kNonFiniteState ? RunStatus::kNonFiniteState : RunStatus::kSolverFailure;
       result.reason = std::string(to_string(status)) + " at t = " + std::to_string(integrator.time_s()) + " s: " +
                       integrator.failure_message();
+      if (evolving && (result.reason.find("state[") != std::string::npos ||
+                       result.reason.find("derivative[") != std::string::npos)) {
+        result.reason += " (state indices count the " + std::to_string(evolving_indices.size()) +
+                         " integrated states: the plant's evolving states in the 28-state layout's order)";
+      }
       if (plant.last_failure() != PlantFailure::kNone) result.reason += std::string(" (") + to_string(plant.last_failure()) + ")";
       break;
     }
@@ -164,9 +228,10 @@ SimulationResult simulate(ClosedLoopPlant& plant, const WindField& wind, const P
     }
   }
   result.end_time_s = integrator.time_s();
-  for (int k = 0; k < kStateCount; ++k) result.final_state[k] = integrator.state()[k];
+  const double* final_state = full_state();
+  for (int k = 0; k < kStateCount; ++k) result.final_state[k] = final_state[k];
   if (result.status == RunStatus::kCompleted && record_every > 0) {
-    record(result.end_time_s, integrator.state(), pitch_reference);
+    record(result.end_time_s, final_state, pitch_reference);
   }
   result.statistics = integrator.statistics();
   result.wall_time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall_start).count();

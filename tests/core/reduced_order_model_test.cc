@@ -8,6 +8,7 @@
 #include <cmath>
 #include <cstdio>
 #include <numbers>
+#include <span>
 
 #include "core/altitude_maximum.h"
 #include "core/reduced_order_model.h"
@@ -190,6 +191,85 @@ TEST(ReducedOrderModel, TimeMarchedEquilibriumMatchesItsTrim) {
   // The unbraked rotor turns as in the free trim, the braked upwind rotor a little slower.
   EXPECT_LT(relative(end[kCoordinateCount + azimuth_index(1)], trim.rotor_speed_rad_s), 0.01);
   EXPECT_LT(end[kCoordinateCount + azimuth_index(0)], end[kCoordinateCount + azimuth_index(1)]);
+}
+
+// simulate() integrates only the plant's evolving states (ClosedLoopPlant::evolving_states). The
+// others must have a derivative of exactly 0 everywhere, and a plant that hides the list (so all
+// 28 states are integrated) must fly the same flight bit for bit with the fixed-step method.
+class AllStates final : public ClosedLoopPlant {
+ public:
+  explicit AllStates(ReducedOrderPlant& plant) : plant_(plant) {}
+  int dimension() const override { return plant_.dimension(); }
+  int right_hand_side(double t, const double* y, double* dy) noexcept override { return plant_.right_hand_side(t, y, dy); }
+  void set_brake_torques(double u1, double u2) override { plant_.set_brake_torques(u1, u2); }
+  void evaluate(double t, const double* y, double* dy, PlantOutputs& outputs) noexcept override {
+    plant_.evaluate(t, y, dy, outputs);
+  }
+  PlantFailure last_failure() const override { return plant_.last_failure(); }
+  double rotor_radius() const override { return plant_.rotor_radius(); }
+
+ private:
+  ReducedOrderPlant& plant_;
+};
+
+TEST(ReducedOrderModel, OnlyTheEvolvingStatesMove) {
+  const TrimPoint trim = solve_reduced_trim(reduced(), 10.0, 10 * kDeg);
+  ASSERT_TRUE(trim.feasible);
+  const ConstantWind wind(10.0);
+  ReducedOrderPlant plant(reduced(), wind);
+  const std::span<const int> evolving = plant.evolving_states();
+  ASSERT_EQ(evolving.size(), 12u);
+  std::array<bool, kStateCount> moves{};
+  for (const int index : evolving) moves[index] = true;
+  std::array<double, kStateCount> state = reduced_initial_state(trim);
+  // Away from the trim, with rates and flap values that the model must ignore.
+  state[kCoordinateCount + kHorizontalPosition] = 0.3;
+  state[kCoordinateCount + kAltitude] = 0.1;
+  state[kCoordinateCount + kPitch] = -0.02;
+  state[flap_index(0, 2)] = 0.05;
+  state[kCoordinateCount + flap_index(1, 1)] = 0.4;
+  plant.set_brake_torques(-0.5, 0.0);
+  std::array<double, kStateCount> derivative{};
+  ASSERT_EQ(plant.right_hand_side(3.0, state.data(), derivative.data()), 0);
+  for (int k = 0; k < kStateCount; ++k) {
+    if (!moves[k]) {
+      EXPECT_EQ(derivative[k], 0.0) << "state " << k;
+    }
+  }
+  for (const int index : evolving) {
+    EXPECT_NE(derivative[index], 0.0) << "state " << index;
+  }
+}
+
+TEST(ReducedOrderModel, IntegratingTheEvolvingStatesAloneFliesTheSameFlightBitForBit) {
+  const TrimPoint trim = solve_reduced_trim(reduced(), 10.0, 12 * kDeg);
+  ASSERT_TRUE(trim.feasible);
+  const ConstantWind wind(10.0);
+  SimulationOptions options;
+  options.duration_s = 60;
+  options.record_period_s = 1.0;
+  options.integrator = default_integrator_options(IntegratorMethod::kFixedStepRk4);
+  options.integrator.fixed_step_s = 0.01;
+  std::array<double, kStateCount> start = reduced_initial_state(trim);
+  start[kAltitude] -= 5;
+  start[flap_index(0, 0)] = 0.01;  // a constant state the flight must carry through unchanged
+  ReducedOrderPlant compact(reduced(), wind);
+  const SimulationResult evolving = simulate(compact, wind, start, options);
+  ReducedOrderPlant whole(reduced(), wind);
+  AllStates all(whole);
+  const SimulationResult full = simulate(all, wind, start, options);
+  ASSERT_EQ(evolving.status, RunStatus::kCompleted) << evolving.reason;
+  ASSERT_EQ(full.status, RunStatus::kCompleted) << full.reason;
+  for (int k = 0; k < kStateCount; ++k) EXPECT_EQ(evolving.final_state[k], full.final_state[k]) << "state " << k;
+  EXPECT_EQ(evolving.final_state[flap_index(0, 0)], 0.01);
+  ASSERT_EQ(evolving.samples.size(), full.samples.size());
+  for (std::size_t i = 0; i < full.samples.size(); ++i) {
+    EXPECT_EQ(evolving.samples[i].z_m, full.samples[i].z_m);
+    EXPECT_EQ(evolving.samples[i].tension_n, full.samples[i].tension_n);
+  }
+  EXPECT_EQ(evolving.statistics.steps, full.statistics.steps);
+  EXPECT_EQ(evolving.statistics.rhs_evaluations, full.statistics.rhs_evaluations);
+  EXPECT_EQ(evolving.harvested_energy_j, full.harvested_energy_j);
 }
 
 }  // namespace
