@@ -158,12 +158,14 @@ void ReducedOrderPlant::evaluate(double time_s, const double* state, double* der
   const double right_x = force_x + mh * sb * pitch_rate * pitch_rate;
   const double right_z = force_z + mh * cb * pitch_rate * pitch_rate - mass * g;
   const double right_b = moment + g * sb * (mh + coning_first_moment);
-  Eigen::Matrix3d a;
-  a << mass, 0, mh * cb, 0, mass, -mh * sb, mh * cb, -mh * sb, inertia;
-  const Eigen::Vector3d acceleration = a.llt().solve(Eigen::Vector3d(right_x, right_z, right_b));
-  derivative[kCoordinateCount + kHorizontalPosition] = acceleration(0);
-  derivative[kCoordinateCount + kAltitude] = acceleration(1);
-  derivative[kCoordinateCount + kPitch] = acceleration(2);
+  // Eliminating x'' and z'' leaves beta'' (I - Mh^2 / M) = Q_b - Mh (c Q_x - s Q_z) / M (the Schur
+  // complement: (Mh c)^2 + (Mh s)^2 = Mh^2), positive as long as the body has a positive inertia
+  // about its centre of mass.
+  const double pitch_acceleration =
+      (right_b - mh * (cb * right_x - sb * right_z) / mass) / (inertia - mh * mh / mass);
+  derivative[kCoordinateCount + kHorizontalPosition] = (right_x - mh * cb * pitch_acceleration) / mass;
+  derivative[kCoordinateCount + kAltitude] = (right_z + mh * sb * pitch_acceleration) / mass;
+  derivative[kCoordinateCount + kPitch] = pitch_acceleration;
 }
 
 namespace {

@@ -1,11 +1,13 @@
 #include "core/rotor_load_table.h"
 
 #include <algorithm>
+#include <array>
 #include <chrono>
 #include <cmath>
 #include <numbers>
 #include <stdexcept>
 #include <string>
+#include <utility>
 
 #include "core/autogyro_model.h"
 #include "core/periodic_blade.h"
@@ -111,46 +113,87 @@ void check_axis(const std::vector<double>& nodes, const char* field) {
   }
 }
 
-// Cubic Hermite cardinal weights at `x` for nodes base..base+3 (three-point slopes, one-sided at
-// the ends). x is clamped to the node range.
-void hermite_weights(const std::vector<double>& nodes, double x, int& base, double weight[4]) {
-  const int n = static_cast<int>(nodes.size());
-  x = std::clamp(x, nodes.front(), nodes.back());
-  int k = static_cast<int>(std::upper_bound(nodes.begin(), nodes.end(), x) - nodes.begin()) - 1;
-  k = std::clamp(k, 0, n - 2);
-  base = std::clamp(k - 1, 0, n - 4);
-  const double h = nodes[k + 1] - nodes[k];
-  const double t = (x - nodes[k]) / h;
-  const double t2 = t * t, t3 = t2 * t;
-  const double h00 = 2 * t3 - 3 * t2 + 1, h10 = t3 - 2 * t2 + t, h01 = -2 * t3 + 3 * t2, h11 = t3 - t2;
-  for (int j = 0; j < 4; ++j) weight[j] = 0.0;
-  auto add = [&](int node, double w) { weight[node - base] += w; };
-  // Slope at node j as weights on three nodes.
-  auto add_slope = [&](int j, double scale) {
-    if (j == 0) {
-      const double h1 = nodes[1] - nodes[0], h2 = nodes[2] - nodes[1];
-      add(0, -scale * (2 * h1 + h2) / (h1 * (h1 + h2)));
-      add(1, scale * (h1 + h2) / (h1 * h2));
-      add(2, -scale * h1 / (h2 * (h1 + h2)));
-    } else if (j == n - 1) {
-      const double h1 = nodes[n - 2] - nodes[n - 3], h2 = nodes[n - 1] - nodes[n - 2];
-      add(n - 3, scale * h2 / (h1 * (h1 + h2)));
-      add(n - 2, -scale * (h1 + h2) / (h1 * h2));
-      add(n - 1, scale * (2 * h2 + h1) / (h2 * (h1 + h2)));
-    } else {
-      const double hl = nodes[j] - nodes[j - 1], hr = nodes[j + 1] - nodes[j];
-      add(j - 1, -scale * hr / (hl * (hl + hr)));
-      add(j, scale * (hr - hl) / (hl * hr));
-      add(j + 1, scale * hl / (hr * (hl + hr)));
-    }
-  };
-  add(k, h00);
-  add(k + 1, h01);
-  add_slope(k, h10 * h);
-  add_slope(k + 1, h11 * h);
-}
+// The cubic Hermite basis on [0, 1], coefficients of t^0..t^3: value at the left node (h00), at
+// the right node (h01), slope at the left node (h10) and at the right node (h11).
+constexpr std::array<double, 4> kH00 = {1, 0, -3, 2}, kH01 = {0, 0, 3, -2}, kH10 = {0, 1, -2, 1}, kH11 = {0, 0, -1, 1};
 
 }  // namespace
+
+RotorLoadTable::HermiteAxis::HermiteAxis(const std::vector<double>& nodes) : nodes_(nodes) {
+  const int n = static_cast<int>(nodes_.size());
+  // The slope at node j as weights on three nodes (one-sided at the ends): slope(j) = sum w f.
+  auto slope_stencil = [&](int j, int first[1], double w[3]) {
+    if (j == 0) {
+      const double h1 = nodes_[1] - nodes_[0], h2 = nodes_[2] - nodes_[1];
+      *first = 0;
+      w[0] = -(2 * h1 + h2) / (h1 * (h1 + h2));
+      w[1] = (h1 + h2) / (h1 * h2);
+      w[2] = -h1 / (h2 * (h1 + h2));
+    } else if (j == n - 1) {
+      const double h1 = nodes_[n - 2] - nodes_[n - 3], h2 = nodes_[n - 1] - nodes_[n - 2];
+      *first = n - 3;
+      w[0] = h2 / (h1 * (h1 + h2));
+      w[1] = -(h1 + h2) / (h1 * h2);
+      w[2] = (2 * h2 + h1) / (h2 * (h1 + h2));
+    } else {
+      const double hl = nodes_[j] - nodes_[j - 1], hr = nodes_[j + 1] - nodes_[j];
+      *first = j - 1;
+      w[0] = -hr / (hl * (hl + hr));
+      w[1] = (hr - hl) / (hl * hr);
+      w[2] = hl / (hr * (hl + hr));
+    }
+  };
+  double smallest = nodes_.back() - nodes_.front();
+  for (int k = 0; k + 1 < n; ++k) {
+    Interval interval;
+    const double width = nodes_[k + 1] - nodes_[k];
+    smallest = std::min(smallest, width);
+    interval.origin = nodes_[k];
+    interval.inverse_width = 1.0 / width;
+    interval.base = std::clamp(k - 1, 0, n - 4);
+    auto add = [&](int node, const std::array<double, 4>& basis, double scale) {
+      for (int power = 0; power < 4; ++power) interval.weight_polynomial[node - interval.base][power] += scale * basis[power];
+    };
+    add(k, kH00, 1.0);
+    add(k + 1, kH01, 1.0);
+    for (const auto& [j, basis] : {std::pair{k, kH10}, std::pair{k + 1, kH11}}) {
+      int first = 0;
+      double w[3];
+      slope_stencil(j, &first, w);
+      for (int m = 0; m < 3; ++m) add(first + m, basis, width * w[m]);
+    }
+    intervals_.push_back(interval);
+  }
+  // Cells half the narrowest interval wide: a lookup starts at most one interval off.
+  const double range = nodes_.back() - nodes_.front();
+  const int cells = static_cast<int>(std::min(4096.0, std::ceil(2.0 * range / smallest)));
+  cell_inverse_width_ = cells / range;
+  interval_at_cell_.resize(static_cast<std::size_t>(cells));
+  int k = 0;
+  for (int cell = 0; cell < cells; ++cell) {
+    const double left = nodes_.front() + cell / cell_inverse_width_;
+    while (k < n - 2 && left >= nodes_[k + 1]) ++k;
+    interval_at_cell_[static_cast<std::size_t>(cell)] = k;
+  }
+}
+
+void RotorLoadTable::HermiteAxis::weights(double x, int& base, double weight[4]) const noexcept {
+  const int n = static_cast<int>(nodes_.size());
+  x = std::clamp(x, nodes_.front(), nodes_.back());
+  const int cell = std::min(static_cast<int>((x - nodes_.front()) * cell_inverse_width_),
+                            static_cast<int>(interval_at_cell_.size()) - 1);
+  int k = interval_at_cell_[static_cast<std::size_t>(cell)];
+  // The interval with nodes[k] <= x < nodes[k + 1] (the last one for x at the end).
+  while (k > 0 && x < nodes_[k]) --k;
+  while (k < n - 2 && x >= nodes_[k + 1]) ++k;
+  const Interval& interval = intervals_[static_cast<std::size_t>(k)];
+  const double t = (x - interval.origin) * interval.inverse_width;
+  base = interval.base;
+  for (int j = 0; j < 4; ++j) {
+    const auto& c = interval.weight_polynomial[j];
+    weight[j] = ((c[3] * t + c[2]) * t + c[1]) * t + c[0];
+  }
+}
 
 RotorLoadGrid default_rotor_load_grid() {
   RotorLoadGrid grid;
@@ -172,6 +215,8 @@ RotorLoadTable::RotorLoadTable(const AutogyroParameters& parameters, const Rotor
   const auto start = std::chrono::steady_clock::now();
   check_axis(grid_.advance_ratio, "advance_ratio");
   check_axis(grid_.inflow_ratio, "inflow_ratio");
+  advance_axis_ = HermiteAxis(grid_.advance_ratio);
+  inflow_axis_ = HermiteAxis(grid_.inflow_ratio);
   if (!(grid_.advance_ratio.front() > 0)) {
     throw std::invalid_argument("RotorLoadGrid.advance_ratio starts at " + std::to_string(grid_.advance_ratio.front()) +
                                 ": expected mu > 0");
@@ -221,8 +266,8 @@ bool RotorLoadTable::contains(double advance_ratio, double inflow_ratio) const n
 RotorCoefficients RotorLoadTable::at(double advance_ratio, double inflow_ratio, double weight) const noexcept {
   int base_mu = 0, base_lambda = 0;
   double w_mu[4], w_lambda[4];
-  hermite_weights(grid_.advance_ratio, advance_ratio, base_mu, w_mu);
-  hermite_weights(grid_.inflow_ratio, inflow_ratio, base_lambda, w_lambda);
+  advance_axis_.weights(advance_ratio, base_mu, w_mu);
+  inflow_axis_.weights(inflow_ratio, base_lambda, w_lambda);
   const std::size_t n_lambda = grid_.inflow_ratio.size();
   double out[kChannels] = {};
   for (int a = 0; a < 4; ++a) {

@@ -29,7 +29,9 @@
 //
 // Interpolation: tensor-product cubic Hermite with three-point finite-difference slopes on the
 // (non-uniform) grid: C^1 in (mu, lambda), exact at the nodes. Queries outside the grid are
-// clamped to its edge (counted by the caller through contains()).
+// clamped to its edge (counted by the caller through contains()). Each axis holds, per interval,
+// the four nodes' cardinal weights as cubics in the interval's coordinate and a uniform index of
+// its intervals, so a lookup neither searches nor divides.
 //
 // Thread safety: a RotorLoadTable is immutable after construction; at() is const, allocation-free
 // and may be called from any number of threads. Flights share tables through core::ModelCache.
@@ -83,7 +85,29 @@ class RotorLoadTable {
 
  private:
   static constexpr int kChannels = 21;  // 7 coefficients at G = 0, their slopes and curvatures in G
+
+  // One axis: x -> the first of the four nodes that carry weight and their cardinal weights.
+  class HermiteAxis {
+   public:
+    HermiteAxis() = default;
+    explicit HermiteAxis(const std::vector<double>& nodes);  // >= 4 strictly increasing nodes
+    // x is clamped to the nodes' range.
+    void weights(double x, int& base, double weight[4]) const noexcept;
+
+   private:
+    struct Interval {
+      double origin = 0, inverse_width = 0;
+      int base = 0;
+      std::array<std::array<double, 4>, 4> weight_polynomial{};  // [node - base][power of t]
+    };
+    std::vector<double> nodes_;
+    std::vector<Interval> intervals_;
+    std::vector<int> interval_at_cell_;  // the interval holding each uniform cell's left edge
+    double cell_inverse_width_ = 0;
+  };
+
   RotorLoadGrid grid_;
+  HermiteAxis advance_axis_, inflow_axis_;
   std::vector<std::array<double, kChannels>> values_;  // [i_mu * n_lambda + i_lambda]
   double build_time_s_ = 0;
 };

@@ -85,6 +85,7 @@ struct NewtonOutcome {
   double residual;
   int iterations;
   bool converged;
+  Evaluation evaluation;  // at (horizontal_force, vertical_force)
 };
 
 double max_abs(double a, double b) { return std::max(std::abs(a), std::abs(b)); }
@@ -92,14 +93,19 @@ double max_abs(double a, double b) { return std::max(std::abs(a), std::abs(b)); 
 // Damped Newton on r(H, V) = span(H, V) - target, backtracking on |r|^2. The Newton direction is a
 // descent direction of |r|^2 wherever the Jacobian is regular, so the line search always has a
 // step to find unless the iterate is pinned at the H floor (unreachable, slack positions).
+// `known`, if given, is evaluate() at the initial forces (a warm start's last evaluation); it is
+// used only if the forces need no clamping, so the iterates are the same as without it.
 NewtonOutcome newton(const TetherProperties& tether, double target_l, double target_h, double initial_h_force,
-                     double initial_v_force, int maximum_iterations, double tolerance, double polish_below) {
+                     double initial_v_force, int maximum_iterations, double tolerance, double polish_below,
+                     const Evaluation* known = nullptr) {
   double h_force = std::max(initial_h_force, kIterateHorizontalForceFloorN);
   double v_force = std::max(initial_v_force, 1e-12 * tether.weight_per_length_n_m * tether.unstretched_length_m);
   if (!std::isfinite(h_force) || !std::isfinite(v_force)) {
-    return {kGuessHorizontalForceFloorN, 0.0, kInf, 0, false};
+    return {kGuessHorizontalForceFloorN, 0.0, kInf, 0, false, {}};
   }
-  Evaluation e = evaluate(tether, h_force, v_force);
+  Evaluation e = known != nullptr && h_force == initial_h_force && v_force == initial_v_force
+                     ? *known
+                     : evaluate(tether, h_force, v_force);
   double r_l = e.horizontal_m - target_l;
   double r_h = e.vertical_m - target_h;
   double residual = max_abs(r_l, r_h);
@@ -126,6 +132,7 @@ NewtonOutcome newton(const TetherProperties& tether, double target_l, double tar
             h_force = polished_h;
             v_force = polished_v;
             residual = polished_residual;
+            e = p;
           }
         }
       }
@@ -166,7 +173,7 @@ NewtonOutcome newton(const TetherProperties& tether, double target_l, double tar
     if (!accepted) break;
   }
   if (!std::isfinite(residual)) residual = kInf;
-  return {h_force, v_force, residual, iterations, converged};
+  return {h_force, v_force, residual, iterations, converged, e};
 }
 
 TetherSolution make_solution(const TetherProperties& tether, double h_force, double v_force, int iterations,
@@ -245,17 +252,21 @@ TetherSolution TetherSolver::solve(double horizontal_span_m, double vertical_spa
     return make_solution(tether, h_force, 0.0, 0, h == 0.0 && residual <= tolerance, residual);
   }
 
-  NewtonOutcome best{kGuessHorizontalForceFloorN, 0.0, kInf, 0, false};
+  NewtonOutcome best{kGuessHorizontalForceFloorN, 0.0, kInf, 0, false, {}};
   int iterations = 0;
-  const auto attempt = [&](double h_force, double v_force, int maximum_iterations) {
+  const auto attempt = [&](double h_force, double v_force, int maximum_iterations, const Evaluation* known = nullptr) {
     const NewtonOutcome outcome =
-        newton(tether, l, h, h_force, v_force, maximum_iterations, tolerance, polish_below);
+        newton(tether, l, h, h_force, v_force, maximum_iterations, tolerance, polish_below, known);
     iterations += outcome.iterations;
     if (outcome.converged || outcome.residual < best.residual) best = outcome;
     return outcome.converged;
   };
 
-  bool converged = has_warm_start_ && attempt(warm_horizontal_force_n_, warm_vertical_force_n_, kWarmIterations);
+  // The warm start's spans and flexibilities are those of the last solution: not evaluated again.
+  const Evaluation warm{warm_evaluation_[0], warm_evaluation_[1], warm_evaluation_[2], warm_evaluation_[3],
+                        warm_evaluation_[4]};
+  bool converged =
+      has_warm_start_ && attempt(warm_horizontal_force_n_, warm_vertical_force_n_, kWarmIterations, &warm);
   if (!converged) {
     // Peyrot-Goulois guess (MAP++ set_line_initial_guess, model.md 2.7).
     const double chord = std::sqrt(l * l + h * h);
@@ -284,6 +295,8 @@ TetherSolution TetherSolver::solve(double horizontal_span_m, double vertical_spa
     has_warm_start_ = true;
     warm_horizontal_force_n_ = best.horizontal_force;
     warm_vertical_force_n_ = best.vertical_force;
+    const Evaluation& e = best.evaluation;
+    warm_evaluation_ = {e.horizontal_m, e.vertical_m, e.dl_dh, e.dl_dv, e.dh_dv};
   }
   return make_solution(tether, best.horizontal_force, best.vertical_force, iterations, converged, best.residual);
 }

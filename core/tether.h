@@ -28,6 +28,8 @@
 // simulation (one per thread); sharing one between threads is a data race.
 #pragma once
 
+#include <array>
+
 namespace autogyro::core {
 
 struct AutogyroParameters;
@@ -128,6 +130,7 @@ class TetherSolver {
   bool has_warm_start_ = false;
   double warm_horizontal_force_n_ = 0.0;
   double warm_vertical_force_n_ = 0.0;
+  std::array<double, 5> warm_evaluation_{};  // spans and flexibilities at the warm forces
 };
 
 }  // namespace autogyro::core
