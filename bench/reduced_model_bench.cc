@@ -49,15 +49,17 @@ void BM_ReducedRightHandSide(benchmark::State& state) {
 }
 BENCHMARK(BM_ReducedRightHandSide);
 
+// Argument: 1 with the flap harmonics a1, b1 (trims), 0 without (the right-hand side).
 void BM_RotorLoadTableLookup(benchmark::State& state) {
   const RotorLoadTable& table = reduced_model().table();
+  const bool with_flap_harmonics = state.range(0) == 1;
   double mu = 0.117;
   for (auto _ : state) {
     mu += 1e-9;
-    benchmark::DoNotOptimize(table.at(mu, 0.01, 0.005));
+    benchmark::DoNotOptimize(table.at(mu, 0.01, 0.005, with_flap_harmonics));
   }
 }
-BENCHMARK(BM_RotorLoadTableLookup);
+BENCHMARK(BM_RotorLoadTableLookup)->Arg(1)->Arg(0);
 
 void BM_RotorLoadTableBuild(benchmark::State& state) {
   for (auto _ : state) {

@@ -40,14 +40,15 @@ double ReducedOrderModel::air_density(double altitude_m) const {
 
 double ReducedOrderModel::rotor_loads(double rotor_speed_rad_s, double in_plane_m_s, double normal_m_s,
                                       double inflow_m_s, double air_density_kg_m3, double gravity_along_shaft_m_s2,
-                                      RotorLoads& loads, RotorCoefficients* coefficients) const noexcept {
+                                      RotorLoads& loads, RotorCoefficients* coefficients,
+                                      bool with_flap_harmonics) const noexcept {
   const double radius = parameters_.rotor_radius;
   const double tip_speed = rotor_speed_rad_s * radius;
   const double through_disc = normal_m_s - inflow_m_s;
   loads.advance_ratio = std::abs(in_plane_m_s) / tip_speed;
   loads.inflow_ratio = through_disc / tip_speed;
   const double weight = gravity_along_shaft_m_s2 / (rotor_speed_rad_s * rotor_speed_rad_s * radius);
-  const RotorCoefficients c = table_->at(loads.advance_ratio, loads.inflow_ratio, weight);
+  const RotorCoefficients c = table_->at(loads.advance_ratio, loads.inflow_ratio, weight, with_flap_harmonics);
   if (coefficients != nullptr) *coefficients = c;
   const double force_scale = air_density_kg_m3 * disc_area_ * tip_speed * tip_speed;
   const double side = in_plane_m_s >= 0 ? 1.0 : -1.0;
@@ -121,7 +122,8 @@ void ReducedOrderPlant::evaluate(double time_s, const double* state, double* der
     const Vector3 air = outputs.wind_m_s - hub_velocity;
     RotorCoefficients coefficients;
     const double hub_moment = model_.rotor_loads(speed, air.dot(x_f), air.dot(z_f), inflow[rotor],
-                                                 outputs.air_density_kg_m3, p.gravity * cb, loads, &coefficients);
+                                                 outputs.air_density_kg_m3, p.gravity * cb, loads, &coefficients,
+                                                 /*with_flap_harmonics=*/false);
     if (!model_.table().contains(loads.advance_ratio, loads.inflow_ratio)) ++table_excursions_;
     const Vector3 force = loads.thrust_n * z_f + loads.h_force_n * x_f;
     force_x += force.x();

@@ -61,11 +61,12 @@ class ReducedOrderModel {
 
   // Mean loads of one rotor at rotor speed Omega [rad/s] > 0 for hub-relative air (w_p along x_F,
   // w_n along z_F) and induced velocity v_i, at density rho. Fills thrust, H, torque, mu, lambda,
-  // v_qs and dv_i/dt; returns the hub pitching moment [N m] and, in *coefficients, the table values.
+  // v_qs and dv_i/dt; returns the hub pitching moment [N m] and, in *coefficients, the table values
+  // (the flap harmonics a1, b1 only with_flap_harmonics, else 0).
   // gravity_along_shaft_m_s2 = g cos(beta) sets the blade-weight parameter.
   double rotor_loads(double rotor_speed_rad_s, double in_plane_m_s, double normal_m_s, double inflow_m_s,
                      double air_density_kg_m3, double gravity_along_shaft_m_s2, RotorLoads& loads,
-                     RotorCoefficients* coefficients = nullptr) const noexcept;
+                     RotorCoefficients* coefficients = nullptr, bool with_flap_harmonics = true) const noexcept;
 
  private:
   AutogyroParameters parameters_;

@@ -113,6 +113,22 @@ void check_axis(const std::vector<double>& nodes, const char* field) {
   }
 }
 
+// sum over the 4 x 4 nodes from `first` (rows n_lambda apart) of w_mu[a] w_lambda[b] times the
+// node's first `Channels` values, into out.
+template <int Channels, std::size_t Stored>
+void contract(const std::array<double, Stored>* first, std::size_t n_lambda, const double w_mu[4],
+              const double w_lambda[4], double* out) {
+  using Channel = Eigen::Array<double, Channels, 1>;
+  Channel sum = Channel::Zero();
+  for (int a = 0; a < 4; ++a) {
+    for (int b = 0; b < 4; ++b) {
+      sum += (w_mu[a] * w_lambda[b]) * Eigen::Map<const Channel>(first[a * n_lambda + b].data());
+    }
+  }
+  Eigen::Map<Channel> result(out);
+  result = sum;
+}
+
 // The cubic Hermite basis on [0, 1], coefficients of t^0..t^3: value at the left node (h00), at
 // the right node (h01), slope at the left node (h10) and at the right node (h11).
 constexpr std::array<double, 4> kH00 = {1, 0, -3, 2}, kH01 = {0, 0, 3, -2}, kH10 = {0, 1, -2, 1}, kH11 = {0, 0, -1, 1};
@@ -248,10 +264,13 @@ RotorLoadTable::RotorLoadTable(const AutogyroParameters& parameters, const Rotor
       const std::array<double, 7> c2 = {k.thrust, k.h_force, k.torque, k.pitch_moment, k.coning_rad,
                                         k.longitudinal_flap_rad, k.lateral_flap_rad};
       auto& node = values_[i * n_lambda + j];
-      for (int channel = 0; channel < 7; ++channel) {
-        node[channel] = c0[channel];
-        node[7 + channel] = (4 * c1[channel] - 3 * c0[channel] - c2[channel]) / (2 * a);
-        node[14 + channel] = (c2[channel] - 2 * c1[channel] + c0[channel]) / (2 * a * a);
+      for (int coefficient = 0; coefficient < 7; ++coefficient) {
+        // The loads and the coning first (kLoadChannels), then the flap harmonics.
+        const int group = coefficient < 5 ? 5 : 2, first = coefficient < 5 ? 0 : kLoadChannels;
+        const int index = coefficient < 5 ? coefficient : coefficient - 5;
+        node[first + index] = c0[coefficient];
+        node[first + group + index] = (4 * c1[coefficient] - 3 * c0[coefficient] - c2[coefficient]) / (2 * a);
+        node[first + 2 * group + index] = (c2[coefficient] - 2 * c1[coefficient] + c0[coefficient]) / (2 * a * a);
       }
     }
   }
@@ -263,23 +282,35 @@ bool RotorLoadTable::contains(double advance_ratio, double inflow_ratio) const n
          inflow_ratio >= grid_.inflow_ratio.front() && inflow_ratio <= grid_.inflow_ratio.back();
 }
 
-RotorCoefficients RotorLoadTable::at(double advance_ratio, double inflow_ratio, double weight) const noexcept {
+RotorCoefficients RotorLoadTable::at(double advance_ratio, double inflow_ratio, double weight,
+                                     bool with_flap_harmonics) const noexcept {
   int base_mu = 0, base_lambda = 0;
   double w_mu[4], w_lambda[4];
   advance_axis_.weights(advance_ratio, base_mu, w_mu);
   inflow_axis_.weights(inflow_ratio, base_lambda, w_lambda);
   const std::size_t n_lambda = grid_.inflow_ratio.size();
+  const std::array<double, kChannels>* first = &values_[base_mu * n_lambda + base_lambda];
   double out[kChannels] = {};
-  for (int a = 0; a < 4; ++a) {
-    for (int b = 0; b < 4; ++b) {
-      const double w = w_mu[a] * w_lambda[b];
-      const auto& node = values_[(base_mu + a) * n_lambda + base_lambda + b];
-      for (int c = 0; c < kChannels; ++c) out[c] += w * node[c];
-    }
+  if (with_flap_harmonics) {
+    contract<kChannels>(first, n_lambda, w_mu, w_lambda, out);
+  } else {
+    contract<kLoadChannels>(first, n_lambda, w_mu, w_lambda, out);
   }
-  double c[7];
-  for (int channel = 0; channel < 7; ++channel) c[channel] = out[channel] + weight * (out[7 + channel] + weight * out[14 + channel]);
-  return {c[0], c[1], c[2], c[3], c[4], c[5], c[6]};
+  // C = C_0 + G (C_1 + G C_2) per coefficient.
+  auto in_weight = [&](int first, int group, int index) {
+    return out[first + index] + weight * (out[first + group + index] + weight * out[first + 2 * group + index]);
+  };
+  RotorCoefficients c;
+  c.thrust = in_weight(0, 5, 0);
+  c.h_force = in_weight(0, 5, 1);
+  c.torque = in_weight(0, 5, 2);
+  c.pitch_moment = in_weight(0, 5, 3);
+  c.coning_rad = in_weight(0, 5, 4);
+  if (with_flap_harmonics) {
+    c.longitudinal_flap_rad = in_weight(kLoadChannels, 2, 0);
+    c.lateral_flap_rad = in_weight(kLoadChannels, 2, 1);
+  }
+  return c;
 }
 
 }  // namespace autogyro::core

@@ -72,8 +72,10 @@ class RotorLoadTable {
   explicit RotorLoadTable(const AutogyroParameters& parameters, const RotorLoadGrid& grid = default_rotor_load_grid());
 
   // Interpolated coefficients at (mu, lambda) (clamped to the grid) and blade-weight parameter
-  // G = g cos(beta) / (Omega^2 R). Never throws, no allocation.
-  RotorCoefficients at(double advance_ratio, double inflow_ratio, double weight = 0.0) const noexcept;
+  // G = g cos(beta) / (Omega^2 R). Without flap harmonics a1 and b1 are left 0 (the right-hand
+  // side needs only the loads and the coning: a quarter less work). Never throws, no allocation.
+  RotorCoefficients at(double advance_ratio, double inflow_ratio, double weight = 0.0,
+                       bool with_flap_harmonics = true) const noexcept;
   bool contains(double advance_ratio, double inflow_ratio) const noexcept;
 
   // The periodic blade-element solution at one point, not interpolated (what a node holds).
@@ -84,7 +86,11 @@ class RotorLoadTable {
   double build_time_s() const { return build_time_s_; }
 
  private:
-  static constexpr int kChannels = 21;  // 7 coefficients at G = 0, their slopes and curvatures in G
+  // Per node: C_T, C_H, C_Q, C_M, a0 at G = 0, their slopes and their curvatures in G (15) and a
+  // zero (a whole number of SIMD pairs: kLoadChannels), then a1, b1 at G = 0, their slopes and
+  // curvatures (6).
+  static constexpr int kLoadChannels = 16;
+  static constexpr int kChannels = 22;
 
   // One axis: x -> the first of the four nodes that carry weight and their cardinal weights.
   class HermiteAxis {
