@@ -30,6 +30,12 @@ ReducedOrderModel::ReducedOrderModel(const AutogyroParameters& parameters, std::
   rotor_polar_inertia_ = full.rotor_polar_inertia();
   apparent_mass_ = full.apparent_mass_factor();
   disc_area_ = std::numbers::pi * parameters_.rotor_radius * parameters_.rotor_radius;
+  per_inflow_time_scale_ = 1.0 / (0.5 * apparent_mass_ * parameters_.rotor_radius);
+  per_rotor_polar_inertia_ = 1.0 / rotor_polar_inertia_;
+  per_total_mass_ = 1.0 / total_mass_;
+  // The pitch inertia about the centre of mass, I - (M h)^2 / M: what the frame's rotation sees
+  // once its translation is eliminated (ReducedOrderPlant::evaluate).
+  per_central_pitch_inertia_ = 1.0 / (pitch_inertia_ - first_moment_ * first_moment_ / total_mass_);
 }
 
 double ReducedOrderModel::air_density(double altitude_m) const {
@@ -44,22 +50,26 @@ double ReducedOrderModel::rotor_loads(double rotor_speed_rad_s, double in_plane_
                                       bool with_flap_harmonics) const noexcept {
   const double radius = parameters_.rotor_radius;
   const double tip_speed = rotor_speed_rad_s * radius;
+  const double per_tip_speed = 1.0 / tip_speed;
   const double through_disc = normal_m_s - inflow_m_s;
-  loads.advance_ratio = std::abs(in_plane_m_s) / tip_speed;
-  loads.inflow_ratio = through_disc / tip_speed;
-  const double weight = gravity_along_shaft_m_s2 / (rotor_speed_rad_s * rotor_speed_rad_s * radius);
+  loads.advance_ratio = std::abs(in_plane_m_s) * per_tip_speed;
+  loads.inflow_ratio = through_disc * per_tip_speed;
+  // G = g_n / (Omega^2 R) = g_n R / (Omega R)^2
+  const double weight = gravity_along_shaft_m_s2 * radius * per_tip_speed * per_tip_speed;
   const RotorCoefficients c = table_->at(loads.advance_ratio, loads.inflow_ratio, weight, with_flap_harmonics);
   if (coefficients != nullptr) *coefficients = c;
-  const double force_scale = air_density_kg_m3 * disc_area_ * tip_speed * tip_speed;
+  const double tip_speed_squared = tip_speed * tip_speed;
+  const double force_scale = air_density_kg_m3 * disc_area_ * tip_speed_squared;
   const double side = in_plane_m_s >= 0 ? 1.0 : -1.0;
   loads.thrust_n = force_scale * c.thrust;
   loads.h_force_n = side * force_scale * c.h_force;
   loads.shaft_torque_nm = force_scale * radius * c.torque;
-  // Glauert momentum inflow with first-order dynamics, exactly as the full model (model.md 2.5).
+  // Glauert momentum inflow with first-order dynamics, exactly as the full model (model.md 2.5):
+  // v_qs = T / (2 rho pi R^2 V') = (Omega R)^2 C_T / (2 V'), tau = (M_a / 2) R / V'.
   const double resultant = std::max(std::sqrt(in_plane_m_s * in_plane_m_s + through_disc * through_disc), 0.1);
-  loads.quasi_steady_inflow_m_s = loads.thrust_n / (2.0 * air_density_kg_m3 * disc_area_ * resultant);
-  const double time_constant = 0.5 * apparent_mass_ * radius / resultant;
-  loads.inflow_rate_m_s2 = (loads.quasi_steady_inflow_m_s - inflow_m_s) / time_constant;
+  const double per_resultant = 1.0 / resultant;
+  loads.quasi_steady_inflow_m_s = 0.5 * tip_speed_squared * c.thrust * per_resultant;
+  loads.inflow_rate_m_s2 = (loads.quasi_steady_inflow_m_s - inflow_m_s) * resultant * per_inflow_time_scale_;
   return side * force_scale * radius * c.pitch_moment;
 }
 
@@ -131,7 +141,7 @@ void ReducedOrderPlant::evaluate(double time_s, const double* state, double* der
     moment += hub_offset.z() * force.x() - hub_offset.x() * force.z() + hub_moment;
     coning_first_moment += kBladesPerRotor * p.blade_mass * half_blade * std::sin(coefficients.coning_rad);
     derivative[psi] = speed;
-    derivative[kCoordinateCount + psi] = (loads.shaft_torque_nm + brake_torque_nm_[rotor]) / model_.rotor_polar_inertia();
+    derivative[kCoordinateCount + psi] = (loads.shaft_torque_nm + brake_torque_nm_[rotor]) * model_.per_rotor_polar_inertia();
     derivative[inflow_state_index(rotor)] = loads.inflow_rate_m_s2;
     outputs.aerodynamics.generalized_force(psi) = loads.shaft_torque_nm;
   }
@@ -152,7 +162,7 @@ void ReducedOrderPlant::evaluate(double time_s, const double* state, double* der
   // Rigid airframe about C: A = [[M, 0, Mh c], [0, M, -Mh s], [Mh c, -Mh s, I]],
   // B = (-Mh s b'^2, -Mh c b'^2 + M g, -M g h s); the coned blades add g s (first moment) to Q_beta.
   const double g = p.gravity;
-  const double mass = model_.total_mass(), mh = model_.first_moment_kg_m(), inertia = model_.pitch_inertia_kg_m2();
+  const double mass = model_.total_mass(), mh = model_.first_moment_kg_m();
   for (int k = 0; k < kCoordinateCount; ++k) derivative[k] = q_dot[k];
   for (int k = 0; k < kRotorCount; ++k)
     for (int blade = 0; blade < kBladesPerRotor; ++blade) derivative[flap_index(k, blade)] = 0.0;
@@ -163,10 +173,11 @@ void ReducedOrderPlant::evaluate(double time_s, const double* state, double* der
   // Eliminating x'' and z'' leaves beta'' (I - Mh^2 / M) = Q_b - Mh (c Q_x - s Q_z) / M (the Schur
   // complement: (Mh c)^2 + (Mh s)^2 = Mh^2), positive as long as the body has a positive inertia
   // about its centre of mass.
+  const double per_mass = model_.per_total_mass();
   const double pitch_acceleration =
-      (right_b - mh * (cb * right_x - sb * right_z) / mass) / (inertia - mh * mh / mass);
-  derivative[kCoordinateCount + kHorizontalPosition] = (right_x - mh * cb * pitch_acceleration) / mass;
-  derivative[kCoordinateCount + kAltitude] = (right_z + mh * sb * pitch_acceleration) / mass;
+      (right_b - mh * (cb * right_x - sb * right_z) * per_mass) * model_.per_central_pitch_inertia();
+  derivative[kCoordinateCount + kHorizontalPosition] = (right_x - mh * cb * pitch_acceleration) * per_mass;
+  derivative[kCoordinateCount + kAltitude] = (right_z + mh * sb * pitch_acceleration) * per_mass;
   derivative[kCoordinateCount + kPitch] = pitch_acceleration;
 }
 

@@ -57,6 +57,10 @@ class ReducedOrderModel {
   double pitch_inertia_kg_m2() const { return pitch_inertia_; }
   double rotor_polar_inertia() const { return rotor_polar_inertia_; }
   double apparent_mass_factor() const { return apparent_mass_; }
+  // Reciprocals the right-hand side multiplies by: 1 / I_r, 1 / M and 1 / (I - (M h)^2 / M).
+  double per_rotor_polar_inertia() const { return per_rotor_polar_inertia_; }
+  double per_total_mass() const { return per_total_mass_; }
+  double per_central_pitch_inertia() const { return per_central_pitch_inertia_; }
   double air_density(double altitude_m) const;
 
   // Mean loads of one rotor at rotor speed Omega [rad/s] > 0 for hub-relative air (w_p along x_F,
@@ -73,6 +77,8 @@ class ReducedOrderModel {
   std::shared_ptr<const RotorLoadTable> table_;
   double total_mass_ = 0, first_moment_ = 0, pitch_inertia_ = 0, rotor_polar_inertia_ = 0, apparent_mass_ = 0;
   double disc_area_ = 0;
+  double per_inflow_time_scale_ = 0;  // 1 / ((M_a / 2) R)
+  double per_rotor_polar_inertia_ = 0, per_total_mass_ = 0, per_central_pitch_inertia_ = 0;
 };
 
 class ReducedOrderPlant final : public ClosedLoopPlant {

@@ -193,7 +193,7 @@ RotorLoadTable::HermiteAxis::HermiteAxis(const std::vector<double>& nodes) : nod
   }
 }
 
-void RotorLoadTable::HermiteAxis::weights(double x, int& base, double weight[4]) const noexcept {
+inline void RotorLoadTable::HermiteAxis::weights(double x, int& base, double weight[4]) const noexcept {
   const int n = static_cast<int>(nodes_.size());
   x = std::clamp(x, nodes_.front(), nodes_.back());
   const int cell = std::min(static_cast<int>((x - nodes_.front()) * cell_inverse_width_),
