@@ -13,6 +13,7 @@
 #include <array>
 #include <charconv>
 #include <cmath>
+#include <limits>
 #include <cstdio>
 #include <stdexcept>
 
@@ -295,14 +296,13 @@ struct Integrator::Impl {
       std::fill(derivative, derivative + self.n, 0.0);
       return 0;
     }
-    for (int i = 0; i < self.n; ++i) {
-      if (!std::isfinite(state[i])) {
-        if (self.take_fault(Fault::kNonFinite)) {
-          std::snprintf(self.fault_text.data(), self.fault_text.size(),
-                        "non-finite state[%d] = %g passed to the right-hand side at t = %.17g s", i, state[i], t);
-        }
-        return -1;
+    if (!all_finite(state, self.n)) {
+      const int i = first_non_finite(state, self.n);
+      if (self.take_fault(Fault::kNonFinite)) {
+        std::snprintf(self.fault_text.data(), self.fault_text.size(),
+                      "non-finite state[%d] = %g passed to the right-hand side at t = %.17g s", i, state[i], t);
       }
+      return -1;
     }
     ++self.rhs_calls;
     const int code = self.system->right_hand_side(t, state, derivative);
@@ -320,16 +320,28 @@ struct Integrator::Impl {
       }
       return code;
     }
-    for (int i = 0; i < self.n; ++i) {
-      if (!std::isfinite(derivative[i])) {
-        if (self.take_fault(Fault::kNonFinite)) {
-          std::snprintf(self.fault_text.data(), self.fault_text.size(),
-                        "the right-hand side produced derivative[%d] = %g at t = %.17g s", i, derivative[i], t);
-        }
-        return -1;
+    if (!all_finite(derivative, self.n)) {
+      const int i = first_non_finite(derivative, self.n);
+      if (self.take_fault(Fault::kNonFinite)) {
+        std::snprintf(self.fault_text.data(), self.fault_text.size(),
+                      "the right-hand side produced derivative[%d] = %g at t = %.17g s", i, derivative[i], t);
       }
+      return -1;
     }
     return 0;
+  }
+
+  // Whether every value is finite, in one branch-free pass (|x| <= DBL_MAX is false for an
+  // infinity and for a NaN).
+  static bool all_finite(const double* values, int n) noexcept {
+    bool finite = true;
+    for (int i = 0; i < n; ++i) finite &= std::fabs(values[i]) <= std::numeric_limits<double>::max();
+    return finite;
+  }
+  static int first_non_finite(const double* values, int n) noexcept {
+    int i = 0;
+    while (i < n && std::isfinite(values[i])) ++i;
+    return i;
   }
 
   // w_i = 1 / (rtol |y_i| + atol_i), or 1 / atol_i where no_relative_tolerance[i].

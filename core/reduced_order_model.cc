@@ -204,7 +204,8 @@ TrimPoint solve_reduced_trim_once(const ReducedOrderModel& model, double wind_sp
   auto solve_at = [&](double mu) {
     const double omega = in_plane / (mu * p.rotor_radius);
     for (int iteration = 0; iteration < 500; ++iteration) {
-      model.rotor_loads(omega, in_plane, normal, inflow, density, gravity_along_shaft, loads, &coefficients);
+      model.rotor_loads(omega, in_plane, normal, inflow, density, gravity_along_shaft, loads, &coefficients,
+                        /*with_flap_harmonics=*/false);
       const double change = loads.quasi_steady_inflow_m_s - inflow;
       inflow += 0.7 * change;
       if (std::abs(change) < 1e-12) break;

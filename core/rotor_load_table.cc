@@ -113,20 +113,26 @@ void check_axis(const std::vector<double>& nodes, const char* field) {
   }
 }
 
-// sum over the 4 x 4 nodes from `first` (rows n_lambda apart) of w_mu[a] w_lambda[b] times the
-// node's first `Channels` values, into out.
+// sum over a of w_mu[a] (sum over b of w_lambda[b] times node (a, b)'s first `Channels` values),
+// over the 4 x 4 nodes from `first` (rows n_lambda apart), into out. Row by row, so that each
+// channel's chain of dependent additions is four long, not sixteen. Built twice, for AVX2 and for
+// the baseline x86-64-v2, and chosen when the program loads: the products and sums are the same
+// operations in the same order in both (no fused multiply-add), so they give the same bits.
 template <int Channels, std::size_t Stored>
-void contract(const std::array<double, Stored>* first, std::size_t n_lambda, const double w_mu[4],
-              const double w_lambda[4], double* out) {
-  using Channel = Eigen::Array<double, Channels, 1>;
-  Channel sum = Channel::Zero();
+__attribute__((target_clones("avx2", "default"))) void contract(const std::array<double, Stored>* first,
+                                                                 std::size_t n_lambda, const double* w_mu,
+                                                                 const double* w_lambda, double* out) {
+  double sum[Channels] = {};
   for (int a = 0; a < 4; ++a) {
-    for (int b = 0; b < 4; ++b) {
-      sum += (w_mu[a] * w_lambda[b]) * Eigen::Map<const Channel>(first[a * n_lambda + b].data());
+    const double* n0 = first[a * n_lambda].data();
+    const double* n1 = first[a * n_lambda + 1].data();
+    const double* n2 = first[a * n_lambda + 2].data();
+    const double* n3 = first[a * n_lambda + 3].data();
+    for (int c = 0; c < Channels; ++c) {
+      sum[c] += w_mu[a] * (((w_lambda[0] * n0[c] + w_lambda[1] * n1[c]) + w_lambda[2] * n2[c]) + w_lambda[3] * n3[c]);
     }
   }
-  Eigen::Map<Channel> result(out);
-  result = sum;
+  for (int c = 0; c < Channels; ++c) out[c] = sum[c];
 }
 
 // The cubic Hermite basis on [0, 1], coefficients of t^0..t^3: value at the left node (h00), at
