@@ -8,6 +8,7 @@ add_library(autogyro_core
   equilibrium.cc
   integrator.cc
   model_cache.cc
+  node_patch.cc
   parameters.cc
   periodic_blade.cc
   pitch_supervisor.cc

@@ -10,6 +10,7 @@
 #include <utility>
 
 #include "core/autogyro_model.h"
+#include "core/node_patch.h"
 #include "core/periodic_blade.h"
 
 namespace autogyro::core {
@@ -111,28 +112,6 @@ void check_axis(const std::vector<double>& nodes, const char* field) {
     throw std::invalid_argument(std::string("RotorLoadGrid.") + field + " has " + std::to_string(nodes.size()) +
                                 " nodes or is not strictly increasing: expected at least 4 finite, increasing nodes");
   }
-}
-
-// sum over a of w_mu[a] (sum over b of w_lambda[b] times node (a, b)'s first `Channels` values),
-// over the 4 x 4 nodes from `first` (rows n_lambda apart), into out. Row by row, so that each
-// channel's chain of dependent additions is four long, not sixteen. Built twice, for AVX2 and for
-// the baseline x86-64-v2, and chosen when the program loads: the products and sums are the same
-// operations in the same order in both (no fused multiply-add), so they give the same bits.
-template <int Channels, std::size_t Stored>
-__attribute__((target_clones("avx2", "default"))) void contract(const std::array<double, Stored>* first,
-                                                                 std::size_t n_lambda, const double* w_mu,
-                                                                 const double* w_lambda, double* out) {
-  double sum[Channels] = {};
-  for (int a = 0; a < 4; ++a) {
-    const double* n0 = first[a * n_lambda].data();
-    const double* n1 = first[a * n_lambda + 1].data();
-    const double* n2 = first[a * n_lambda + 2].data();
-    const double* n3 = first[a * n_lambda + 3].data();
-    for (int c = 0; c < Channels; ++c) {
-      sum[c] += w_mu[a] * (((w_lambda[0] * n0[c] + w_lambda[1] * n1[c]) + w_lambda[2] * n2[c]) + w_lambda[3] * n3[c]);
-    }
-  }
-  for (int c = 0; c < Channels; ++c) out[c] = sum[c];
 }
 
 // The cubic Hermite basis on [0, 1], coefficients of t^0..t^3: value at the left node (h00), at
@@ -237,6 +216,7 @@ RotorLoadTable::RotorLoadTable(const AutogyroParameters& parameters, const Rotor
   const auto start = std::chrono::steady_clock::now();
   check_axis(grid_.advance_ratio, "advance_ratio");
   check_axis(grid_.inflow_ratio, "inflow_ratio");
+  patch_path_ = node_patch::fastest_path();
   advance_axis_ = HermiteAxis(grid_.advance_ratio);
   inflow_axis_ = HermiteAxis(grid_.inflow_ratio);
   if (!(grid_.advance_ratio.front() > 0)) {
@@ -253,7 +233,7 @@ RotorLoadTable::RotorLoadTable(const AutogyroParameters& parameters, const Rotor
   PeriodicBlade blade(weightless, grid_.azimuth_steps), heavy_blade(weighted, grid_.azimuth_steps),
       heavier_blade(heavier, grid_.azimuth_steps);
   const std::size_t n_mu = grid_.advance_ratio.size(), n_lambda = grid_.inflow_ratio.size();
-  values_.assign(n_mu * n_lambda, {});
+  values_.assign(n_mu * n_lambda * kChannels, 0.0);
   // Snake order: each point warm-starts from its neighbour.
   for (std::size_t i = 0; i < n_mu; ++i) {
     for (std::size_t step = 0; step < n_lambda; ++step) {
@@ -269,7 +249,7 @@ RotorLoadTable::RotorLoadTable(const AutogyroParameters& parameters, const Rotor
                                         h.longitudinal_flap_rad, h.lateral_flap_rad};
       const std::array<double, 7> c2 = {k.thrust, k.h_force, k.torque, k.pitch_moment, k.coning_rad,
                                         k.longitudinal_flap_rad, k.lateral_flap_rad};
-      auto& node = values_[i * n_lambda + j];
+      double* node = &values_[(i * n_lambda + j) * kChannels];
       for (int coefficient = 0; coefficient < 7; ++coefficient) {
         // The loads and the coning first (kLoadChannels), then the flap harmonics.
         const int group = coefficient < 5 ? 5 : 2, first = coefficient < 5 ? 0 : kLoadChannels;
@@ -295,13 +275,9 @@ RotorCoefficients RotorLoadTable::at(double advance_ratio, double inflow_ratio, 
   advance_axis_.weights(advance_ratio, base_mu, w_mu);
   inflow_axis_.weights(inflow_ratio, base_lambda, w_lambda);
   const std::size_t n_lambda = grid_.inflow_ratio.size();
-  const std::array<double, kChannels>* first = &values_[base_mu * n_lambda + base_lambda];
   double out[kChannels] = {};
-  if (with_flap_harmonics) {
-    contract<kChannels>(first, n_lambda, w_mu, w_lambda, out);
-  } else {
-    contract<kLoadChannels>(first, n_lambda, w_mu, w_lambda, out);
-  }
+  node_patch::contract(&values_[(base_mu * n_lambda + base_lambda) * kChannels], n_lambda, w_mu, w_lambda,
+                       with_flap_harmonics, out, patch_path_);
   // C = C_0 + G (C_1 + G C_2) per coefficient.
   auto in_weight = [&](int first, int group, int index) {
     return out[first + index] + weight * (out[first + group + index] + weight * out[first + 2 * group + index]);

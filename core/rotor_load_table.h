@@ -31,7 +31,8 @@
 // (non-uniform) grid: C^1 in (mu, lambda), exact at the nodes. Queries outside the grid are
 // clamped to its edge (counted by the caller through contains()). Each axis holds, per interval,
 // the four nodes' cardinal weights as cubics in the interval's coordinate and a uniform index of
-// its intervals, so a lookup neither searches nor divides.
+// its intervals, so a lookup neither searches nor divides; the sum over the 4 x 4 nodes is
+// core/node_patch.h's.
 //
 // Thread safety: a RotorLoadTable is immutable after construction; at() is const, allocation-free
 // and may be called from any number of threads. Flights share tables through core::ModelCache.
@@ -41,6 +42,7 @@
 #include <memory>
 #include <vector>
 
+#include "core/node_patch.h"
 #include "core/parameters.h"
 
 namespace autogyro::core {
@@ -89,8 +91,8 @@ class RotorLoadTable {
   // Per node: C_T, C_H, C_Q, C_M, a0 at G = 0, their slopes and their curvatures in G (15) and a
   // zero (a whole number of SIMD pairs: kLoadChannels), then a1, b1 at G = 0, their slopes and
   // curvatures (6).
-  static constexpr int kLoadChannels = 16;
-  static constexpr int kChannels = 22;
+  static constexpr int kLoadChannels = node_patch::kLoadChannels;
+  static constexpr int kChannels = node_patch::kNodeSize;
 
   // One axis: x -> the first of the four nodes that carry weight and their cardinal weights.
   class HermiteAxis {
@@ -114,7 +116,8 @@ class RotorLoadTable {
 
   RotorLoadGrid grid_;
   HermiteAxis advance_axis_, inflow_axis_;
-  std::vector<std::array<double, kChannels>> values_;  // [i_mu * n_lambda + i_lambda]
+  node_patch::Path patch_path_ = node_patch::Path::kBaseline;
+  std::vector<double> values_;  // node (i_mu, i_lambda) at [(i_mu * n_lambda + i_lambda) * kChannels]
   double build_time_s_ = 0;
 };
 

@@ -1,0 +1,59 @@
+#include "core/node_patch.h"
+
+namespace autogyro::core::node_patch {
+namespace {
+
+// The sum itself, inlined into each build below: the compiler vectorises it over the channels
+// with the instruction set of the function it is inlined into.
+template <int Channels>
+[[gnu::always_inline]] inline void sum_patch(const double* first, std::size_t row_stride, const double* w_row,
+                                             const double* w_column, double* out) {
+  double sum[Channels] = {};
+  for (int a = 0; a < 4; ++a) {
+    const double* n0 = first + (a * row_stride) * kNodeSize;
+    const double* n1 = n0 + kNodeSize;
+    const double* n2 = n1 + kNodeSize;
+    const double* n3 = n2 + kNodeSize;
+    for (int c = 0; c < Channels; ++c) {
+      sum[c] += w_row[a] * (((w_column[0] * n0[c] + w_column[1] * n1[c]) + w_column[2] * n2[c]) + w_column[3] * n3[c]);
+    }
+  }
+  for (int c = 0; c < Channels; ++c) out[c] = sum[c];
+}
+
+template <int Channels>
+void sum_baseline(const double* first, std::size_t row_stride, const double* w_row, const double* w_column,
+                  double* out) {
+  sum_patch<Channels>(first, row_stride, w_row, w_column, out);
+}
+
+// AVX2 without FMA: the same operations as the baseline, on twice as many channels at once.
+template <int Channels>
+__attribute__((target("avx2"))) void sum_avx2(const double* first, std::size_t row_stride, const double* w_row,
+                                               const double* w_column, double* out) {
+  sum_patch<Channels>(first, row_stride, w_row, w_column, out);
+}
+
+}  // namespace
+
+Path fastest_path() noexcept {
+  static const Path path = __builtin_cpu_supports("avx2") ? Path::kAvx2 : Path::kBaseline;
+  return path;
+}
+
+void contract(const double* first, std::size_t row_stride, const double w_row[4], const double w_column[4],
+              bool all_channels, double* out, Path path) noexcept {
+  if (path == Path::kAvx2) {
+    if (all_channels) {
+      sum_avx2<kNodeSize>(first, row_stride, w_row, w_column, out);
+    } else {
+      sum_avx2<kLoadChannels>(first, row_stride, w_row, w_column, out);
+    }
+  } else if (all_channels) {
+    sum_baseline<kNodeSize>(first, row_stride, w_row, w_column, out);
+  } else {
+    sum_baseline<kLoadChannels>(first, row_stride, w_row, w_column, out);
+  }
+}
+
+}  // namespace autogyro::core::node_patch
