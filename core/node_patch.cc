@@ -1,16 +1,37 @@
 #include "core/node_patch.h"
 
+#include <Eigen/Core>
+
 namespace autogyro::core::node_patch {
 namespace {
 
-// The sum itself, inlined into each build below: the compiler vectorises it over the channels
-// with the instruction set of the function it is inlined into.
+// The baseline build: Eigen's fixed-size arrays over the channels (SSE2 pairs; GCC's own
+// vectorisation of the loop below is slower here).
 template <int Channels>
-[[gnu::always_inline]] inline void sum_patch(const double* first, std::size_t row_stride, const double* w_row,
-                                             const double* w_column, double* out) {
+void sum_baseline(const double* first, std::size_t row_stride, const double* w_row, const double* w_column,
+                  double* out) {
+  using Channel = Eigen::Array<double, Channels, 1>;
+  Channel sum = Channel::Zero();
+  for (std::size_t a = 0; a < 4; ++a) {
+    const double* n0 = first + a * row_stride * kNodeSize;
+    const Channel along_row = w_column[0] * Eigen::Map<const Channel>(n0) +
+                              w_column[1] * Eigen::Map<const Channel>(n0 + kNodeSize) +
+                              w_column[2] * Eigen::Map<const Channel>(n0 + 2 * kNodeSize) +
+                              w_column[3] * Eigen::Map<const Channel>(n0 + 3 * kNodeSize);
+    sum += w_row[a] * along_row;
+  }
+  Eigen::Map<Channel> result(out);
+  result = sum;
+}
+
+// The AVX2 build, without FMA: the same products and sums in the same order, which GCC
+// vectorises four channels at a time (Eigen's packets are fixed when it is compiled, at SSE2).
+template <int Channels>
+__attribute__((target("avx2"))) void sum_avx2(const double* first, std::size_t row_stride, const double* w_row,
+                                               const double* w_column, double* out) {
   double sum[Channels] = {};
-  for (int a = 0; a < 4; ++a) {
-    const double* n0 = first + (a * row_stride) * kNodeSize;
+  for (std::size_t a = 0; a < 4; ++a) {
+    const double* n0 = first + a * row_stride * kNodeSize;
     const double* n1 = n0 + kNodeSize;
     const double* n2 = n1 + kNodeSize;
     const double* n3 = n2 + kNodeSize;
@@ -19,19 +40,6 @@ template <int Channels>
     }
   }
   for (int c = 0; c < Channels; ++c) out[c] = sum[c];
-}
-
-template <int Channels>
-void sum_baseline(const double* first, std::size_t row_stride, const double* w_row, const double* w_column,
-                  double* out) {
-  sum_patch<Channels>(first, row_stride, w_row, w_column, out);
-}
-
-// AVX2 without FMA: the same operations as the baseline, on twice as many channels at once.
-template <int Channels>
-__attribute__((target("avx2"))) void sum_avx2(const double* first, std::size_t row_stride, const double* w_row,
-                                               const double* w_column, double* out) {
-  sum_patch<Channels>(first, row_stride, w_row, w_column, out);
 }
 
 }  // namespace

@@ -4,10 +4,10 @@
 //                            + w_column[3] n(a,3)[c]),   a = 0..3 in order, c < channels,
 // row by row, so each channel's chain of dependent additions is four long, not sixteen.
 //
-// Two builds of the same sum: the baseline (x86-64-v2, 128-bit SSE) and AVX2 (256-bit), chosen by
-// the processor. Both perform the same multiplications and additions in the same order, with no
-// fused multiply-add, so they give the same bits (tests/core/node_patch_test.cc): a result does
-// not depend on the machine.
+// Two builds of the same sum: the baseline (x86-64-v2, 128-bit SSE, by Eigen arrays) and AVX2
+// (256-bit, by the compiler's vectoriser), chosen by the processor. Both perform the same
+// multiplications and additions in the same order, with no fused multiply-add, so they give the
+// same bits (tests/core/node_patch_test.cc): a result does not depend on the machine.
 //
 // Thread safety: pure functions of their arguments.
 #pragma once
