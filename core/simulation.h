@@ -108,7 +108,10 @@ SimulationResult simulate(const AutogyroModel& model, const WindField& wind, con
 
 // Flies any plant with the same 28-state layout (the full model or the reduced-order model of
 // core/reduced_order_model.h); options.plant is not used (the plant comes configured). The plant
-// is used by this call only and must have been built on `wind`.
+// is used by this call only and must have been built on `wind`. The integrator advances only the
+// plant's evolving_states() (the reduced model's 12; absolute tolerances and statistics are those
+// of these states; a failure message's state index counts them, as its reason then says); the
+// others keep their initial values, and the controllers, recording and final_state see all 28.
 // @throws std::invalid_argument as above.
 SimulationResult simulate(ClosedLoopPlant& plant, const WindField& wind, const PlantState& initial_state,
                           const SimulationOptions& options);
