@@ -123,22 +123,22 @@ constexpr std::array<double, 4> kH00 = {1, 0, -3, 2}, kH01 = {0, 0, 3, -2}, kH10
 RotorLoadTable::HermiteAxis::HermiteAxis(const std::vector<double>& nodes) : nodes_(nodes) {
   const int n = static_cast<int>(nodes_.size());
   // The slope at node j as weights on three nodes (one-sided at the ends): slope(j) = sum w f.
-  auto slope_stencil = [&](int j, int first[1], double w[3]) {
+  auto slope_stencil = [&](int j, int& first, double w[3]) {
     if (j == 0) {
       const double h1 = nodes_[1] - nodes_[0], h2 = nodes_[2] - nodes_[1];
-      *first = 0;
+      first = 0;
       w[0] = -(2 * h1 + h2) / (h1 * (h1 + h2));
       w[1] = (h1 + h2) / (h1 * h2);
       w[2] = -h1 / (h2 * (h1 + h2));
     } else if (j == n - 1) {
       const double h1 = nodes_[n - 2] - nodes_[n - 3], h2 = nodes_[n - 1] - nodes_[n - 2];
-      *first = n - 3;
+      first = n - 3;
       w[0] = h2 / (h1 * (h1 + h2));
       w[1] = -(h1 + h2) / (h1 * h2);
       w[2] = (2 * h2 + h1) / (h2 * (h1 + h2));
     } else {
       const double hl = nodes_[j] - nodes_[j - 1], hr = nodes_[j + 1] - nodes_[j];
-      *first = j - 1;
+      first = j - 1;
       w[0] = -hr / (hl * (hl + hr));
       w[1] = (hr - hl) / (hl * hr);
       w[2] = hl / (hr * (hl + hr));
@@ -160,7 +160,7 @@ RotorLoadTable::HermiteAxis::HermiteAxis(const std::vector<double>& nodes) : nod
     for (const auto& [j, basis] : {std::pair{k, kH10}, std::pair{k + 1, kH11}}) {
       int first = 0;
       double w[3];
-      slope_stencil(j, &first, w);
+      slope_stencil(j, first, w);
       for (int m = 0; m < 3; ++m) add(first + m, basis, width * w[m]);
     }
     intervals_.push_back(interval);
