@@ -51,18 +51,19 @@ namespace {
 using detail::BladeKinematics;
 using detail::RotorFrame;
 
-RotorFrame rotor_frame(const AutogyroParameters& p, const double* q, const double* q_dot, int rotor) {
+RotorFrame rotor_frame(const AutogyroParameters& p, const double* q, const double* q_dot, int rotor,
+                       const AutogyroModel::FrameAngles* angles = nullptr) {
   RotorFrame frame;
-  const double cb = std::cos(q[kPitch]);
-  const double sb = std::sin(q[kPitch]);
+  const double cb = angles != nullptr ? angles->cos_pitch : std::cos(q[kPitch]);
+  const double sb = angles != nullptr ? angles->sin_pitch : std::sin(q[kPitch]);
   frame.x_f = Vector3(cb, 0, -sb);
   frame.z_f = Vector3(sb, 0, cb);
   const double side = rotor == 0 ? -1.0 : 1.0;
   frame.hub_offset = side * 0.5 * p.hub_separation * frame.x_f + p.mast_height * frame.z_f;
   frame.pitch_rate = q_dot[kPitch];
   frame.spin_rate = q_dot[azimuth_index(rotor)];
-  frame.cos_azimuth = std::cos(q[azimuth_index(rotor)]);
-  frame.sin_azimuth = std::sin(q[azimuth_index(rotor)]);
+  frame.cos_azimuth = angles != nullptr ? angles->cos_azimuth : std::cos(q[azimuth_index(rotor)]);
+  frame.sin_azimuth = angles != nullptr ? angles->sin_azimuth : std::sin(q[azimuth_index(rotor)]);
   frame.frame_velocity = Vector3(q_dot[kHorizontalPosition], 0, q_dot[kAltitude]);
   frame.hub_velocity = frame.frame_velocity + frame.pitch_rate * y_cross(frame.hub_offset);
   return frame;
@@ -355,9 +356,10 @@ void AutogyroModel::inflow_dynamics(const detail::RotorFrame& frame, double infl
 
 AutogyroModel::BladeFlapTerms AutogyroModel::blade_flap_terms(int rotor, int blade, const double* q,
                                                               const double* q_dot, double inflow_m_s,
-                                                              const Vector3& wind_m_s, double air_density_kg_m3) const {
+                                                              const Vector3& wind_m_s, double air_density_kg_m3,
+                                                              const FrameAngles* angles) const {
   const AutogyroParameters& p = parameters_;
-  const RotorFrame frame = rotor_frame(p, q, q_dot, rotor);
+  const RotorFrame frame = rotor_frame(p, q, q_dot, rotor, angles);
   const BladeKinematics k = blade_kinematics(p, frame, q, q_dot, rotor, blade, true);
   BladeFlapTerms terms;
   const Reduced reduced = blade_aerodynamic_force(frame, k, inflow_m_s, wind_m_s, air_density_kg_m3, terms.loads);

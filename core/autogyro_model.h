@@ -126,8 +126,16 @@ class AutogyroModel {
     double flap_bias_nm = 0.0;    // B_theta
     RotorLoads loads;             // this blade's thrust, H and shaft torque
   };
+  // (cos, sin) of the frame's pitch q[kPitch] and of the rotor's azimuth q[psi], computed by the
+  // caller: the periodic solver evaluates one pitch at many azimuths, and each of its RK4 steps at
+  // the same mid-step azimuth twice. They must be std::cos and std::sin of those coordinates; the
+  // results are then bitwise those computed without them.
+  struct FrameAngles {
+    double cos_pitch, sin_pitch, cos_azimuth, sin_azimuth;
+  };
   BladeFlapTerms blade_flap_terms(int rotor, int blade, const double* q, const double* q_dot, double inflow_m_s,
-                                  const Vector3& wind_m_s, double air_density_kg_m3) const;
+                                  const Vector3& wind_m_s, double air_density_kg_m3,
+                                  const FrameAngles* angles = nullptr) const;
 
   SectionCoefficients section_coefficients(double angle_of_attack_rad) const;
 
