@@ -101,12 +101,6 @@ class EvolvingStates final : public OdeSystem {
     return code;
   }
 
-  // The evolving states in the order of indices (for the integrator's initial state and options).
-  std::vector<double> gather(const double* full) const {
-    std::vector<double> out(indices_.size());
-    for (std::size_t i = 0; i < indices_.size(); ++i) out[i] = full[indices_[i]];
-    return out;
-  }
   // The full state for the integrator's evolving states; valid until the next call.
   const double* expand(const double* state) noexcept {
     for (std::size_t i = 0; i < indices_.size(); ++i) current_[indices_[i]] = state[i];
@@ -121,6 +115,8 @@ class EvolvingStates final : public OdeSystem {
   PlantState full_derivative_{};
 };
 
+// The values at `indices`, in their order (the integrator's initial state and per-state options
+// for the evolving states); an empty vector stays empty.
 template <typename T>
 std::vector<T> select(const std::vector<T>& values, std::span<const int> indices) {
   if (values.empty()) return values;
@@ -161,8 +157,8 @@ SimulationResult simulate(ClosedLoopPlant& plant, const WindField& wind, const P
     integrator_options.absolute_tolerances = select(integrator_options.absolute_tolerances, evolving_indices);
     integrator_options.no_relative_tolerance = select(integrator_options.no_relative_tolerance, evolving_indices);
   }
-  const std::vector<double> integrated_initial =
-      evolving ? evolving->gather(initial_state.data()) : std::vector<double>(initial_state.begin(), initial_state.end());
+  const std::vector<double> whole_initial(initial_state.begin(), initial_state.end());
+  const std::vector<double> integrated_initial = evolving ? select(whole_initial, evolving_indices) : whole_initial;
   OdeSystem& system = evolving ? static_cast<OdeSystem&>(*evolving) : plant;
   Integrator integrator(system, integrator_options, 0.0, integrated_initial.data());
   auto full_state = [&]() { return evolving ? evolving->expand(integrator.state()) : integrator.state(); };
