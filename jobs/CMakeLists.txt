@@ -2,7 +2,6 @@
 add_library(autogyro_jobs
   cli.cc
   cli_checks.cc
-  output_files.cc
   job_spec.cc
   toml_reader.cc
   scenario_file.cc

@@ -73,10 +73,10 @@ constexpr double kBig = 1e15;
 // A decision variable: its short name and scenario key (range, unit and value from the registry
 // of core/scenario_keys.h), and the controller modes that use it: any, "adaptive" only, the
 // tracking modes only, or those that update at a period of their own (adaptive and tracking:
-// estimator_period_s).
+// estimator_period_s). A variable is named by its short name or by its scenario key.
 struct VariableInfo {
-  const char* name;
-  const char* scenario_key;
+  std::string name;
+  std::string scenario_key;
   enum class Needs { kAnyMode, kAdaptive, kTracking, kAdaptiveOrTracking } needs;
 };
 constexpr auto kAny = VariableInfo::Needs::kAnyMode;
@@ -84,38 +84,39 @@ constexpr auto kAdaptive = VariableInfo::Needs::kAdaptive;
 constexpr auto kTracking = VariableInfo::Needs::kTracking;
 constexpr auto kAdaptiveOrTracking = VariableInfo::Needs::kAdaptiveOrTracking;
 
-const VariableInfo kVariables[] = {
-    {"k1", "controller.adaptive.k1", kAdaptive},
-    {"k2", "controller.adaptive.k2", kAdaptive},
-    {"k3", "controller.adaptive.k3", kAdaptive},
-    {"kp2", "controller.pi.kp2", kAny},
-    {"ki2", "controller.pi.ki2", kAny},
-    {"e_amax", "controller.adaptive.e_amax", kAdaptive},
-    {"e_bmax", "controller.adaptive.e_bmax", kAdaptive},
-    {"min_pitch_reference_deg", "controller.min_pitch_reference_deg", kAny},
-    {"max_pitch_reference_deg", "controller.max_pitch_reference_deg", kAny},
-    {"estimator_period_s", "controller.estimator_period_s", kAdaptiveOrTracking},
-    {"pi_period_s", "controller.pi_period_s", kAny},
-    // The tracking laws' keys (core/tracking_supervisor.h).
-    {"wind_time_constant_s", "controller.tracking.wind_time_constant_s", kTracking},
-    {"max_reference_rate_deg_s", "controller.tracking.max_reference_rate_deg_s", kTracking},
-    {"mu_margin", "controller.tracking.mu_margin", kTracking},
-    {"tension_margin_n", "controller.tracking.tension_margin_n", kTracking},
-    {"map_bias_deg", "controller.tracking.map_bias_deg", kTracking},
-    {"dither_amplitude_deg", "controller.tracking.dither_amplitude_deg", kTracking},
-    {"dither_period_s", "controller.tracking.dither_period_s", kTracking},
-    {"gain", "controller.tracking.gain", kTracking},
-    {"max_correction_deg", "controller.tracking.max_correction_deg", kTracking},
-    {"max_correction_rate_deg_s", "controller.tracking.max_correction_rate_deg_s", kTracking},
-    {"wind_gate_m_s", "controller.tracking.wind_gate_m_s", kTracking},
-    {"window_s", "controller.tracking.window_s", kTracking},
-    {"response_time_s", "controller.tracking.response_time_s", kTracking},
-    {"phase_deg", "controller.tracking.phase_deg", kTracking},
-};
+// The adaptive and PI gains and the controller's periods and bounds, then every numeric key of
+// [controller.tracking] in the registry's order (core/tracking_supervisor.h), so that a tracking
+// key added to the registry is tunable without a second list.
+const std::vector<VariableInfo>& variables() {
+  static const std::vector<VariableInfo> list = [] {
+    std::vector<VariableInfo> all = {
+        {"k1", "controller.adaptive.k1", kAdaptive},
+        {"k2", "controller.adaptive.k2", kAdaptive},
+        {"k3", "controller.adaptive.k3", kAdaptive},
+        {"kp2", "controller.pi.kp2", kAny},
+        {"ki2", "controller.pi.ki2", kAny},
+        {"e_amax", "controller.adaptive.e_amax", kAdaptive},
+        {"e_bmax", "controller.adaptive.e_bmax", kAdaptive},
+        {"min_pitch_reference_deg", "controller.min_pitch_reference_deg", kAny},
+        {"max_pitch_reference_deg", "controller.max_pitch_reference_deg", kAny},
+        {"estimator_period_s", "controller.estimator_period_s", kAdaptiveOrTracking},
+        {"pi_period_s", "controller.pi_period_s", kAny},
+    };
+    const std::string tracking = "controller.tracking.";
+    for (const core::ScenarioKeyInfo& key : core::scenario_key_catalogue()) {
+      if (key.kind == core::ScenarioKeyKind::kNumber && key.name.rfind(tracking, 0) == 0) {
+        all.push_back({key.name.substr(tracking.size()), key.name, kTracking});
+      }
+    }
+    return all;
+  }();
+  return list;
+}
 
+// The variable named by its short name or its scenario key.
 const VariableInfo& variable_info(const std::string& name) {
-  for (const VariableInfo& info : kVariables) {
-    if (name == info.name) return info;
+  for (const VariableInfo& info : variables()) {
+    if (name == info.name || name == info.scenario_key) return info;
   }
   throw std::invalid_argument("unknown variable '" + name + "'");
 }
@@ -204,15 +205,17 @@ optimize::Statistic read_statistic(TableReader& reader, const std::string& fallb
 }
 
 DecisionVariable read_variable(TableReader& reader, const core::ClosedLoopScenario& base) {
-  std::vector<std::string> names;
-  for (const VariableInfo& info : kVariables) names.emplace_back(info.name);
-  const std::string name = reader.choice("key", "", names);
-  if (name.empty()) {
+  std::vector<std::string> names;  // the short names, then the scenario keys
+  for (const VariableInfo& info : variables()) names.push_back(info.name);
+  for (const VariableInfo& info : variables()) names.push_back(info.scenario_key);
+  const std::string given = reader.choice("key", "", names);
+  if (given.empty()) {
     std::string list;
-    for (const std::string& n : names) list += (list.empty() ? "" : ", ") + n;
-    reader.refuse("key", "missing", "the variable to tune, one of " + list);
+    for (const VariableInfo& info : variables()) list += (list.empty() ? "" : ", ") + info.name;
+    reader.refuse("key", "missing", "the variable to tune, one of " + list + " (or its scenario key, e.g. controller.tracking.mu_margin)");
   }
-  const VariableInfo& info = variable_info(name);
+  const VariableInfo& info = variable_info(given);
+  const std::string& name = info.name;
   DecisionVariable variable;
   variable.name = name;
   variable.scenario_key = info.scenario_key;
@@ -298,7 +301,7 @@ ConstraintSpec read_constraint(TableReader& reader, std::size_t level_count) {
 const std::vector<std::pair<std::string, std::string>>& tunable_variables() {
   static const std::vector<std::pair<std::string, std::string>> list = [] {
     std::vector<std::pair<std::string, std::string>> names;
-    for (const VariableInfo& info : kVariables) names.emplace_back(info.name, info.scenario_key);
+    for (const VariableInfo& info : variables()) names.emplace_back(info.name, info.scenario_key);
     return names;
   }();
   return list;

@@ -9,7 +9,7 @@
 
 #include "jobs/cli_checks.h"
 #include "jobs/job_spec.h"
-#include "jobs/output_files.h"
+#include "storage/output_files.h"
 #include "storage/results_store.h"
 
 namespace autogyro::jobs {
@@ -43,7 +43,10 @@ std::vector<reports::KpiLimit> limits_of_spec(const std::string& spec_text, cons
 }
 
 int run_compare(const CompareArguments& arguments, std::ostream& out, std::ostream& err) {
-  refuse_database_report("--out", arguments.out_html, arguments.database_path);
+  storage::OutputPlan plan;  // checked before any work (storage/output_files.h)
+  plan.database("--db", arguments.database_path);
+  plan.page("--out", arguments.out_html, storage::OutputPlan::Folder::kCreate);  // as it always did
+  plan.check();
   reports::JobComparisonOptions options;
   options.confidence = arguments.confidence;
   try {

@@ -20,6 +20,7 @@
 #include "core/trim.h"
 #include "core/units.h"
 #include "jobs/cli_checks.h"
+#include "storage/output_files.h"
 
 namespace autogyro::jobs {
 namespace {
@@ -99,12 +100,19 @@ int run_equilibrium(const EquilibriumArguments& arguments, std::ostream& out, st
   for (double beta : betas_deg) betas.push_back(beta * kDegree);
   const bool time_march = arguments.method == "timemarch";
 
-  // Open the output first, so a bad path fails before any work.
-  std::ofstream csv;
-  if (!arguments.csv_path.empty()) {
-    csv.open(arguments.csv_path);
-    if (!csv) throw std::invalid_argument("--csv: cannot write '" + arguments.csv_path + "'");
+  // Plan the outputs first, so a bad path fails before any work (storage/output_files.h); the
+  // tables are written together at the end.
+  std::string dry_csv_path;  // the same map without the tether's air load, beside --csv
+  if (!arguments.csv_path.empty() && core::has_air_load(parameters)) {
+    std::filesystem::path dry_path(arguments.csv_path);
+    dry_path.replace_filename(dry_path.stem().string() + "-without-air-load" + dry_path.extension().string());
+    dry_csv_path = dry_path.string();
   }
+  storage::OutputPlan plan;
+  if (!arguments.csv_path.empty()) plan.file("--csv", arguments.csv_path);
+  if (!dry_csv_path.empty()) plan.file("--csv (the map without the tether's air load)", dry_csv_path);
+  plan.check();
+  storage::OutputFiles tables;
 
   const auto wall_start = std::chrono::steady_clock::now();
   std::vector<std::vector<MapRow>> map(winds.size());
@@ -184,7 +192,7 @@ int run_equilibrium(const EquilibriumArguments& arguments, std::ostream& out, st
       }
     }
   };
-  if (csv) write_csv(csv, map, time_march);
+  if (!arguments.csv_path.empty()) tables.add("--csv", arguments.csv_path, [&](std::ostream& file) { write_csv(file, map, time_march); });
 
   // The seed's Fig. 3(c) as a table: per wind, the pitch of maximum altitude.
   out << fmt::format("Equilibrium map ({}), tether {:.0f} m, chord {:.4g} m, blade pitch {:.3g} deg\n",
@@ -214,7 +222,6 @@ int run_equilibrium(const EquilibriumArguments& arguments, std::ostream& out, st
                        marched ? best->marched.advance_ratio : best->trim.advance_ratio,
                        fmt::format("{}/{}", feasible, map[w].size()));
   }
-  std::string dry_csv_path;
   if (core::has_air_load(parameters)) {
     // What the tether's air load does: the true maxima (core/altitude_maximum.h) of the flown
     // tether beside the same tether without its air load (the seed's catenary).
@@ -230,10 +237,8 @@ int run_equilibrium(const EquilibriumArguments& arguments, std::ostream& out, st
         // left as not found
       }
     }
-    if (!arguments.csv_path.empty()) {
+    if (!dry_csv_path.empty()) {
       // The same map without the air load (trims), beside the flown one's file.
-      std::filesystem::path dry_path(arguments.csv_path);
-      dry_path.replace_filename(dry_path.stem().string() + "-without-air-load" + dry_path.extension().string());
       std::vector<std::vector<MapRow>> dry_map(winds.size());
 #pragma omp parallel for schedule(dynamic)
       for (long w = 0; w < static_cast<long>(winds.size()); ++w) {
@@ -243,10 +248,7 @@ int run_equilibrium(const EquilibriumArguments& arguments, std::ostream& out, st
           // this wind's rows are left out
         }
       }
-      std::ofstream dry_csv(dry_path);
-      if (!dry_csv) throw std::invalid_argument("--csv: cannot write '" + dry_path.string() + "'");
-      write_csv(dry_csv, dry_map, false);
-      dry_csv_path = dry_path.string();
+      tables.add("--csv", dry_csv_path, [&](std::ostream& file) { write_csv(file, dry_map, false); });
     }
     out << fmt::format("True maxima with the tether's air load (C_n {:.3g}, C_t {:.3g}, d {:.3g} mm) and without it\n",
                        parameters.tether_drag_coefficient, parameters.tether_tangential_drag_coefficient,
@@ -265,6 +267,7 @@ int run_equilibrium(const EquilibriumArguments& arguments, std::ostream& out, st
       }
     }
   }
+  tables.commit();
   const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall_start).count();
   out << fmt::format("{} points in {:.2f} s", winds.size() * betas.size(), wall);
   if (time_march && marching_wall > 0) {

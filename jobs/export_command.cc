@@ -14,8 +14,8 @@
 
 #include "batch/worker_support.h"
 #include "jobs/cli_checks.h"
-#include "jobs/output_files.h"
 #include "reports/csv.h"
+#include "storage/output_files.h"
 #include "storage/results_store.h"
 
 namespace autogyro::jobs {
@@ -293,7 +293,7 @@ void add_export_options(CLI::App& command, ExportArguments& arguments) {
   command.add_option("--csv", arguments.csv_path, "CSV file to write: one row per run (a campaign: one row per evaluation)");
   command.add_option("--series", arguments.series_path, "CSV file of the stored series, long format: job,run,series,unit,time_s,value");
   command.add_option("--json", arguments.json_path, "JSON file: the job with its runs (parameters, metrics, status) or evaluations");
-  command.add_option("--run", arguments.run, "With --series: only this run index")->check(CLI::NonNegativeNumber);
+  command.add_option("--run", arguments.run, "With --series: only this run index")->check(whole_number_check("a run index", 0));
   command.add_option("--channel", arguments.channels, "With --series: only this series (repeatable), e.g. z_m");
   command.add_option("--db", arguments.database_path, "Results database (SQLite)")->capture_default_str();
 }
@@ -306,11 +306,20 @@ int run_export(const ExportArguments& arguments, std::ostream& out, std::ostream
     throw std::invalid_argument(fmt::format("{} selects series: give --series FILE as well", arguments.run >= 0 ? "--run" : "--channel"));
   }
   batch::detail::require_existing_database(arguments.database_path);
-  const std::vector<std::pair<std::string, std::string>> outputs = {
-      {"--csv", arguments.csv_path}, {"--series", arguments.series_path}, {"--json", arguments.json_path}};
-  for (const auto& [option, path] : outputs) {
-    if (!path.empty()) refuse_database_output(option, path, arguments.database_path);
+  storage::OutputPlan plan;  // checked before any file is written (storage/output_files.h)
+  plan.database("--db", arguments.database_path);
+  for (const auto& [option, path] : {std::pair{"--csv", arguments.csv_path}, std::pair{"--series", arguments.series_path},
+                                     std::pair{"--json", arguments.json_path}}) {
+    if (!path.empty()) plan.file(option, path);
   }
+  plan.check();
+  // The files are staged and put in place together (a failed export leaves every earlier file whole).
+  storage::OutputFiles files;
+  std::vector<std::string> written;  // said once the files are in place
+  const auto commit = [&] {
+    files.commit();
+    for (const std::string& line : written) out << line;
+  };
   storage::ResultsReader reader(arguments.database_path);
   const storage::JobSummary summary = require_job(reader, arguments.job, arguments.database_path);
   const bool campaign = summary.job.kind == storage::JobKind::kCampaign;
@@ -324,37 +333,37 @@ int run_export(const ExportArguments& arguments, std::ostream& out, std::ostream
     }
     const EvaluationTable table = read_evaluations(reader, arguments.job, !arguments.json_path.empty());
     if (!arguments.csv_path.empty()) {
-      write_output_file("--csv", arguments.csv_path, [&](std::ostream& csv) { write_evaluations_csv(table, csv); });
-      out << fmt::format("wrote {} evaluations x ({} gains, {} constraints) of campaign {} to {}\n", table.evaluations.size(),
-                         table.gain_names.size(), table.constraint_names.size(), arguments.job, arguments.csv_path);
+      files.add("--csv", arguments.csv_path, [&](std::ostream& csv) { write_evaluations_csv(table, csv); });
+      written.push_back(fmt::format("wrote {} evaluations x ({} gains, {} constraints) of campaign {} to {}\n", table.evaluations.size(),
+                         table.gain_names.size(), table.constraint_names.size(), arguments.job, arguments.csv_path));
     }
     if (!arguments.json_path.empty()) {
       nlohmann::json document = {{"job", job_json(reader, summary)}, {"evaluations", evaluations_json(table)}};
-      write_output_file("--json", arguments.json_path, [&](std::ostream& json) { json << document.dump(2) << "\n"; });
-      out << fmt::format("wrote {} evaluations of campaign {} to {}\n", table.evaluations.size(), arguments.job, arguments.json_path);
+      files.add("--json", arguments.json_path, [&](std::ostream& json) { json << document.dump(2) << "\n"; });
+      written.push_back(fmt::format("wrote {} evaluations of campaign {} to {}\n", table.evaluations.size(), arguments.job, arguments.json_path));
     }
+    commit();
     return 0;
   }
 
   const RunTable table = read_runs(reader, arguments.job);
   if (!arguments.series_path.empty()) check_series_request(reader, arguments, table);  // before any file is written
-  // A regular file is written next to the target and renamed into place (a failed export leaves
-  // no partial file); links are written through, FIFOs and devices written directly.
   if (!arguments.csv_path.empty()) {
-    write_output_file("--csv", arguments.csv_path, [&](std::ostream& csv) { write_runs_csv(table, csv); });
-    out << fmt::format("wrote {} runs x ({} parameters, {} metrics) to {}\n", table.runs.size(), table.parameter_names.size(),
-                       table.metric_names.size(), arguments.csv_path);
+    files.add("--csv", arguments.csv_path, [&](std::ostream& csv) { write_runs_csv(table, csv); });
+    written.push_back(fmt::format("wrote {} runs x ({} parameters, {} metrics) to {}\n", table.runs.size(), table.parameter_names.size(),
+                       table.metric_names.size(), arguments.csv_path));
   }
   if (!arguments.series_path.empty()) {
     std::int64_t rows = 0;
-    write_output_file("--series", arguments.series_path, [&](std::ostream& csv) { rows = write_series_csv(reader, arguments, csv); });
-    out << fmt::format("wrote {} series samples of job {} to {}\n", rows, arguments.job, arguments.series_path);
+    files.add("--series", arguments.series_path, [&](std::ostream& csv) { rows = write_series_csv(reader, arguments, csv); });
+    written.push_back(fmt::format("wrote {} series samples of job {} to {}\n", rows, arguments.job, arguments.series_path));
   }
   if (!arguments.json_path.empty()) {
     nlohmann::json document = {{"job", job_json(reader, summary)}, {"runs", runs_json(table)}};
-    write_output_file("--json", arguments.json_path, [&](std::ostream& json) { json << document.dump(2) << "\n"; });
-    out << fmt::format("wrote {} runs of job {} to {}\n", table.runs.size(), arguments.job, arguments.json_path);
+    files.add("--json", arguments.json_path, [&](std::ostream& json) { json << document.dump(2) << "\n"; });
+    written.push_back(fmt::format("wrote {} runs of job {} to {}\n", table.runs.size(), arguments.job, arguments.json_path));
   }
+  commit();
   return 0;
 }
 

@@ -10,6 +10,7 @@
 #include <nlohmann/json.hpp>
 #include <numeric>
 #include <sstream>
+#include <unordered_map>
 
 #include "batch/seeds.h"
 #include "core/scenario_keys.h"
@@ -107,6 +108,15 @@ RunDesign design_with(const JobSpec& spec, std::int64_t run_index, const std::ve
   return design;
 }
 
+// A hash of a design value consistent with its ==: numbers by value (0.0 and -0.0 alike; values
+// are finite), strings by text.
+struct DesignValueHash {
+  std::size_t operator()(const DesignValue& value) const {
+    if (const auto* number = std::get_if<double>(&value)) return std::hash<double>{}(*number == 0.0 ? 0.0 : *number);
+    return std::hash<std::string>{}(std::get<std::string>(value)) ^ 0x9e3779b97f4a7c15ULL;
+  }
+};
+
 // The values of choice and each: numbers (integers read as reals) or strings, in order.
 std::vector<DesignValue> read_design_values(TableReader& reader, const std::string& distribution) {
   constexpr double kBig = 1e15;
@@ -168,12 +178,14 @@ VariedParameter read_varied(TableReader& reader) {
     parameter.distribution = distribution == "choice" ? Distribution::kChoice : Distribution::kEach;
     parameter.choices = read_design_values(reader, distribution);
     if (parameter.distribution == Distribution::kEach) {
+      // Each value once: one pass with a hash table (linear in the list; issue 26).
+      std::unordered_map<DesignValue, std::size_t, DesignValueHash> first;
+      first.reserve(parameter.choices.size());
       for (std::size_t k = 0; k < parameter.choices.size(); ++k) {
-        for (std::size_t j = 0; j < k; ++j) {
-          if (parameter.choices[j] == parameter.choices[k]) {
-            reader.refuse("values[" + std::to_string(k) + "]", describe_design_value(parameter.choices[k]),
-                          "each value once for distribution = \"each\" (it is also values[" + std::to_string(j) + "])");
-          }
+        const auto [at, inserted] = first.emplace(parameter.choices[k], k);
+        if (!inserted) {
+          reader.refuse("values[" + std::to_string(k) + "]", describe_design_value(parameter.choices[k]),
+                        "each value once for distribution = \"each\" (it is also values[" + std::to_string(at->second) + "])");
         }
       }
     }
@@ -228,6 +240,11 @@ JobSpec parse_job_spec(const std::string& text, const std::string& source) {
       for (const VariedParameter& earlier : spec.varied) {
         if (earlier.key == parameter.key) reader.refuse("key", "\"" + parameter.key + "\"", "each key varied once");
       }
+      if (parameter.distribution == Distribution::kEach &&
+          spec.runs_per_design_point * static_cast<std::int64_t>(parameter.choices.size()) > kMaximumRunsPerJob) {
+        reader.refuse("values", std::to_string(parameter.choices.size()) + " values",
+                      "at most " + std::to_string(kMaximumRunsPerJob) + " combinations of \"each\" values in all");
+      }
       // The key must be a scenario key whose every value of the distribution's support is valid
       // at its ends: check with the extreme (or central) values now, so a typo fails at submit.
       std::vector<DesignValue> probes;
@@ -259,11 +276,7 @@ JobSpec parse_job_spec(const std::string& text, const std::string& source) {
         }
       }
       if (parameter.distribution == Distribution::kEach) {
-        spec.runs_per_design_point *= static_cast<std::int64_t>(parameter.choices.size());
-        if (spec.runs_per_design_point > kMaximumRunsPerJob) {
-          reader.refuse("values", std::to_string(parameter.choices.size()) + " values",
-                        "at most " + std::to_string(kMaximumRunsPerJob) + " combinations of \"each\" values in all");
-        }
+        spec.runs_per_design_point *= static_cast<std::int64_t>(parameter.choices.size());  // checked above
       }
       spec.varied.push_back(parameter);
     }

@@ -24,16 +24,16 @@
 #include "core/units.h"
 #include "jobs/build_info.h"
 #include "jobs/cli_checks.h"
-#include "jobs/output_files.h"
 #include "jobs/job_spec.h"
 #include "jobs/provenance.h"
 #include "jobs/regress_compare.h"
 #include "jobs/regress_suite.h"
 #include "jobs/scenario_file.h"
 #include "reports/regression_report.h"
+#include "storage/digest.h"
+#include "storage/output_files.h"
 #include "storage/regression_store.h"
 #include "storage/results_store.h"
-#include "storage/digest.h"
 
 namespace autogyro::jobs {
 namespace {
@@ -423,9 +423,25 @@ int run_regress(const RegressArguments& arguments, std::ostream& out, std::ostre
     throw std::invalid_argument(fmt::format("--baseline '{}' is not allowed: expected a non-empty name without '/'",
                                             arguments.baseline));
   }
-  if (!arguments.out_html.empty()) refuse_database_report("--out", arguments.out_html, arguments.database_path);
   const std::vector<Assignment> assignments = parse_assignments(arguments.assignments);
   const Suite suite = load_suite_file(arguments.suite_path);
+  const std::string report_path = arguments.out_html.empty() ? default_report_path(arguments.database_path, arguments.baseline)
+                                                             : arguments.out_html;
+  const std::string baseline_file = suite.baseline_dir.empty() ? std::string() : baseline_file_path(suite.baseline_dir, arguments.baseline);
+  {  // every output checked before any case runs (storage/output_files.h)
+    storage::OutputPlan plan;
+    plan.input("the suite file", arguments.suite_path);
+    for (const SuiteCase& suite_case : suite.cases) {
+      if (!suite_case.path.empty()) plan.input("the case file of '" + suite_case.name + "'", suite_case.path);
+    }
+    plan.database("--db", arguments.database_path);
+    plan.page(arguments.out_html.empty() ? "the report page (default)" : "--out", report_path, storage::OutputPlan::Folder::kCreate);
+    if (!baseline_file.empty()) {
+      if (arguments.update_baseline) plan.file("--update-baseline (the baseline file)", baseline_file, storage::OutputPlan::Folder::kCreate);
+      else plan.input("the baseline file", baseline_file);
+    }
+    plan.check();
+  }
   storage::ResultsStore store(arguments.database_path);
   std::optional<storage::BaselineRecord> baseline;
   if (!arguments.update_baseline) baseline = resolve_baseline(suite, arguments, store, err);
@@ -457,10 +473,9 @@ int run_regress(const RegressArguments& arguments, std::ostream& out, std::ostre
     out << fmt::format("{} baseline '{}' of suite '{}' in {} ({} cases) in {:.1f} s\n",
                        stored.replaced ? "replaced" : "recorded", record.name, suite.name, arguments.database_path,
                        snapshots.size(), elapsed);
-    if (!suite.baseline_dir.empty()) {
-      const std::string file = baseline_file_path(suite.baseline_dir, record.name);
-      write_baseline_file(file, record);
-      out << "wrote " << file << "\n";
+    if (!baseline_file.empty()) {
+      write_baseline_file(baseline_file, record);
+      out << "wrote " << baseline_file << "\n";
     }
     return not_run == 0 ? 0 : 1;
   }
@@ -492,8 +507,6 @@ int run_regress(const RegressArguments& arguments, std::ostream& out, std::ostre
   regression.verdict = regression.fail_count > 0 ? "FAIL" : regression.diff_count > 0 ? "DIFF" : "PASS";
   regression.id = storage::store_regression(store, regression);
 
-  const std::string report_path = arguments.out_html.empty() ? default_report_path(arguments.database_path, baseline->name)
-                                                             : arguments.out_html;
   std::string report_note;
   try {
     const reports::RegressionReportFiles files = reports::write_regression_report(regression, report_path);

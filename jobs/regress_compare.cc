@@ -16,6 +16,7 @@
 #include "jobs/toml_reader.h"
 #include "reports/statistics.h"
 #include "storage/digest.h"
+#include "storage/output_files.h"
 
 namespace autogyro::jobs {
 namespace {
@@ -410,19 +411,7 @@ std::string baseline_file_path(const std::string& directory, const std::string& 
 }
 
 void write_baseline_file(const std::string& path, const storage::BaselineRecord& baseline) {
-  namespace fs = std::filesystem;
-  std::error_code error;
-  const fs::path parent = fs::path(path).parent_path();
-  if (!parent.empty()) fs::create_directories(parent, error);
-  const std::string temporary = path + ".tmp";
-  {
-    std::ofstream out(temporary, std::ios::binary | std::ios::trunc);
-    if (!out) throw std::runtime_error(fmt::format("cannot write the baseline file '{}'", temporary));
-    out << baseline_to_json(baseline);
-    if (!out.flush()) throw std::runtime_error(fmt::format("cannot write the baseline file '{}'", temporary));
-  }
-  fs::rename(temporary, path, error);
-  if (error) throw std::runtime_error(fmt::format("cannot rename '{}' to '{}': {}", temporary, path, error.message()));
+  storage::write_output_file("the baseline file", path, [&](std::ostream& out) { out << baseline_to_json(baseline); });
 }
 
 }  // namespace autogyro::jobs

@@ -14,6 +14,7 @@
 #include "jobs/cli_checks.h"
 #include "jobs/job_spec.h"
 #include "jobs/simulate_command.h"
+#include "storage/output_files.h"
 #include "storage/results_store.h"
 
 namespace autogyro::jobs {
@@ -38,6 +39,10 @@ int run_replay(const ReplayArguments& arguments, std::ostream& out, std::ostream
   if (!std::filesystem::exists(arguments.database_path)) {
     throw std::invalid_argument("--db: no database at '" + arguments.database_path + "'");
   }
+  storage::OutputPlan plan;  // checked before the flights (storage/output_files.h)
+  plan.database("--db", arguments.database_path);
+  plan.folder("--out", arguments.out_dir, flight_file_names());
+  plan.check();
   storage::ResultsReader reader(arguments.database_path);
   const std::optional<storage::JobRecord> job = reader.job(arguments.job_id);
   if (!job) throw std::invalid_argument(fmt::format("job {} is not in {}", arguments.job_id, arguments.database_path));
@@ -57,9 +62,6 @@ int run_replay(const ReplayArguments& arguments, std::ostream& out, std::ostream
         arguments.database_path));
   }
   const JobSpec spec = parse_job_spec(job->spec_text, fmt::format("job {} spec", arguments.job_id));
-  std::error_code error;
-  std::filesystem::create_directories(arguments.out_dir, error);
-  if (error) throw std::invalid_argument("--out: cannot create '" + arguments.out_dir + "': " + error.message());
 
   out << fmt::format("replaying job {} ({}) run {}: seed {}, sampled {}\n", arguments.job_id, job->name, arguments.run_index,
                      stored->seed, stored->parameters_json);
@@ -98,8 +100,7 @@ int run_replay(const ReplayArguments& arguments, std::ostream& out, std::ostream
     out << "1 DIFFERENCES: the rerun could not start the flight\n";
     return 1;
   }
-  write_timeseries_csv((std::filesystem::path(arguments.out_dir) / "timeseries.csv").string(), *run);
-  write_metrics_json((std::filesystem::path(arguments.out_dir) / "metrics.json").string(), *scenario, *run);
+  write_flight_files(arguments.out_dir, *scenario, *run);
 
   // The stored record of the same run, rebuilt exactly as a worker builds it.
   const storage::RunResultRecord rerun =

@@ -16,10 +16,10 @@
 #include "jobs/campaign_spec.h"
 #include "jobs/job_spec.h"
 #include "jobs/cli_checks.h"
-#include "jobs/output_files.h"
 #include "reports/campaign_report.h"
 #include "reports/gnuplot.h"
 #include "reports/html_report.h"
+#include "storage/output_files.h"
 #include "storage/database.h"
 #include "storage/results_store.h"
 
@@ -155,7 +155,10 @@ int run_report(const ReportArguments& arguments, std::ostream& out, std::ostream
   if (arguments.run_index >= 0) options.run_index = arguments.run_index;
   options.confidence = arguments.confidence;
   const auto start = std::chrono::steady_clock::now();
-  refuse_database_report("--out", arguments.out_html, arguments.database_path);
+  storage::OutputPlan plan;  // checked before any work (storage/output_files.h)
+  plan.database("--db", arguments.database_path);
+  plan.page("--out", arguments.out_html, storage::OutputPlan::Folder::kCreate);  // as it always did
+  plan.check();
   reports::ReportFiles files;
   try {
     if (is_campaign(arguments.database_path, arguments.job_id)) {

@@ -1,6 +1,7 @@
 #include "jobs/service_commands.h"
 
 #include <fmt/format.h>
+#include <sys/stat.h>
 #include <unistd.h>
 
 #include <CLI/CLI.hpp>
@@ -24,9 +25,9 @@
 #include "jobs/cli_checks.h"
 #include "jobs/job_spec.h"
 #include "jobs/job_status.h"
-#include "jobs/output_files.h"
 #include "jobs/provenance.h"
 #include "jobs/scenario_file.h"
+#include "storage/output_files.h"
 #include "storage/results_store.h"
 
 namespace autogyro::jobs {
@@ -153,6 +154,10 @@ void add_run_options(CLI::App& command, RunArguments& arguments) {
 
 std::int64_t submit_job_file(const std::string& spec_path, const std::string& database_path) {
   check_toml_file(spec_path);  // a directory, a missing or an oversized file: refused as simulate does
+  storage::OutputPlan plan;     // the database is never the spec (storage/output_files.h)
+  plan.input("the job spec", spec_path);
+  plan.database("--db", database_path);
+  plan.check();
   const JobSpec spec = load_job_spec_file(spec_path);  // validated before the database is touched
   const std::vector<RunDesign> designs = design_runs(spec);
   std::vector<storage::RunSeed> seeds;
@@ -258,9 +263,20 @@ int run_status(const StatusArguments& arguments, std::ostream& out, std::ostream
     out << status_text(arguments, selected_jobs(arguments, reader), reader, storage::wall_clock_seconds());
     return 0;
   }
-  // --watch: Ctrl-C stops it (130); every job finished ends it (0).
+  // --watch: Ctrl-C stops it (130); every job finished ends it (0); a database that goes away
+  // (deleted, or replaced by another file) ends it with exit 2.
   batch::detail::SignalGuard signals(true, "autogyro status: stopped");
+  const auto identity = [&]() -> std::optional<std::pair<dev_t, ino_t>> {
+    struct stat info {};
+    if (::stat(arguments.database_path.c_str(), &info) != 0) return std::nullopt;
+    return std::pair{info.st_dev, info.st_ino};
+  };
+  const std::optional<std::pair<dev_t, ino_t>> watched = identity();
   for (;;) {
+    if (const auto now = identity(); now != watched) {
+      throw std::invalid_argument(fmt::format("--watch: the database '{}' {} while it was watched; stopped",
+                                              arguments.database_path, now ? "was replaced by another file" : "was deleted"));
+    }
     const double now_s = storage::wall_clock_seconds();
     const std::vector<storage::JobSummary> jobs = selected_jobs(arguments, reader);
     const std::string text = status_text(arguments, jobs, reader, now_s);

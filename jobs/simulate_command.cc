@@ -6,6 +6,7 @@
 #include <cmath>
 #include <filesystem>
 #include <fstream>
+#include <vector>
 #include <iostream>
 #include <nlohmann/json.hpp>
 #include <numbers>
@@ -15,8 +16,10 @@
 
 #include "batch/progress.h"
 #include "batch/run_execution.h"
+#include "jobs/cli_checks.h"
 #include "jobs/report_command.h"
 #include "reports/html_report.h"
+#include "storage/output_files.h"
 #include "storage/results_store.h"
 #include "core/units.h"
 #include "jobs/provenance.h"
@@ -100,16 +103,17 @@ void add_simulate_options(CLI::App& command, SimulateArguments& arguments) {
       ->check(CLI::ExistingFile);
   command.add_option("--out", arguments.out_dir, "Directory for timeseries.csv and metrics.json")->required();
   command.add_option("--set", arguments.assignments, "Model parameter name=value (repeatable), overrides [model]");
-  command.add_option("--seed", arguments.seed, "Wind seed (overrides [wind.turbulence] seed)")->check(CLI::NonNegativeNumber);
+  command.add_option("--seed", arguments.seed, "Wind seed (overrides [wind.turbulence] seed)")
+      ->check(whole_number_check("a wind seed", 0));
   command.add_option("--duration", arguments.duration_s, "Simulated seconds (overrides duration_s)")
       ->check(CLI::Range(1e-3, kMaximumDurationS));
   command.add_option("--report", arguments.report_html,
                      "Also write the flight's HTML page (verdict, figures; its tables as CSV beside it)");
 }
 
-void write_timeseries_csv(const std::string& path, const core::ClosedLoopRun& run) {
-  std::ofstream csv(path);
-  if (!csv) throw std::runtime_error("cannot write " + path);
+namespace {
+
+void write_timeseries_csv(std::ostream& csv, const core::ClosedLoopRun& run) {
   csv << "t_s,x_m,z_m,beta_deg,beta_ref_deg,rotor_speed_1_rad_s,rotor_speed_2_rad_s,mu_1,mu_2,thrust_1_n,thrust_2_n,"
          "tension_n,u_1_n_m,u_2_n_m,a_hat,b_hat,c_hat,beta_zmax_deg,e_zmax_m,wind_m_s,mean_wind_m_s,z_max_true_m,"
          "beta_zmax_true_deg,power_1_w,power_2_w\n";
@@ -132,7 +136,7 @@ void write_timeseries_csv(const std::string& path, const core::ClosedLoopRun& ru
   }
 }
 
-void write_metrics_json(const std::string& path, const core::ClosedLoopScenario& scenario, const core::ClosedLoopRun& run) {
+void write_metrics_json(std::ostream& out, const core::ClosedLoopScenario& scenario, const core::ClosedLoopRun& run) {
   nlohmann::json document;
   document["scenario"] = scenario.name;
   document["status"] = core::to_string(run.simulation.status);
@@ -169,9 +173,22 @@ void write_metrics_json(const std::string& path, const core::ClosedLoopScenario&
   document["parameters"] = core::parameters_fingerprint(scenario.parameters);
   nlohmann::json& provenance = document["provenance"];
   for (const auto& [name, version] : library_versions()) provenance[name] = version;
-  std::ofstream out(path);
-  if (!out) throw std::runtime_error("cannot write " + path);
   out << document.dump(2) << "\n";
+}
+
+}  // namespace
+
+const std::vector<std::string>& flight_file_names() {
+  static const std::vector<std::string> names = {"timeseries.csv", "metrics.json"};
+  return names;
+}
+
+void write_flight_files(const std::string& out_dir, const core::ClosedLoopScenario& scenario, const core::ClosedLoopRun& run) {
+  const std::filesystem::path folder(out_dir);
+  storage::OutputFiles files;
+  files.add("--out", (folder / "timeseries.csv").string(), [&](std::ostream& csv) { write_timeseries_csv(csv, run); });
+  files.add("--out", (folder / "metrics.json").string(), [&](std::ostream& json) { write_metrics_json(json, scenario, run); });
+  files.commit();
 }
 
 int run_simulate(const SimulateArguments& arguments, std::ostream& out, std::ostream& err) {
@@ -182,17 +199,12 @@ int run_simulate(const SimulateArguments& arguments, std::ostream& out, std::ost
     scenario.duration_s = arguments.duration_s;
     scenario.wind.turbulence.record_duration_s = arguments.duration_s;
   }
-  std::error_code error;
-  std::filesystem::create_directories(arguments.out_dir, error);
-  if (error) throw std::invalid_argument("--out: cannot create '" + arguments.out_dir + "': " + error.message());
-  if (!arguments.report_html.empty()) {  // refuse an unwritable page before the flight, not after it
-    const std::filesystem::path parent = std::filesystem::path(arguments.report_html).parent_path();
-    if (!parent.empty()) std::filesystem::create_directories(parent, error);
-    if (error || std::filesystem::is_directory(arguments.report_html)) {
-      throw std::invalid_argument("--report: cannot write the page '" + arguments.report_html + "'" +
-                                  (error ? ": " + error.message() : std::string(": it is a directory")));
-    }
-  }
+  // Every output is planned and checked before the flight (storage/output_files.h).
+  storage::OutputPlan plan;
+  plan.input("the scenario file", arguments.scenario_path);
+  plan.folder("--out", arguments.out_dir, flight_file_names());
+  if (!arguments.report_html.empty()) plan.page("--report", arguments.report_html, storage::OutputPlan::Folder::kCreate);
+  plan.check();
 
   batch::ProgressOptions progress_options;
   progress_options.setup = batch::kReferenceSetup;
@@ -205,8 +217,7 @@ int run_simulate(const SimulateArguments& arguments, std::ostream& out, std::ost
 
   const std::string csv_path = (std::filesystem::path(arguments.out_dir) / "timeseries.csv").string();
   const std::string json_path = (std::filesystem::path(arguments.out_dir) / "metrics.json").string();
-  write_timeseries_csv(csv_path, run);
-  write_metrics_json(json_path, scenario, run);
+  write_flight_files(arguments.out_dir, scenario, run);
 
   out << fmt::format("{}: {} after {:.0f} s simulated ({:.1f} s wall)\n", scenario.name,
                      core::to_string(run.simulation.status), run.simulation.end_time_s, run.simulation.wall_time_s);

@@ -28,9 +28,12 @@ struct SimulateArguments {
 
 void add_simulate_options(CLI::App& command, SimulateArguments& arguments);
 
-// Writes the two files of a flight. @throws std::runtime_error if DIR cannot be written.
-void write_timeseries_csv(const std::string& path, const core::ClosedLoopRun& run);
-void write_metrics_json(const std::string& path, const core::ClosedLoopScenario& scenario, const core::ClosedLoopRun& run);
+// The files of a flight's folder: timeseries.csv and metrics.json (simulate --out, replay --out).
+const std::vector<std::string>& flight_file_names();
+// Writes them together into `out_dir` by the output rule (storage/output_files.h): the command
+// planned the folder (storage::OutputPlan::folder with flight_file_names()) before the flight.
+// @throws storage::OutputRefused if they cannot be written.
+void write_flight_files(const std::string& out_dir, const core::ClosedLoopScenario& scenario, const core::ClosedLoopRun& run);
 
 // Exit code 0 for a completed flight, 1 for a flight that failed (its files are still written).
 int run_simulate(const SimulateArguments& arguments, std::ostream& out, std::ostream& err);

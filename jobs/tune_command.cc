@@ -14,6 +14,7 @@
 #include "jobs/campaign_spec.h"
 #include "jobs/cli_checks.h"
 #include "jobs/tune_campaign.h"
+#include "storage/output_files.h"
 #include "storage/results_store.h"
 
 namespace autogyro::jobs {
@@ -72,6 +73,10 @@ void add_tune_options(CLI::App& command, TuneArguments& arguments) {
 
 int run_tune(const TuneArguments& arguments, std::ostream& out, std::ostream& err) {
   const CampaignSpec spec = load_campaign_spec_file(arguments.campaign_path);
+  storage::OutputPlan plan;  // the database is never the campaign spec (storage/output_files.h)
+  plan.input("the campaign spec", arguments.campaign_path);
+  plan.database("--db", arguments.database_path);
+  plan.check();
   std::optional<storage::ResultsStore> store;
   std::optional<TuneSignals> signals;
   const auto open_store = [&] {  // with --mpi on rank 0 only

@@ -22,6 +22,7 @@
 #include "reports/law_notes.h"
 #include "reports/report_page.h"
 #include "reports/statistics.h"
+#include "storage/output_files.h"
 #include "storage/results_store.h"
 
 #include "reports/job_page.h"
@@ -134,8 +135,7 @@ std::string html_escape(std::string_view text) {
 }
 
 std::string csv_path_for(const std::string& out_html, const std::string& table) {
-  const fs::path path(out_html);
-  return (path.parent_path() / path.stem()).string() + "-" + table + ".csv";
+  return storage::page_table_path(out_html, table);
 }
 
 using job_page::JobData;

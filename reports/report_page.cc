@@ -7,7 +7,6 @@
 #include <cmath>
 #include <ctime>
 #include <filesystem>
-#include <fstream>
 #include <nlohmann/json.hpp>
 #include <stdexcept>
 #include <thread>
@@ -78,14 +77,6 @@ section.verdict-block.fail .headline { color: #b3261e; }
 section.verdict-block ul { margin: 0.3rem 0 0.5rem 1.2rem; padding: 0; }
 )css";
 
-
-void write_text_file(const std::string& path, const std::string& text) {
-  std::ofstream out(path, std::ios::binary | std::ios::trunc);
-  if (!out) throw ReportError("cannot write " + path);
-  out << text;
-  out.close();
-  if (!out) throw ReportError("cannot write " + path + " (disk full?)");
-}
 
 void flatten(const nlohmann::json& value, const std::string& prefix, std::vector<std::pair<std::string, std::string>>& out) {
   if (value.is_object()) {
@@ -218,7 +209,7 @@ std::string ReportPage::table_html(const Table& table, const std::vector<std::ve
   std::string csv = csv_row(table.columns);
   for (const auto& row : table.rows) csv += csv_row(row);
   const std::string path = csv_path_for(out_html_, table.name);
-  write_text_file(path, csv);
+  outputs_.add_text("the page's table", path, csv);
   files_.csv_paths.push_back(path);
 
   ++table_number_;
@@ -311,7 +302,8 @@ ReportFiles ReportPage::write(const std::string& title, const std::string& subti
     position = end + 3;
   }
   html += fmt::format("</main>\n<footer>{}</footer>\n</body>\n</html>\n", html_escape(footer));
-  write_text_file(out_html_, html);
+  outputs_.add_text("the page", out_html_, html);
+  outputs_.commit();  // the tables and the page together
   files_.html_path = out_html_;
   return files_;
 }

@@ -3,11 +3,13 @@
 // that are also written as CSV beside the page, and gnuplot figures inlined as SVG. The page looks
 // like the job report (the same style sheet) and, like it, has no script and no external resource.
 //
-// Files: tables go to csv_path_for(out_html, table.name) when added; write() draws the figures
-// (parallel gnuplot processes) and writes the page. A figure gnuplot cannot draw becomes a message
+// Files: tables are staged for csv_path_for(out_html, table.name) when added; write() draws the
+// figures (parallel gnuplot processes), stages the page and puts the page and its tables in place
+// together (storage/output_files.h: until then, and if anything fails, every earlier file stays
+// whole). The caller plans the page (storage::OutputPlan::page) before building it. A figure gnuplot cannot draw becomes a message
 // in its place and a warning in ReportFiles, not an error.
 //
-// Errors: ReportError when a file cannot be written.
+// Errors: storage::OutputRefused when a file cannot be written.
 //
 // Thread safety: one ReportPage per thread; different pages may be built concurrently.
 #pragma once
@@ -21,6 +23,7 @@
 #include "reports/csv.h"
 #include "reports/gnuplot.h"
 #include "reports/html_report.h"
+#include "storage/output_files.h"
 
 namespace autogyro::reports::page {
 
@@ -86,7 +89,7 @@ class ReportPage {
   void raw_html(const std::string& html);       // as given: the caller escapes
   void begin_figures(bool small = false);  // small: the denser grid of many small figures
   void end_figures();
-  // Writes the CSV now; the HTML table shows html_rows (cells as HTML, already escaped) under
+  // Stages the CSV; the HTML table shows html_rows (cells as HTML, already escaped) under
   // html_header; column_classes ("text" for left-aligned text columns) per column.
   void table(const Table& table, const std::vector<std::vector<std::string>>& html_rows,
              const std::vector<std::string>& html_header, const std::vector<std::string>& column_classes,
@@ -110,6 +113,7 @@ class ReportPage {
   std::vector<std::pair<std::string, std::string>> navigation_;
   std::vector<std::pair<Plot, std::string>> plots_;  // (plot, caption)
   ReportFiles files_;
+  storage::OutputFiles outputs_;  // the tables and the page, put in place by write()
   int figure_number_ = 0;
   int table_number_ = 0;
 };
