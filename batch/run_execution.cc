@@ -1,10 +1,12 @@
 #include "batch/run_execution.h"
 
 #include <chrono>
+#include <cstdlib>
 #include <cmath>
 #include <nlohmann/json.hpp>
 #include <numbers>
 
+#include "core/outputs.h"
 #include "core/units.h"
 
 namespace autogyro::batch {
@@ -14,9 +16,10 @@ using autogyro::core::units::kDegree;
 
 using Reader = double (*)(const core::TimeSample&, const core::AltitudeMaximum&);
 
+// The channels' names, in the order of the registry of outputs (core/outputs.h: series_catalogue(),
+// which gives their units; a test checks the two lists agree), and how each is read.
 struct Channel {
   const char* name;
-  const char* unit;
   Reader read;
 };
 
@@ -26,34 +29,42 @@ double vertex_error(const core::TimeSample& s, const core::AltitudeMaximum& top)
 }
 
 const Channel kChannels[] = {
-    {"z_m", "m", [](const core::TimeSample& s, const core::AltitudeMaximum&) { return s.z_m; }},
-    {"x_m", "m", [](const core::TimeSample& s, const core::AltitudeMaximum&) { return s.x_m; }},
-    {"beta_deg", "deg", [](const core::TimeSample& s, const core::AltitudeMaximum&) { return s.pitch_rad / kDegree; }},
-    {"beta_ref_deg", "deg", [](const core::TimeSample& s, const core::AltitudeMaximum&) { return s.pitch_reference_rad / kDegree; }},
-    {"tension_n", "N", [](const core::TimeSample& s, const core::AltitudeMaximum&) { return s.tension_n; }},
-    {"u_1_n_m", "N m", [](const core::TimeSample& s, const core::AltitudeMaximum&) { return s.brake_torque_nm[0]; }},
-    {"u_2_n_m", "N m", [](const core::TimeSample& s, const core::AltitudeMaximum&) { return s.brake_torque_nm[1]; }},
-    {"wind_m_s", "m/s", [](const core::TimeSample& s, const core::AltitudeMaximum&) { return s.wind_m_s; }},
-    {"mean_wind_m_s", "m/s", [](const core::TimeSample& s, const core::AltitudeMaximum&) { return s.mean_wind_m_s; }},
-    {"rotor_speed_1_rad_s", "rad/s", [](const core::TimeSample& s, const core::AltitudeMaximum&) { return s.rotor_speed_rad_s[0]; }},
-    {"rotor_speed_2_rad_s", "rad/s", [](const core::TimeSample& s, const core::AltitudeMaximum&) { return s.rotor_speed_rad_s[1]; }},
-    {"mu_1", "1", [](const core::TimeSample& s, const core::AltitudeMaximum&) { return s.advance_ratio[0]; }},
-    {"thrust_1_n", "N", [](const core::TimeSample& s, const core::AltitudeMaximum&) { return s.thrust_n[0]; }},
-    {"thrust_2_n", "N", [](const core::TimeSample& s, const core::AltitudeMaximum&) { return s.thrust_n[1]; }},
-    {"a_hat", "m/rad^2", [](const core::TimeSample& s, const core::AltitudeMaximum&) { return s.a_hat; }},
-    {"b_hat", "m/rad", [](const core::TimeSample& s, const core::AltitudeMaximum&) { return s.b_hat; }},
-    {"c_hat", "m", [](const core::TimeSample& s, const core::AltitudeMaximum&) { return s.c_hat; }},
-    {"beta_zmax_deg", "deg", [](const core::TimeSample& s, const core::AltitudeMaximum&) { return s.pitch_at_max_rad / kDegree; }},
-    {"e_zmax_m", "m", vertex_error},
-    {"z_max_true_m", "m", [](const core::TimeSample&, const core::AltitudeMaximum& top) { return top.found ? top.altitude_m : NAN; }},
+    {"z_m", [](const core::TimeSample& s, const core::AltitudeMaximum&) { return s.z_m; }},
+    {"x_m", [](const core::TimeSample& s, const core::AltitudeMaximum&) { return s.x_m; }},
+    {"beta_deg", [](const core::TimeSample& s, const core::AltitudeMaximum&) { return s.pitch_rad / kDegree; }},
+    {"beta_ref_deg", [](const core::TimeSample& s, const core::AltitudeMaximum&) { return s.pitch_reference_rad / kDegree; }},
+    {"tension_n", [](const core::TimeSample& s, const core::AltitudeMaximum&) { return s.tension_n; }},
+    {"u_1_n_m", [](const core::TimeSample& s, const core::AltitudeMaximum&) { return s.brake_torque_nm[0]; }},
+    {"u_2_n_m", [](const core::TimeSample& s, const core::AltitudeMaximum&) { return s.brake_torque_nm[1]; }},
+    {"wind_m_s", [](const core::TimeSample& s, const core::AltitudeMaximum&) { return s.wind_m_s; }},
+    {"mean_wind_m_s", [](const core::TimeSample& s, const core::AltitudeMaximum&) { return s.mean_wind_m_s; }},
+    {"rotor_speed_1_rad_s", [](const core::TimeSample& s, const core::AltitudeMaximum&) { return s.rotor_speed_rad_s[0]; }},
+    {"rotor_speed_2_rad_s", [](const core::TimeSample& s, const core::AltitudeMaximum&) { return s.rotor_speed_rad_s[1]; }},
+    {"mu_1", [](const core::TimeSample& s, const core::AltitudeMaximum&) { return s.advance_ratio[0]; }},
+    {"thrust_1_n", [](const core::TimeSample& s, const core::AltitudeMaximum&) { return s.thrust_n[0]; }},
+    {"thrust_2_n", [](const core::TimeSample& s, const core::AltitudeMaximum&) { return s.thrust_n[1]; }},
+    {"a_hat", [](const core::TimeSample& s, const core::AltitudeMaximum&) { return s.a_hat; }},
+    {"b_hat", [](const core::TimeSample& s, const core::AltitudeMaximum&) { return s.b_hat; }},
+    {"c_hat", [](const core::TimeSample& s, const core::AltitudeMaximum&) { return s.c_hat; }},
+    {"beta_zmax_deg", [](const core::TimeSample& s, const core::AltitudeMaximum&) { return s.pitch_at_max_rad / kDegree; }},
+    {"e_zmax_m", vertex_error},
+    {"z_max_true_m", [](const core::TimeSample&, const core::AltitudeMaximum& top) { return top.found ? top.altitude_m : NAN; }},
 };
+
+// The unit of a channel from the registry; a channel missing from it is a programming error.
+const std::string& channel_unit(const char* name) {
+  for (const core::OutputInfo& info : core::series_catalogue()) {
+    if (info.name == name) return info.unit;
+  }
+  std::abort();
+}
 
 }  // namespace
 
 const std::vector<std::pair<std::string, std::string>>& series_channels() {
   static const std::vector<std::pair<std::string, std::string>> channels = [] {
     std::vector<std::pair<std::string, std::string>> list;
-    for (const Channel& channel : kChannels) list.emplace_back(channel.name, channel.unit);
+    for (const Channel& channel : kChannels) list.emplace_back(channel.name, channel_unit(channel.name));
     return list;
   }();
   return channels;
@@ -80,7 +91,7 @@ storage::RunResultRecord flight_record(const PreparedJob& job, const core::Close
     for (const Channel& channel : kChannels) {
       storage::SeriesRecord series;
       series.channel = channel.name;
-      series.unit = channel.unit;
+      series.unit = channel_unit(channel.name);
       series.t0_s = run.simulation.samples.front().time_s;
       series.dt_s = recorded * static_cast<double>(every);
       for (std::size_t k = 0; k < run.simulation.samples.size(); k += every) {

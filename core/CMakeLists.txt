@@ -9,6 +9,7 @@ add_library(autogyro_core
   integrator.cc
   model_cache.cc
   node_patch.cc
+  outputs.cc
   parameters.cc
   periodic_blade.cc
   pitch_supervisor.cc

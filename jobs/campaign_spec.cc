@@ -13,6 +13,7 @@
 #include <nlohmann/json.hpp>
 
 #include "batch/seeds.h"
+#include "core/outputs.h"
 #include "core/scenario_keys.h"
 #include "jobs/job_spec.h"
 #include "jobs/scenario_file.h"
@@ -121,40 +122,30 @@ const VariableInfo& variable_info(const std::string& name) {
   throw std::invalid_argument("unknown variable '" + name + "'");
 }
 
-// Metrics of every run (core/run_metrics.cc and core/closed_loop.cc); level_K_ ones per level.
-const char* const kRunMetrics[] = {
-    "e_zmax_rms_m", "altitude_deficit_mean_m", "pitch_tracking_rms_deg", "tension_max_n", "tension_p99_n",
-    "time_above_tension_limit_s", "brake_saturation_fraction", "mu_min", "mu_max", "mu_longest_excursion_s",
-    "energy_harvested_j", "energy_harvested_rotor_1_j", "energy_harvested_rotor_2_j", "altitude_final_m",
-    "failed_solver", "failed_non_finite", "failed_ground_strike", "failed_mu_out_of_range", "failed",
-    "estimator_non_concave_samples", "solver_rhs_evaluations", "solver_steps", "pitch_lost_longest_s",
-    "failed_pitch_control_lost", "settled_deficit_mean_m", "settled_constrained_deficit_mean_m",
-    "settled_time_above_tension_limit_s"};
-const char* const kLevelMetrics[] = {"mean_wind_m_s", "e_zmax_end_m", "pitch_at_max_estimate_end_deg",
-                                     "altitude_deficit_mean_m", "altitude_mean_m", "pitch_mean_deg", "pitch_error_mean_deg",
-                                     "settled_time_above_tension_limit_s", "beta_max_deg", "z_max_m",
-                                     "beta_constrained_deg", "z_constrained_m", "constrained_deficit_mean_m",
-                                     "constrained_pitch_error_mean_deg"};
-
 std::string number_text(double value) {
   char text[40];
   std::snprintf(text, sizeof text, "%.12g", value);
   return text;
 }
 
+// The metrics every flight produces, from the registry of outputs (core/outputs.h).
 std::string known_metrics_text(std::size_t level_count) {
   std::string text;
   // Appended piece by piece: GCC 12 at -O3 warns (-Wrestrict, a false positive) on
   // "literal" + std::string(...) here, and CI builds with -Werror.
-  for (const char* name : kRunMetrics) {
+  for (const core::OutputInfo& info : core::metric_catalogue()) {
+    if (info.kind != core::OutputKind::kRunMetric || !info.every_flight) continue;
     if (!text.empty()) text += ", ";
-    text += name;
+    text += info.name;
   }
   if (level_count > 0) {
     text += ", level_K_<";
-    for (std::size_t k = 0; k < std::size(kLevelMetrics); ++k) {
-      if (k) text += "|";
-      text += kLevelMetrics[k];
+    bool first = true;
+    for (const core::OutputInfo& info : core::metric_catalogue()) {
+      if (info.kind != core::OutputKind::kLevelMetric) continue;
+      if (!first) text += "|";
+      text += info.name;
+      first = false;
     }
     text += "> for K = 1.." + std::to_string(level_count);
   }
@@ -308,21 +299,10 @@ const std::vector<std::pair<std::string, std::string>>& tunable_variables() {
 }
 
 bool is_run_metric(const std::string& name, std::size_t level_count) {
-  for (const char* known : kRunMetrics) {
-    if (name == known) return true;
-  }
-  if (name.rfind("level_", 0) != 0) return false;
-  const auto underscore = name.find('_', 6);
-  if (underscore == std::string::npos || underscore == 6) return false;
-  const std::string digits = name.substr(6, underscore - 6);
-  if (!std::all_of(digits.begin(), digits.end(), [](char c) { return c >= '0' && c <= '9'; }) || digits.size() > 4) return false;
-  const std::size_t level = std::stoul(digits);
-  if (level < 1 || level > level_count) return false;
-  const std::string rest = name.substr(underscore + 1);
-  for (const char* known : kLevelMetrics) {
-    if (rest == known) return true;
-  }
-  return false;
+  int level = 0;
+  const std::optional<core::OutputInfo> info = core::find_metric(name, &level);
+  if (!info || !info->every_flight) return false;
+  return info->kind == core::OutputKind::kRunMetric || static_cast<std::size_t>(level) <= level_count;
 }
 
 std::string canonical_campaign_text(const toml::table& root) {

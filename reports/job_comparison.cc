@@ -65,7 +65,7 @@ int direction_of(const std::string& kpi) {
 std::vector<std::string> kpis_of(const std::vector<std::string>& common) {
   std::vector<std::string> kpis = comparison_metrics(common);
   const std::set<std::string> names(common.begin(), common.end());
-  for (const job_page::Quantity& q : job_page::kMainMetrics) {
+  for (const job_page::Quantity& q : job_page::main_metrics()) {
     const std::string name(q.name);
     if (name.starts_with("solver_") || names.count(name) == 0) continue;
     if (std::find(kpis.begin(), kpis.end(), name) == kpis.end()) kpis.push_back(name);

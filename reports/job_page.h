@@ -94,25 +94,12 @@ std::string input_label(const std::string& key);
 struct Quantity {
   std::string_view name;
   std::string_view label;
-  std::string_view unit;
+  std::string_view unit;  // "" for a ratio or a count
 };
 
-constexpr Quantity kMainMetrics[] = {
-    {"settled_deficit_mean_m", "settled deficit below the true maximum, mean over levels", "m"},
-    {"settled_constrained_deficit_mean_m", "settled deficit below the constrained maximum, mean over levels", "m"},
-    {"e_zmax_rms_m", "e_zmax RMS after loop closure", "m"},
-    {"altitude_deficit_mean_m", "mean altitude deficit z_max - z", "m"},
-    {"pitch_tracking_rms_deg", "pitch tracking RMS beta - beta_ref", "deg"},
-    {"tension_max_n", "maximum tether tension", "N"},
-    {"tension_p99_n", "P99 tether tension", "N"},
-    {"time_above_tension_limit_s", "time above the tension limit", "s"},
-    {"brake_saturation_fraction", "brake saturation fraction", ""},
-    {"mu_min", "minimum advance ratio mu", ""},
-    {"mu_max", "maximum advance ratio mu", ""},
-    {"energy_harvested_j", "energy harvested by braking", "J"},
-    {"solver_rhs_evaluations", "solver RHS evaluations", ""},
-    {"solver_steps", "solver steps", ""},
-};
+// The metrics every page shows first, with their labels and units from the registry of outputs
+// (core/outputs.h).
+const std::vector<Quantity>& main_metrics();
 constexpr std::string_view kScatterMetrics[] = {"e_zmax_rms_m", "altitude_deficit_mean_m", "tension_max_n",
                                                 "pitch_tracking_rms_deg"};
 // Flown values beside the truths they are judged against.
@@ -121,37 +108,19 @@ constexpr std::string_view kLevelQuantities[] = {"altitude_deficit_mean_m", "con
                                                  "beta_constrained_deg", "pitch_at_max_estimate_end_deg", "e_zmax_end_m"};
 
 inline bool is_main_metric(std::string_view name) {
-  return std::any_of(std::begin(kMainMetrics), std::end(kMainMetrics), [&](const Quantity& q) { return q.name == name; });
+  const std::vector<Quantity>& main = main_metrics();
+  return std::any_of(main.begin(), main.end(), [&](const Quantity& q) { return q.name == name; });
 }
 
 inline bool is_flag_or_level(std::string_view name) {
   return name == "failed" || name.starts_with("failed_") || name.starts_with("level_");
 }
 
-inline std::string unit_from_name(std::string_view name) {
-  static constexpr std::pair<std::string_view, std::string_view> kSuffixes[] = {
-      {"_m_s", "m/s"}, {"_mps", "m/s"}, {"_rad_s", "rad/s"}, {"_n_m", "N m"}, {"_nm", "N m"}, {"_kg_m", "kg/m"},
-      {"_kg", "kg"},   {"_deg", "deg"}, {"_rad", "rad"},     {"_m", "m"},     {"_n", "N"},   {"_s", "s"},
-      {"_j", "J"},     {"_w", "W"},     {"_hz", "Hz"}};
-  for (const auto& [suffix, unit] : kSuffixes) {
-    if (name.ends_with(suffix)) return std::string(unit);
-  }
-  return "";
-}
-
-inline std::string metric_unit(std::string_view name) {
-  for (const Quantity& q : kMainMetrics) {
-    if (q.name == name) return std::string(q.unit);
-  }
-  return unit_from_name(name);
-}
-
-inline std::string metric_label(std::string_view name) {
-  for (const Quantity& q : kMainMetrics) {
-    if (q.name == name) return std::string(q.label);
-  }
-  return std::string(name);
-}
+// A run metric's unit from the registry of outputs ("" for a ratio, a count or a name it does not
+// hold); a level metric's by its suffix ("z_max_m" or "level_2_z_max_m").
+std::string metric_unit(std::string_view name);
+// The registry's label of a run metric, or the name itself for one it does not hold.
+std::string metric_label(std::string_view name);
 
 inline std::string with_unit(const std::string& label, const std::string& unit) {
   return unit.empty() || unit == "1" ? label : label + " [" + unit + "]";

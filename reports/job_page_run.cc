@@ -229,7 +229,7 @@ void ReportBuilder::single_run_section(std::int64_t run_index) {
 
   // The run's metrics and solver statistics.
   std::vector<std::string> names;
-  for (const Quantity& q : kMainMetrics) {
+  for (const Quantity& q : main_metrics()) {
     if (data_.metrics.count(run_index) && data_.metrics.at(run_index).count(std::string(q.name))) names.emplace_back(q.name);
   }
   if (data_.metrics.count(run_index)) {

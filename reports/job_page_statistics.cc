@@ -59,7 +59,7 @@ void ReportBuilder::kpi_table(const std::string& id, const std::string& title, c
 
 void ReportBuilder::kpi_sections() {
   std::vector<std::string> main, further;
-  for (const Quantity& q : kMainMetrics) {
+  for (const Quantity& q : main_metrics()) {
     if (data_.has_metric(std::string(q.name))) main.emplace_back(q.name);
   }
   for (const std::string& name : data_.metric_names) {
@@ -295,7 +295,7 @@ void ReportBuilder::levels_section() {
       const std::vector<double> values = data_.plain_values(prefix + q);
       std::vector<double> sorted = values;
       std::sort(sorted.begin(), sorted.end());
-      const std::string unit = unit_from_name(q);
+      const std::string unit = metric_unit(q);
       const double max = sorted.empty() ? kNaN : sorted.back();
       table.rows.push_back({std::to_string(level), csv_number(wind), q, unit, std::to_string(values.size()),
                             csv_number(mean(values)), csv_number(standard_deviation(values)),

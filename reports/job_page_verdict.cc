@@ -7,6 +7,7 @@
 
 #include <cctype>
 
+#include "core/outputs.h"
 #include "reports/job_page.h"
 #include "reports/failure_reasons.h"
 
@@ -28,6 +29,56 @@ JobLimits job_limits(const std::string& spec_text) {
   if (auto v = scenario["duration_s"].value<double>()) limits.duration_s = *v;
   return limits;
 }
+
+const std::vector<Quantity>& main_metrics() {
+  static const std::vector<Quantity> list = [] {
+    std::vector<Quantity> metrics;
+    for (const char* name : {"settled_deficit_mean_m", "settled_constrained_deficit_mean_m", "e_zmax_rms_m",
+                             "altitude_deficit_mean_m", "pitch_tracking_rms_deg", "tension_max_n", "tension_p99_n",
+                             "time_above_tension_limit_s", "brake_saturation_fraction", "mu_min", "mu_max",
+                             "energy_harvested_j", "solver_rhs_evaluations", "solver_steps"}) {
+      for (const core::OutputInfo& info : core::metric_catalogue()) {
+        if (info.kind == core::OutputKind::kRunMetric && info.name == name) {
+          metrics.push_back({info.name, info.label, info.unit == "1" ? std::string_view() : std::string_view(info.unit)});
+        }
+      }
+    }
+    return metrics;
+  }();
+  return list;
+}
+
+std::string metric_unit(std::string_view name) {
+  std::optional<core::OutputInfo> info = core::find_metric(name);
+  if (!info) {  // a level metric's suffix alone
+    for (const core::OutputInfo& entry : core::metric_catalogue()) {
+      if (entry.kind == core::OutputKind::kLevelMetric && entry.name == name) info = entry;
+    }
+  }
+  return !info || info->unit == "1" ? std::string() : info->unit;
+}
+
+std::string metric_label(std::string_view name) {
+  const std::optional<core::OutputInfo> info = core::find_metric(name);
+  return info && info->kind == core::OutputKind::kRunMetric ? info->label : std::string(name);
+}
+
+namespace {
+
+// An input's unit from its scenario key's suffix (inputs only: outputs take theirs from the
+// registry of outputs).
+std::string unit_from_name(std::string_view name) {
+  static constexpr std::pair<std::string_view, std::string_view> kSuffixes[] = {
+      {"_m_s", "m/s"}, {"_mps", "m/s"}, {"_rad_s", "rad/s"}, {"_n_m", "N m"}, {"_nm", "N m"}, {"_kg_m", "kg/m"},
+      {"_kg", "kg"},   {"_deg", "deg"}, {"_rad", "rad"},     {"_m", "m"},     {"_n", "N"},   {"_s", "s"},
+      {"_j", "J"},     {"_w", "W"},     {"_hz", "Hz"}};
+  for (const auto& [suffix, unit] : kSuffixes) {
+    if (name.ends_with(suffix)) return std::string(unit);
+  }
+  return "";
+}
+
+}  // namespace
 
 std::string input_label(const std::string& key) {
   std::string base = key;
