@@ -42,38 +42,44 @@ std::vector<reports::KpiLimit> limits_of_spec(const std::string& spec_text, cons
   return limits;
 }
 
+reports::JobComparisonResult write_comparison_page(const std::string& database_path, std::int64_t job_a, std::int64_t job_b,
+                                                   const std::string& out_html, double confidence, int plot_threads) {
+  reports::JobComparisonOptions options;
+  options.confidence = confidence;
+  options.plot_threads = plot_threads;
+  if (std::filesystem::exists(database_path)) {
+    storage::ResultsReader reader(database_path);
+    std::vector<std::pair<std::int64_t, std::string>> sides = {{job_a, "A"}, {job_b, "B"}};
+    std::vector<std::vector<reports::KpiLimit>> found;
+    for (const auto& [id, who] : sides) {
+      const std::optional<storage::JobRecord> job = reader.job(id);
+      found.push_back(job ? limits_of_spec(job->spec_text, who) : std::vector<reports::KpiLimit>{});
+    }
+    // One line per limit when both jobs have the same one.
+    for (const reports::KpiLimit& limit : found[0]) {
+      bool same = false;
+      for (const reports::KpiLimit& other : found[1]) same = same || (other.kpi == limit.kpi && other.value == limit.value);
+      reports::KpiLimit shown = limit;
+      if (same) shown.label = shown.label.substr(0, shown.label.rfind(" ("));
+      options.limits.push_back(shown);
+    }
+    for (const reports::KpiLimit& limit : found[1]) {
+      bool same = false;
+      for (const reports::KpiLimit& other : found[0]) same = same || (other.kpi == limit.kpi && other.value == limit.value);
+      if (!same) options.limits.push_back(limit);
+    }
+  }
+  return reports::write_job_comparison(database_path, job_a, job_b, out_html, options);
+}
+
 int run_compare(const CompareArguments& arguments, std::ostream& out, std::ostream& err) {
   storage::OutputPlan plan;  // checked before any work (storage/output_files.h)
   plan.database("--db", arguments.database_path);
   plan.page("--out", arguments.out_html, storage::OutputPlan::Folder::kCreate);  // as it always did
   plan.check();
-  reports::JobComparisonOptions options;
-  options.confidence = arguments.confidence;
   try {
-    if (std::filesystem::exists(arguments.database_path)) {
-      storage::ResultsReader reader(arguments.database_path);
-      std::vector<std::pair<std::int64_t, std::string>> sides = {{arguments.job_a, "A"}, {arguments.job_b, "B"}};
-      std::vector<std::vector<reports::KpiLimit>> found;
-      for (const auto& [id, who] : sides) {
-        const std::optional<storage::JobRecord> job = reader.job(id);
-        found.push_back(job ? limits_of_spec(job->spec_text, who) : std::vector<reports::KpiLimit>{});
-      }
-      // One line per limit when both jobs have the same one.
-      for (const reports::KpiLimit& limit : found[0]) {
-        bool same = false;
-        for (const reports::KpiLimit& other : found[1]) same = same || (other.kpi == limit.kpi && other.value == limit.value);
-        reports::KpiLimit shown = limit;
-        if (same) shown.label = shown.label.substr(0, shown.label.rfind(" ("));
-        options.limits.push_back(shown);
-      }
-      for (const reports::KpiLimit& limit : found[1]) {
-        bool same = false;
-        for (const reports::KpiLimit& other : found[0]) same = same || (other.kpi == limit.kpi && other.value == limit.value);
-        if (!same) options.limits.push_back(limit);
-      }
-    }
-    const reports::JobComparisonResult result =
-        reports::write_job_comparison(arguments.database_path, arguments.job_a, arguments.job_b, arguments.out_html, options);
+    const reports::JobComparisonResult result = write_comparison_page(arguments.database_path, arguments.job_a, arguments.job_b,
+                                                                      arguments.out_html, arguments.confidence);
     out << result.headline << "\n";
     for (const reports::KpiComparison& kpi : result.kpis) {
       out << fmt::format("  {:<44} n {:>4}  B - A {:>11.5g} [{:.5g}, {:.5g}] {}  {}\n", kpi.kpi, kpi.n, kpi.mean_difference, kpi.ci_lower,

@@ -35,6 +35,12 @@ struct CompareArguments {
 void add_compare_options(CLI::App& command, CompareArguments& arguments);
 int run_compare(const CompareArguments& arguments, std::ostream& out, std::ostream& err);
 
+// The page `compare` writes (planned by the caller), with the limits of both stored specs drawn;
+// `autogyro serve` builds its comparison pages with it.
+// @throws reports::DesignMismatch, reports::ReportError, storage::StorageError as reports/job_comparison.h.
+reports::JobComparisonResult write_comparison_page(const std::string& database_path, std::int64_t job_a, std::int64_t job_b,
+                                                   const std::string& out_html, double confidence, int plot_threads = 0);
+
 // The limits of a stored job spec's [scenario.metrics] for the KPIs they bound, labelled with
 // `who` ("A", "B"); none when the text is not a job spec this program reads.
 std::vector<reports::KpiLimit> limits_of_spec(const std::string& spec_text, const std::string& who);

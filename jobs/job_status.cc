@@ -6,6 +6,7 @@
 #include <ctime>
 
 #include "batch/progress.h"
+#include "jobs/campaign_spec.h"
 
 namespace autogyro::jobs {
 namespace {
@@ -41,6 +42,40 @@ std::string lease_text(const RunLeaseStatus& lease) {
   return fmt::format("run {}: {} (attempt {}{}): {}, {}", lease.run_index, lease.owner, lease.attempt, running, state, expiry);
 }
 
+CampaignProgress campaign_progress(storage::ResultsReader& reader, const storage::JobSummary& summary, double now_s) {
+  CampaignProgress progress;
+  const std::vector<storage::CampaignEvaluationRecord> evaluations = reader.campaign_evaluations(summary.job.id);
+  progress.evaluations = static_cast<std::int64_t>(evaluations.size());
+  try {
+    const std::optional<storage::JobRecord> job = reader.job(summary.job.id);
+    if (job) {
+      const CampaignSpec spec = parse_campaign_spec(job->spec_text, fmt::format("the stored spec of campaign {}", job->id));
+      for (const std::int64_t cap : spec.max_evaluations) progress.budget += cap;
+      progress.objective_name = spec.objective.describe();
+    }
+  } catch (const std::exception&) {
+    // a spec this version cannot read: no budget
+  }
+  std::optional<double> first_at;
+  for (const storage::CampaignEvaluationRecord& evaluation : evaluations) {
+    if (!first_at) first_at = evaluation.created_at;
+    progress.last_evaluation_at = evaluation.created_at;
+    if (!evaluation.feasible || evaluation.status == "invalid" || !std::isfinite(evaluation.objective)) continue;
+    ++progress.feasible;
+    if (!progress.best_objective || evaluation.objective < *progress.best_objective) {
+      progress.best_objective = evaluation.objective;
+      progress.best_index = evaluation.evaluation_index;
+      progress.best_constraints = evaluation.constraints;
+    }
+  }
+  const std::int64_t left = progress.budget - progress.evaluations;
+  if (summary.job.status == storage::JobStatus::kActive && left > 0 && progress.evaluations > 0 && first_at) {
+    const double elapsed = std::max(now_s, *progress.last_evaluation_at) - *first_at;
+    if (elapsed > 0) progress.eta_s = elapsed / static_cast<double>(progress.evaluations) * static_cast<double>(left);
+  }
+  return progress;
+}
+
 }  // namespace
 
 std::string iso8601_utc(double seconds_since_epoch) {
@@ -54,6 +89,16 @@ std::string iso8601_utc(double seconds_since_epoch) {
 
 JobStatusReport job_status(storage::ResultsReader& reader, const storage::JobSummary& summary, double now_s,
                            const LivenessCheck& liveness) {
+  if (summary.job.kind == storage::JobKind::kCampaign) {
+    JobStatusReport report;
+    report.summary = summary;
+    report.campaign = campaign_progress(reader, summary, now_s);
+    report.eta_s = report.campaign->eta_s;
+    report.eta_note = summary.job.status != storage::JobStatus::kActive ? "finished"
+                      : report.campaign->eta_s                          ? ""
+                                                                        : "no evaluation stored yet";
+    return report;
+  }
   JobStatusReport report;
   report.summary = summary;
   const std::int64_t left = summary.pending + summary.running;
@@ -111,8 +156,24 @@ std::string format_job_status(const JobStatusReport& report) {
   std::string text = fmt::format("job {} '{}' ({}, {}): {} runs: {} pending, {} running, {} done, {} failed, {} cancelled\n",
                                  s.job.id, s.job.name, storage::to_string(s.job.kind), storage::to_string(s.job.status),
                                  s.job.run_count, s.pending, s.running, s.done, s.failed, s.cancelled);
-  if (s.job.kind == storage::JobKind::kCampaign) {
-    return text + fmt::format("  a tuning campaign: its evaluations are on its page (autogyro report {})\n", s.job.id);
+  if (report.campaign) {
+    const CampaignProgress& c = *report.campaign;
+    text = fmt::format("job {} '{}' (campaign, {}): {} of {} evaluations{}\n", s.job.id, s.job.name,
+                       storage::to_string(s.job.status), c.evaluations, c.budget > 0 ? std::to_string(c.budget) : "?",
+                       c.budget > 0 ? " (the budget; the optimiser may stop earlier)" : "");
+    if (c.best_objective) {
+      text += fmt::format("  best feasible so far: evaluation {}, objective {} = {}; {} of {} evaluations feasible\n",
+                          *c.best_index, c.objective_name.empty() ? "objective" : c.objective_name, rounded(*c.best_objective),
+                          c.feasible, c.evaluations);
+      for (const storage::CampaignConstraintValue& constraint : c.best_constraints) {
+        text += fmt::format("    {} = {} (limit {}: {})\n", constraint.name, rounded(constraint.value), rounded(constraint.limit),
+                            constraint.value <= constraint.limit ? "met" : "NOT met");
+      }
+    } else {
+      text += fmt::format("  no feasible evaluation yet ({} stored)\n", c.evaluations);
+    }
+    if (c.eta_s) text += fmt::format("  ETA {} for {} evaluations left at the rate so far\n", batch::format_duration(*c.eta_s), c.budget - c.evaluations);
+    return text + fmt::format("  its page: autogyro report {}\n", s.job.id);
   }
   const std::int64_t left = s.pending + s.running;
   const std::string elapsed = batch::format_duration(report.elapsed_s.value_or(NAN));
@@ -175,6 +236,25 @@ nlohmann::json job_status_json(const JobStatusReport& report) {
                       {"running_for_s", optional_number(lease.running_for_s)}});
   }
   job["running_runs"] = leases;
+  if (report.campaign) {
+    const CampaignProgress& c = *report.campaign;
+    nlohmann::json constraints = nlohmann::json::array();
+    for (const storage::CampaignConstraintValue& constraint : c.best_constraints) {
+      constraints.push_back({{"name", constraint.name},
+                             {"value", optional_number(constraint.value)},
+                             {"limit", constraint.limit},
+                             {"met", constraint.value <= constraint.limit}});
+    }
+    job["campaign"] = {{"evaluations", c.evaluations},
+                       {"budget", c.budget},
+                       {"feasible", c.feasible},
+                       {"objective", c.objective_name},
+                       {"best_index", c.best_index ? nlohmann::json(*c.best_index) : nlohmann::json(nullptr)},
+                       {"best_objective", optional_number(c.best_objective)},
+                       {"best_constraints", constraints},
+                       {"last_evaluation_at", optional_number(c.last_evaluation_at)},
+                       {"eta_s", optional_number(c.eta_s)}};
+  }
   return job;
 }
 

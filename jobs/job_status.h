@@ -13,7 +13,8 @@
 //                finished yet or no worker holds a run of the job that is not known dead (nobody
 //                is working on it: see eta_note).
 //
-// A tuning campaign has no runs: its text says where its evaluations are instead.
+// A tuning campaign has no runs: its progress is its evaluations (done of the budget, the best
+// feasible objective so far and its constraints, an ETA at the evaluation rate so far).
 // Liveness of a lease's worker: batch::lease_owner_state() (same host: its pid checked now).
 //
 // Thread safety: plain functions; a reader is used by one thread at a time.
@@ -41,6 +42,20 @@ struct RunLeaseStatus {
   std::optional<double> running_for_s;  // since this claim
 };
 
+// Where a tuning campaign is (its evaluations are its progress; it has no runs).
+struct CampaignProgress {
+  std::int64_t evaluations = 0;            // stored so far
+  std::int64_t budget = 0;                 // the spec's max_evaluations summed over its stages (the
+                                           // optimiser may stop earlier); 0 when the spec cannot be read
+  std::int64_t feasible = 0;               // evaluations that met every constraint
+  std::optional<std::int64_t> best_index;  // the best feasible evaluation (lowest objective)
+  std::optional<double> best_objective;
+  std::string objective_name;              // e.g. "altitude_deficit_mean_m mean" ("" when unknown)
+  std::vector<storage::CampaignConstraintValue> best_constraints;  // at the best evaluation
+  std::optional<double> last_evaluation_at;  // store clock [s]
+  std::optional<double> eta_s;             // evaluations left at the rate so far (while active)
+};
+
 struct JobStatusReport {
   storage::JobSummary summary;
   std::optional<double> started_at;   // store clock [s since the epoch]
@@ -54,6 +69,7 @@ struct JobStatusReport {
   std::string eta_note;               // why there is no ETA, or "" ("done", "no worker holds a run", ...)
   std::vector<std::pair<std::string, std::int64_t>> failure_reasons;  // most frequent first
   std::vector<RunLeaseStatus> leases;  // the running runs, by index
+  std::optional<CampaignProgress> campaign;  // a tuning campaign's evaluations
 };
 
 using LivenessCheck = std::function<batch::LeaseOwnerState(const std::string& lease_owner)>;

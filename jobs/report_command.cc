@@ -150,10 +150,28 @@ bool is_campaign(const std::string& database_path, std::int64_t job_id) {
 
 }  // namespace
 
-int run_report(const ReportArguments& arguments, std::ostream& out, std::ostream& err) {
+reports::ReportFiles write_report_page(const std::string& database_path, std::int64_t job_id, const std::string& out_html,
+                                       std::optional<std::int64_t> run_index, double confidence, int plot_threads) {
+  if (is_campaign(database_path, job_id)) {
+    if (run_index) {
+      throw std::invalid_argument(fmt::format("--run {}: job {} is a tuning campaign, which has no runs to draw (its flights "
+                                              "are in the evaluations table)",
+                                              *run_index, job_id));
+    }
+    reports::CampaignReportOptions campaign;
+    campaign.confidence = confidence;
+    campaign.plot_threads = plot_threads;
+    return reports::write_campaign_report(database_path, job_id, out_html, campaign_definition_reader(), campaign);
+  }
   reports::ReportOptions options;
-  if (arguments.run_index >= 0) options.run_index = arguments.run_index;
-  options.confidence = arguments.confidence;
+  options.run_index = run_index;
+  options.confidence = confidence;
+  options.plot_threads = plot_threads;
+  options.equilibrium_curves = job_equilibrium_curves(database_path, job_id);
+  return reports::write_job_report(database_path, job_id, out_html, options);
+}
+
+int run_report(const ReportArguments& arguments, std::ostream& out, std::ostream& err) {
   const auto start = std::chrono::steady_clock::now();
   storage::OutputPlan plan;  // checked before any work (storage/output_files.h)
   plan.database("--db", arguments.database_path);
@@ -161,20 +179,9 @@ int run_report(const ReportArguments& arguments, std::ostream& out, std::ostream
   plan.check();
   reports::ReportFiles files;
   try {
-    if (is_campaign(arguments.database_path, arguments.job_id)) {
-      if (arguments.run_index >= 0) {
-        err << "autogyro report: --run " << arguments.run_index << ": job " << arguments.job_id
-            << " is a tuning campaign, which has no runs to draw (its flights are in the evaluations table)\n";
-        return 2;
-      }
-      reports::CampaignReportOptions campaign;
-      campaign.confidence = arguments.confidence;
-      files = reports::write_campaign_report(arguments.database_path, arguments.job_id, arguments.out_html,
-                                            campaign_definition_reader(), campaign);
-    } else {
-      options.equilibrium_curves = job_equilibrium_curves(arguments.database_path, arguments.job_id);
-      files = reports::write_job_report(arguments.database_path, arguments.job_id, arguments.out_html, options);
-    }
+    files = write_report_page(arguments.database_path, arguments.job_id, arguments.out_html,
+                              arguments.run_index >= 0 ? std::optional<std::int64_t>(arguments.run_index) : std::nullopt,
+                              arguments.confidence);
   } catch (const storage::StorageError& error) {
     err << "autogyro report: cannot read the database: " << error.what() << "\n";
     return 2;

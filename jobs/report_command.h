@@ -10,6 +10,8 @@
 // Thread safety: run_report() is a plain function; it opens its own read-only connection.
 #pragma once
 
+#include <optional>
+
 #include <cstdint>
 #include <iosfwd>
 #include <string>
@@ -42,6 +44,14 @@ void add_report_options(CLI::App& command, ReportArguments& arguments);
 // page without them still renders); never throws for a trim failure.
 std::vector<reports::EquilibriumCurve> equilibrium_curves(const core::ClosedLoopScenario& scenario,
                                                           const std::vector<double>& level_winds, core::ModelCache& cache);
+// The page `report` writes (planned by the caller, storage/output_files.h): the campaign page for
+// a tuning campaign, else the job page with its equilibrium curves (and, with `run_index`, that
+// run's figures). `autogyro serve` builds its pages with it.
+// @throws std::invalid_argument for --run of a campaign; reports::ReportError, storage::StorageError
+//   as reports/html_report.h and reports/campaign_report.h.
+reports::ReportFiles write_report_page(const std::string& database_path, std::int64_t job_id, const std::string& out_html,
+                                       std::optional<std::int64_t> run_index, double confidence, int plot_threads = 0);
+
 int run_report(const ReportArguments& arguments, std::ostream& out, std::ostream& err);
 
 }  // namespace autogyro::jobs
