@@ -43,6 +43,8 @@ find_package(MPI REQUIRED COMPONENTS CXX)
 find_package(OpenSSL REQUIRED)  # SHA-256 of job specs
 find_package(Boost 1.74 REQUIRED)  # Boost.Math distributions (core/statistics), header-only
 find_program(GNUPLOT_EXECUTABLE gnuplot REQUIRED)
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(HTTPLIB REQUIRED IMPORTED_TARGET cpp-httplib)  # autogyro serve (Debian libcpp-httplib-dev)
 
 # ---- Build provenance (git commit), regenerated on every build, rewritten only when it changes ---
 set(AUTOGYRO_GENERATED_DIR ${CMAKE_BINARY_DIR}/generated)
@@ -58,7 +60,7 @@ add_custom_target(autogyro_build_info
 #   batch     -> core, storage (OpenMP, MPI)
 #   optimize  -> batch, core, storage (NLopt)
 #   reports   -> storage, core, optimize (gnuplot at run time)
-#   jobs      -> core, storage, batch, optimize, reports (toml++, CLI11, json, fmt, MPI)
+#   jobs      -> core, storage, batch, optimize, reports (toml++, CLI11, json, fmt, MPI, cpp-httplib)
 #   autogyro  -> jobs
 # Each library puts the repository root on its PUBLIC include path (headers are included as
 # "<folder>/<file>.h"); the arrows above are the target_link_libraries of each folder and the

@@ -20,6 +20,8 @@ add_library(autogyro_jobs
   campaign_spec.cc
   tune_campaign.cc
   tune_command.cc
+  results_service.cc
+  serve_command.cc
   ${AUTOGYRO_GENERATED_DIR}/build_info.cc
 )
 target_include_directories(autogyro_jobs PUBLIC ${PROJECT_SOURCE_DIR})
@@ -27,7 +29,8 @@ add_dependencies(autogyro_jobs autogyro_build_info)
 set_source_files_properties(${AUTOGYRO_GENERATED_DIR}/build_info.cc PROPERTIES GENERATED TRUE)
 target_link_libraries(autogyro_jobs PUBLIC
   autogyro_core autogyro_storage autogyro_batch autogyro_optimize autogyro_reports
-  tomlplusplus::tomlplusplus nlohmann_json::nlohmann_json CLI11::CLI11 fmt::fmt MPI::MPI_CXX OpenMP::OpenMP_CXX OpenSSL::Crypto)
+  tomlplusplus::tomlplusplus nlohmann_json::nlohmann_json CLI11::CLI11 fmt::fmt MPI::MPI_CXX OpenMP::OpenMP_CXX OpenSSL::Crypto
+  PkgConfig::HTTPLIB)
 
 add_executable(autogyro main.cc)
 target_link_libraries(autogyro PRIVATE autogyro_jobs)

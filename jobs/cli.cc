@@ -17,6 +17,7 @@
 #include "jobs/regress_command.h"
 #include "jobs/replay_command.h"
 #include "jobs/report_command.h"
+#include "jobs/serve_command.h"
 #include "jobs/service_commands.h"
 #include "jobs/simulate_command.h"
 #include "jobs/tune_command.h"
@@ -84,6 +85,10 @@ int run_cli(const std::vector<std::string>& arguments, std::ostream& out, std::o
   CompareArguments compare;
   add_compare_options(*app.add_subcommand("compare", "Compare two jobs flown over the same design: paired differences per KPI, a page"), compare);
   actions["compare"] = [&] { return run_compare(compare, out, err); };
+
+  ServeArguments serve;
+  add_serve_options(*app.add_subcommand("serve", "Serve the results file in a browser and over a JSON API (a live dashboard, pages, submit)"), serve);
+  actions["serve"] = [&] { return run_serve(serve, out, err); };
 
   RegressArguments regress;
   add_regress_options(*app.add_subcommand("regress", "Run a regression suite against a baseline: PASS, DIFF or FAIL per case, a report page"), regress);

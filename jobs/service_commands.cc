@@ -158,7 +158,10 @@ std::int64_t submit_job_file(const std::string& spec_path, const std::string& da
   plan.input("the job spec", spec_path);
   plan.database("--db", database_path);
   plan.check();
-  const JobSpec spec = load_job_spec_file(spec_path);  // validated before the database is touched
+  return submit_job_spec(load_job_spec_file(spec_path), spec_path, database_path);  // validated before the database is touched
+}
+
+std::int64_t submit_job_spec(const JobSpec& spec, const std::string& origin, const std::string& database_path) {
   const std::vector<RunDesign> designs = design_runs(spec);
   std::vector<storage::RunSeed> seeds;
   seeds.reserve(designs.size());
@@ -169,7 +172,7 @@ std::int64_t submit_job_file(const std::string& spec_path, const std::string& da
   job.spec_text = spec.text;
   job.spec_hash = spec.hash;
   job.job_seed = spec.seed;
-  job.provenance_json = provenance_json(spec, spec_path);
+  job.provenance_json = provenance_json(spec, origin);
   storage::ResultsStore store(database_path);
   return store.create_job(job, static_cast<std::int64_t>(seeds.size()), seeds);
 }

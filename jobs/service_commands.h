@@ -37,6 +37,8 @@
 #include <iosfwd>
 #include <string>
 
+#include "jobs/job_spec.h"
+
 namespace CLI {
 class App;
 }
@@ -102,5 +104,8 @@ int run_run(const RunArguments& arguments, std::ostream& out, std::ostream& err)
 // (program version, git commit, library versions, host). Returns the job id.
 // @throws SpecError for the spec, storage::StorageError for the database (nothing written).
 std::int64_t submit_job_file(const std::string& spec_path, const std::string& database_path);
+// The same for a parsed spec (the service's POST /api/jobs): `origin` is recorded in the job's
+// provenance as its spec_file (e.g. "submitted over HTTP").
+std::int64_t submit_job_spec(const JobSpec& spec, const std::string& origin, const std::string& database_path);
 
 }  // namespace autogyro::jobs

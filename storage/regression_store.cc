@@ -308,6 +308,28 @@ std::int64_t store_regression(ResultsStore& store, const RegressionRecord& regre
   return id;
 }
 
+std::vector<RegressionRecord> list_regressions(Database& database, std::int64_t limit) {
+  std::vector<RegressionRecord> list;
+  Statement select(database,
+                   "SELECT id, baseline_name, suite_name, suite_hash, created_at, verdict, pass_count, diff_count, fail_count "
+                   "FROM regression ORDER BY id DESC LIMIT ?1");
+  select.bind(1, limit);
+  while (select.step()) {
+    RegressionRecord regression;
+    regression.id = select.column_int(0);
+    regression.baseline_name = select.column_text(1);
+    regression.suite_name = select.column_text(2);
+    regression.suite_hash = select.column_text(3);
+    regression.created_at = select.column_double(4);
+    regression.verdict = select.column_text(5);
+    regression.pass_count = select.column_int(6);
+    regression.diff_count = select.column_int(7);
+    regression.fail_count = select.column_int(8);
+    list.push_back(std::move(regression));
+  }
+  return list;
+}
+
 std::optional<RegressionRecord> find_regression(Database& database, std::int64_t id) {
   RegressionRecord regression;
   {

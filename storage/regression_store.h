@@ -132,4 +132,8 @@ std::int64_t store_regression(ResultsStore& store, const RegressionRecord& regre
 // A stored regression run with cases and quantities (baseline/current snapshots left empty).
 std::optional<RegressionRecord> find_regression(Database& database, std::int64_t id);
 
+// Every stored regression run, newest first, without its cases (at most `limit`); none in a file
+// without the regression tables.
+std::vector<RegressionRecord> list_regressions(Database& database, std::int64_t limit);
+
 }  // namespace autogyro::storage

@@ -89,12 +89,13 @@ std::optional<JobRecord> ResultsReader::job(std::int64_t job_id) {
   return read_job(select);
 }
 
-std::vector<RunRecord> ResultsReader::runs(std::int64_t job_id) {
-  Statement select(database_,
-                   "SELECT job_id, run_index, seed, parameters_json, status, failure_reason, attempts, lease_owner, "
-                   "lease_expires_at, started_at, finished_at, wall_time_s, solver_json "
-                   "FROM run WHERE job_id = ?1 ORDER BY run_index");
-  select.bind(1, job_id);
+namespace {
+
+constexpr const char* kRunColumns =
+    "SELECT job_id, run_index, seed, parameters_json, status, failure_reason, attempts, lease_owner, "
+    "lease_expires_at, started_at, finished_at, wall_time_s, solver_json FROM run ";
+
+std::vector<RunRecord> read_runs(Statement& select) {
   std::vector<RunRecord> runs;
   while (select.step()) {
     RunRecord run;
@@ -114,6 +115,37 @@ std::vector<RunRecord> ResultsReader::runs(std::int64_t job_id) {
     runs.push_back(std::move(run));
   }
   return runs;
+}
+
+}  // namespace
+
+std::vector<RunRecord> ResultsReader::runs(std::int64_t job_id) {
+  Statement select(database_, std::string(kRunColumns) + "WHERE job_id = ?1 ORDER BY run_index");
+  select.bind(1, job_id);
+  return read_runs(select);
+}
+
+std::vector<RunRecord> ResultsReader::runs_page(std::int64_t job_id, std::int64_t first_index, std::int64_t limit) {
+  Statement select(database_, std::string(kRunColumns) + "WHERE job_id = ?1 AND run_index >= ?2 ORDER BY run_index LIMIT ?3");
+  select.bind(1, job_id).bind(2, first_index).bind(3, limit);
+  return read_runs(select);
+}
+
+std::vector<RunRecord> ResultsReader::runs_finished_after(std::int64_t job_id, double after_s, std::int64_t after_index,
+                                                          std::int64_t limit) {
+  Statement select(database_, std::string(kRunColumns) +
+                                  "WHERE job_id = ?1 AND finished_at IS NOT NULL AND (finished_at > ?2 OR (finished_at = ?2 "
+                                  "AND run_index > ?3)) AND status IN ('done', 'failed') ORDER BY finished_at, run_index LIMIT ?4");
+  select.bind(1, job_id).bind(2, after_s).bind(3, after_index).bind(4, limit);
+  return read_runs(select);
+}
+
+MetricTable ResultsReader::metrics_of_runs(std::int64_t job_id, std::int64_t first_index, std::int64_t last_index) {
+  Statement select(database_, "SELECT run_index, name, value FROM metric WHERE job_id = ?1 AND run_index BETWEEN ?2 AND ?3");
+  select.bind(1, job_id).bind(2, first_index).bind(3, last_index);
+  MetricTable table;
+  while (select.step()) table[select.column_int(0)][select.column_text(1)] = column_optional_double(select, 2);
+  return table;
 }
 
 MetricTable ResultsReader::metrics(std::int64_t job_id) {

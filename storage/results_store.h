@@ -416,6 +416,13 @@ class ResultsReader {
   std::optional<JobSummary> job_summary(std::int64_t job_id);
   std::optional<JobRecord> job(std::int64_t job_id);
   std::vector<RunRecord> runs(std::int64_t job_id);  // by run index
+  // At most `limit` runs from run index `first_index` on, by run index (a page of a large job).
+  std::vector<RunRecord> runs_page(std::int64_t job_id, std::int64_t first_index, std::int64_t limit);
+  // At most `limit` runs done or failed after the cursor (finished_at, run_index), in that order:
+  // what finished since a client last asked.
+  std::vector<RunRecord> runs_finished_after(std::int64_t job_id, double after_s, std::int64_t after_index, std::int64_t limit);
+  // The metrics of runs first_index..last_index only.
+  MetricTable metrics_of_runs(std::int64_t job_id, std::int64_t first_index, std::int64_t last_index);
   MetricTable metrics(std::int64_t job_id);
   std::vector<std::string> metric_names(std::int64_t job_id);  // sorted, distinct
   // One metric over the runs that have it: (run_index, value), by run index.
