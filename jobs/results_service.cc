@@ -249,6 +249,13 @@ struct ResultsService::Impl {
   }
 
   void routes() {
+    server.Get("/favicon.ico", [](const httplib::Request&, httplib::Response& response) {
+      response.set_header("Cache-Control", "max-age=86400");
+      response.set_content(
+          "<svg xmlns=\"http://www.w3.org/2000/svg\" viewBox=\"0 0 16 16\"><circle cx=\"8\" cy=\"8\" r=\"7\" fill=\"#1f3b57\"/>"
+          "<path d=\"M2 8h12M8 2v12\" stroke=\"#fff\" stroke-width=\"1.5\"/></svg>",
+          "image/svg+xml");
+    });
     server.Get("/static/live.js", [](const httplib::Request&, httplib::Response& response) {
       response.set_header("Cache-Control", "no-cache");
       response.set_content(reports::live_script(), "text/javascript; charset=utf-8");

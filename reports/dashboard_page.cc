@@ -240,8 +240,8 @@ const char* const kScript = R"js(
         `${c.evaluations} of ${c.budget || '?'} evaluations (${c.feasible} feasible); status ${job.status}; ETA ${duration(c.eta_s)}`;
       document.getElementById('campaign-best').textContent = c.best_objective === null
         ? 'no feasible evaluation yet'
-        : `best feasible so far: ${c.objective} = ${fixed(c.best_objective, 6)} at evaluation ${c.best_index}; ` +
-          c.best_constraints.map((k) => `${k.name} ${fixed(k.value, 5)} (limit ${fixed(k.limit, 5)}, ${k.met ? 'met' : 'NOT met'})`).join('; ');
+        : [`best feasible so far: ${c.objective} = ${fixed(c.best_objective, 6)} at evaluation ${c.best_index}`,
+           ...c.best_constraints.map((k) => `${k.name} ${fixed(k.value, 5)} (limit ${fixed(k.limit, 5)}, ${k.met ? 'met' : 'NOT met'})`)].join('; ');
       for (;;) {
         const page = await (await fetch(`/api/jobs/${id}/evaluations?offset=${evaluations.length}&limit=500`, {cache: 'no-store'})).json();
         evaluations.push(...page.evaluations);

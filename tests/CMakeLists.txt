@@ -61,3 +61,13 @@ if(Python3_Interpreter_FOUND)
                    ${CMAKE_CURRENT_BINARY_DIR}/read-results-test)
   set_tests_properties(ReadResults.MatchesExport PROPERTIES LABELS quick)
 endif()
+
+# autogyro serve in a real browser (Debian's Chromium through Selenium and ChromeDriver): the
+# dashboard's progress advancing without a reload while a worker inside the server flies a job, a
+# job page, a campaign's live page, a comparison, no console errors. /usr/bin/python3 is the
+# interpreter that sees Debian's python3-selenium; without it (or the browser) the test says why and
+# is skipped (exit 77).
+add_test(NAME Service.DashboardInARealBrowser
+         COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/service/dashboard_browser_test.py
+                 $<TARGET_FILE:autogyro> ${CMAKE_CURRENT_BINARY_DIR}/dashboard-browser-test)
+set_tests_properties(Service.DashboardInARealBrowser PROPERTIES LABELS long SKIP_RETURN_CODE 77 TIMEOUT 600)
