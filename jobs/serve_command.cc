@@ -6,6 +6,7 @@
 
 #include <CLI/CLI.hpp>
 #include <atomic>
+#include <filesystem>
 #include <fstream>
 #include <optional>
 #include <ostream>
@@ -19,6 +20,7 @@
 #include "jobs/cli_checks.h"
 #include "jobs/job_spec.h"
 #include "jobs/results_service.h"
+#include "storage/results_store.h"
 
 namespace autogyro::jobs {
 namespace {
@@ -82,6 +84,9 @@ int run_serve(const ServeArguments& arguments, std::ostream& out, std::ostream& 
   sigaddset(&signals, SIGTERM);
   pthread_sigmask(SIG_BLOCK, &signals, nullptr);
 
+  if (options.allow_submit && !std::filesystem::exists(options.database_path)) {
+    storage::ResultsStore create(options.database_path);  // a new results file for the specs to come
+  }
   ResultsService service(options);
   int port = 0;
   try {

@@ -6,6 +6,9 @@
 // Runs until SIGINT or SIGTERM: the server stops taking requests, the worker stops claiming and
 // stores the runs in flight, and the command exits 0.
 //
+// With --allow-submit a missing results file is created (the specs to come are stored in it);
+// without, the file must exist.
+//
 // Exit codes: 0 stopped by a signal; 2 for bad options (a non-loopback address without a token, an
 // unreadable token file, a missing database, an address that cannot be bound).
 //

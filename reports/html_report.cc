@@ -41,9 +41,15 @@ std::string ReportBuilder::replay_command(std::int64_t run_index) const {
 
 // The sampled values of a run as HTML lines "key = value" (4 significant digits).
 std::string ReportBuilder::parameter_lines(std::int64_t run_index) const {
-  const auto found = data_.parameters.find(run_index);
-  if (found == data_.parameters.end() || found->second.empty()) return "";
   std::string lines;
+  if (const auto texts = data_.text_parameters.find(run_index); texts != data_.text_parameters.end()) {
+    for (const auto& [key, value] : texts->second) {
+      if (!lines.empty()) lines += "<br>";
+      lines += "<span class=\"kv\"><code>" + html_escape(key) + "</code> = \"" + html_escape(value) + "\"</span>";
+    }
+  }
+  const auto found = data_.parameters.find(run_index);
+  if (found == data_.parameters.end() || found->second.empty()) return lines;
   for (const auto& [key, value] : found->second) {
     if (!lines.empty()) lines += "<br>";
     lines += "<span class=\"kv\"><code>" + html_escape(key) + "</code> = " + html_escape(display(value)) + "</span>";

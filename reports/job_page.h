@@ -297,6 +297,8 @@ struct JobData {
   storage::MetricTable metrics;
   std::map<std::int64_t, std::map<std::string, double>> parameters;  // numeric sampled values
   std::vector<std::string> parameter_names;                         // sorted
+  std::map<std::int64_t, std::map<std::string, std::string>> text_parameters;  // sampled text values (e.g. controller.mode)
+  std::vector<std::string> text_parameter_names;                               // sorted
   std::vector<std::string> metric_names;                            // sorted
   std::int64_t finished = 0;
 
@@ -365,7 +367,7 @@ inline JobData load_job(storage::ResultsReader& reader, std::int64_t job_id, con
   data.runs = reader.runs(job_id);
   data.metrics = reader.metrics(job_id);
   data.metric_names = reader.metric_names(job_id);
-  std::set<std::string> names;
+  std::set<std::string> names, text_names;
   for (const RunRecord& run : data.runs) {
     if (JobData::is_finished(run)) ++data.finished;
     if (run.parameters_json.empty()) continue;
@@ -374,8 +376,16 @@ inline JobData load_job(storage::ResultsReader& reader, std::int64_t job_id, con
     std::map<std::string, double>& values = data.parameters[run.run_index];
     collect_parameters("", parsed, values);
     for (const auto& [key, value] : values) names.insert(key);
+    if (parsed.is_object()) {
+      for (const auto& [key, value] : parsed.items()) {
+        if (!value.is_string()) continue;
+        data.text_parameters[run.run_index][key] = value.get<std::string>();
+        text_names.insert(key);
+      }
+    }
   }
   data.parameter_names.assign(names.begin(), names.end());
+  data.text_parameter_names.assign(text_names.begin(), text_names.end());
   return data;
 }
 
@@ -424,6 +434,12 @@ class ReportBuilder {
   // Per level and law: the true and constrained maxima beside the flown pitch and the settled
   // deficits (mean with its t interval over `runs`; one run: its values).
   void level_verdict_table(const std::vector<FlownLaw>& laws, bool intervals);
+  // For a job that flies several laws: the verdict names the better law on the KPIs that matter
+  // first (settled deficit below the constrained maximum, time above the tension limit, failure
+  // rate), with paired differences (runs paired by seed: the same design point) and their
+  // intervals, and where the better law loses (a KPI, a level). Sets `verdict`'s headline and state
+  // and appends its points; false (nothing set) for fewer than two laws with finished runs.
+  bool law_comparison_verdict(const std::vector<FlownLaw>& laws, page::Verdict& verdict) const;
   int level_count() const;
   void runs_section();
   void campaign_section();

@@ -232,14 +232,29 @@ void ReportBuilder::band_section() {
 
 void ReportBuilder::runs_section() {
   begin_section("runs", "All runs");
-  CsvTable table{"runs", {"run_index", "seed", "status", "attempts", "wall_time_s", "failure_reason", "parameters_json"}, {}};
+  // The law each run flew, and every sampled key (text values such as controller.mode included).
+  std::map<std::int64_t, std::string> law_of;
+  for (const FlownLaw& law : flown_laws(data_.runs, data_.job.spec_text)) {
+    for (const std::int64_t run : law.runs) law_of[run] = law.mode;
+  }
+  CsvTable table{"runs", {"run_index", "seed", "status", "law", "attempts", "wall_time_s", "failure_reason", "parameters_json"}, {}};
+  for (const std::string& name : data_.text_parameter_names) table.columns.push_back("parameter:" + name);
   for (const std::string& name : data_.parameter_names) table.columns.push_back("parameter:" + name);
   for (const std::string& name : data_.metric_names) table.columns.push_back(name);
   std::vector<std::vector<std::string>> html;
   for (const RunRecord& run : data_.runs) {
+    const std::string law = law_of.count(run.run_index) ? law_of.at(run.run_index) : "";
     std::vector<std::string> row = {std::to_string(run.run_index), std::to_string(run.seed), std::string(storage::to_string(run.status)),
-                                    std::to_string(run.attempts), run.wall_time_s ? csv_number(*run.wall_time_s) : "",
+                                    law, std::to_string(run.attempts), run.wall_time_s ? csv_number(*run.wall_time_s) : "",
                                     run.failure_reason, run.parameters_json};
+    const auto texts = data_.text_parameters.find(run.run_index);
+    for (const std::string& name : data_.text_parameter_names) {
+      std::string value;
+      if (texts != data_.text_parameters.end()) {
+        if (const auto found = texts->second.find(name); found != texts->second.end()) value = found->second;
+      }
+      row.push_back(value);
+    }
     const auto parameters = data_.parameters.find(run.run_index);
     for (const std::string& name : data_.parameter_names) {
       double value = kNaN;
@@ -259,7 +274,8 @@ void ReportBuilder::runs_section() {
     table.rows.push_back(std::move(row));
     if (html.size() < kMaximumHtmlRunRows) {
       html.push_back({std::to_string(run.run_index), "<code>" + std::to_string(run.seed) + "</code>",
-                      html_escape(std::string(storage::to_string(run.status))), std::to_string(run.attempts),
+                      html_escape(std::string(storage::to_string(run.status))), "<code>" + html_escape(law) + "</code>",
+                      std::to_string(run.attempts),
                       html_escape(run.wall_time_s ? display(*run.wall_time_s) : display(kNaN)), html_escape(run.failure_reason),
                       parameter_lines(run.run_index)});
     }
@@ -268,8 +284,9 @@ void ReportBuilder::runs_section() {
     note(fmt::format("The first {} of {} runs are listed; the CSV has them all, with every parameter and metric.",
                      kMaximumHtmlRunRows, data_.runs.size()));
   }
-  add_table(table, html, {"run", "seed", "status", "attempts", "wall time [s]", "failure reason", "sampled parameters"},
-            {"", "", "text", "", "", "text", "text params"}, "Every run of the job (the CSV adds every parameter and metric).");
+  add_table(table, html, {"run", "seed", "status", "law", "attempts", "wall time [s]", "failure reason", "sampled parameters"},
+            {"", "", "text", "text", "", "", "text", "text params"},
+            "Every run of the job with the law it flew (the CSV adds every sampled key and metric).");
   end_section();
 }
 

@@ -19,41 +19,69 @@ void ReportBuilder::kpi_table(const std::string& id, const std::string& title, c
   std::vector<std::string> header = {"metric", "n", "mean", "sd", "min"};
   for (const char* label : kProbabilityLabels) header.push_back(label);
   header.push_back("max");
+  // A job that flies several laws: one row per law and metric (never pooled), the laws adjacent.
+  const std::vector<FlownLaw> laws = flown_laws(data_.runs, data_.job.spec_text);
+  const bool per_law = laws.size() > 1;
+  if (per_law) {
+    table.columns.insert(table.columns.begin(), "law");
+    header.insert(header.begin(), "law");
+  }
   std::vector<std::vector<std::string>> html;
   for (const std::string& name : metrics) {
-    const std::vector<double> values = data_.plain_values(name);
-    const Summary s = summarize(values, kProbabilities, options_.confidence);
-    const std::string unit = metric_unit(name);
-    std::vector<std::string> row = {name,
-                                    unit,
-                                    std::to_string(s.n),
-                                    std::to_string(data_.finished - static_cast<std::int64_t>(s.n)),
-                                    csv_number(s.mean),
-                                    csv_number(s.mean_interval.lower),
-                                    csv_number(s.mean_interval.upper),
-                                    csv_number(s.standard_deviation),
-                                    csv_number(s.minimum)};
-    const std::string label = metric_label(name) == name ? "" : "<span class=\"name\">" + html_escape(with_unit(metric_label(name), unit)) + "</span>";
-    std::vector<std::string> shown = {
-        label + "<code>" + html_escape(name) + "</code>" + (label.empty() && !unit.empty() ? html_escape(" [" + unit + "]") : ""),
-        std::to_string(s.n), value_with_interval(s.mean, s.mean_interval), html_escape(display(s.standard_deviation)),
-        html_escape(display(s.minimum))};
-    for (const QuantileEstimate& q : s.quantiles) {
-      row.push_back(csv_number(q.value));
-      row.push_back(csv_number(q.interval.lower));
-      row.push_back(csv_number(q.interval.upper));
-      row.push_back(csv_number(q.interval.confidence));
-      shown.push_back(value_with_interval(q.value, q.interval));
+    for (std::size_t group = 0; group < (per_law ? laws.size() : 1); ++group) {
+      std::vector<double> values;
+      if (per_law) {
+        for (const std::int64_t run : laws[group].runs) {
+          const RunRecord* record = data_.run(run);
+          if (record == nullptr || !JobData::is_finished(*record)) continue;
+          if (const auto value = data_.metric(run, name); value && std::isfinite(*value)) values.push_back(*value);
+        }
+      } else {
+        values = data_.plain_values(name);
+      }
+      const Summary s = summarize(values, kProbabilities, options_.confidence);
+      const std::string unit = metric_unit(name);
+      const std::int64_t finished = per_law ? static_cast<std::int64_t>(std::count_if(laws[group].runs.begin(), laws[group].runs.end(), [&](std::int64_t run) {
+        const RunRecord* record = data_.run(run);
+        return record != nullptr && JobData::is_finished(*record);
+      })) : data_.finished;
+      std::vector<std::string> row = {name,
+                                      unit,
+                                      std::to_string(s.n),
+                                      std::to_string(finished - static_cast<std::int64_t>(s.n)),
+                                      csv_number(s.mean),
+                                      csv_number(s.mean_interval.lower),
+                                      csv_number(s.mean_interval.upper),
+                                      csv_number(s.standard_deviation),
+                                      csv_number(s.minimum)};
+      const std::string label = metric_label(name) == name ? "" : "<span class=\"name\">" + html_escape(with_unit(metric_label(name), unit)) + "</span>";
+      std::vector<std::string> shown = {
+          label + "<code>" + html_escape(name) + "</code>" + (label.empty() && !unit.empty() ? html_escape(" [" + unit + "]") : ""),
+          std::to_string(s.n), value_with_interval(s.mean, s.mean_interval), html_escape(display(s.standard_deviation)),
+          html_escape(display(s.minimum))};
+      for (const QuantileEstimate& q : s.quantiles) {
+        row.push_back(csv_number(q.value));
+        row.push_back(csv_number(q.interval.lower));
+        row.push_back(csv_number(q.interval.upper));
+        row.push_back(csv_number(q.interval.confidence));
+        shown.push_back(value_with_interval(q.value, q.interval));
+      }
+      row.push_back(csv_number(s.maximum));
+      row.push_back(csv_number(options_.confidence));
+      shown.push_back(html_escape(display(s.maximum)));
+      if (per_law) {
+        row.insert(row.begin(), laws[group].mode);
+        shown.insert(shown.begin(), "<code>" + html_escape(laws[group].mode) + "</code>");
+      }
+      table.rows.push_back(std::move(row));
+      html.push_back(std::move(shown));
     }
-    row.push_back(csv_number(s.maximum));
-    row.push_back(csv_number(options_.confidence));
-    shown.push_back(html_escape(display(s.maximum)));
-    table.rows.push_back(std::move(row));
-    html.push_back(std::move(shown));
   }
-  add_table(table, html, header, {"text"},
-            fmt::format("{} over {} finished runs; {:g} % confidence intervals in brackets.", title, data_.finished,
-                        100 * options_.confidence));
+  add_table(table, html, header, per_law ? std::vector<std::string>{"text", "text"} : std::vector<std::string>{"text"},
+            per_law ? fmt::format("{} per law (never pooled) over {} finished runs; {:g} % confidence intervals in brackets.", title,
+                                  data_.finished, 100 * options_.confidence)
+                    : fmt::format("{} over {} finished runs; {:g} % confidence intervals in brackets.", title, data_.finished,
+                                  100 * options_.confidence));
   end_section();
 }
 

@@ -3,6 +3,7 @@
 // and their time above it, the flights below mu_min, the settled deficits per level and law with
 // their intervals beside the true and the constrained maxima, and the law flown; for one flight
 // the same numbers of that flight.
+#include <fmt/ranges.h>
 #include <toml++/toml.h>
 
 #include <cctype>
@@ -294,6 +295,19 @@ void ReportBuilder::batch_verdict() {
   if (finished == 0) {
     verdict.state = page::Verdict::State::kInfo;
     verdict.headline = fmt::format("No finished flight yet ({} runs pending or running).", pending);
+  } else if (page::Verdict by_law; law_comparison_verdict(laws, by_law)) {
+    // Several laws: the answer is which one is better, per KPI and level; the pooled figures follow.
+    verdict.state = by_law.state;
+    verdict.headline = by_law.headline;
+    for (std::string& point : verdict.points) {
+      if (point.rfind("<b>Law ", 0) != 0 && point.rfind("<b>Not finished", 0) != 0) point = "<b>All laws together:</b> " + point;
+    }
+    verdict.points.insert(verdict.points.begin(), by_law.points.begin(), by_law.points.end());
+    if (!problems.empty()) {
+      std::string pooled;
+      for (const std::string& problem : problems) pooled += (pooled.empty() ? "" : "; ") + problem;
+      verdict.points.push_back("<b>All laws together</b> (pooled, for reference only): " + html_escape(pooled) + ".");
+    }
   } else if (problems.empty()) {
     verdict.state = page::Verdict::State::kPass;
     verdict.headline = fmt::format("All {} finished flights within the {} N tether limit and none failed.", finished,
@@ -307,6 +321,157 @@ void ReportBuilder::batch_verdict() {
   }
   page_.verdict(verdict);
   level_verdict_table(laws, true);
+}
+
+bool ReportBuilder::law_comparison_verdict(const std::vector<FlownLaw>& laws, page::Verdict& verdict) const {
+  // The finished runs of each law by seed (the design point: each law flies every point once).
+  struct LawRuns {
+    const FlownLaw* law;
+    std::map<std::uint64_t, std::int64_t> by_seed;
+    std::int64_t failed = 0;
+  };
+  std::vector<LawRuns> flown;
+  for (const FlownLaw& law : laws) {
+    LawRuns runs{&law, {}, 0};
+    for (const std::int64_t index : law.runs) {
+      const RunRecord* record = data_.run(index);
+      if (record == nullptr || !JobData::is_finished(*record)) continue;
+      runs.by_seed[record->seed] = index;
+      if (record->status == RunStatus::kFailed) ++runs.failed;
+    }
+    if (!runs.by_seed.empty()) flown.push_back(std::move(runs));
+  }
+  if (flown.size() < 2) return false;
+  const std::string level = fmt::format("{:g} %", 100 * options_.confidence);
+  const auto law_values = [&](const LawRuns& runs, const std::string& name) {
+    std::vector<double> values;
+    for (const auto& [seed, index] : runs.by_seed) {
+      if (const auto value = data_.metric(index, name)) values.push_back(*value);
+    }
+    return values;
+  };
+  // Paired differences a - b over the seeds both flew with the metric.
+  const auto paired = [&](const LawRuns& a, const LawRuns& b, const std::string& name) {
+    std::vector<double> differences;
+    for (const auto& [seed, index] : a.by_seed) {
+      const auto other = b.by_seed.find(seed);
+      if (other == b.by_seed.end()) continue;
+      const auto x = data_.metric(index, name), y = data_.metric(other->second, name);
+      if (x && y && std::isfinite(*x) && std::isfinite(*y)) differences.push_back(*x - *y);
+    }
+    return differences;
+  };
+  const auto failure_rate = [](const LawRuns& runs) {
+    return static_cast<double>(runs.failed) / static_cast<double>(runs.by_seed.size());
+  };
+  // The KPIs in the order they decide, each lower-is-better.
+  struct Kpi {
+    std::string metric;  // "" for the failure rate
+    std::string label;
+    std::string unit;
+  };
+  const std::vector<Kpi> kpis = {
+      {"settled_constrained_deficit_mean_m", "settled deficit below the constrained maximum", "m"},
+      {"time_above_tension_limit_s", fmt::format("time above the {} N tension limit", display(limits_.tension_limit_n)), "s"},
+      {"", "failure rate", ""},
+  };
+  const auto kpi_mean = [&](const LawRuns& runs, const Kpi& kpi) {
+    return kpi.metric.empty() ? failure_rate(runs) : mean(law_values(runs, kpi.metric));
+  };
+  // The winner: the lowest mean of the first KPI that separates the laws (a paired interval that
+  // excludes zero against every other law); else the lowest mean of the first KPI.
+  std::size_t winner = 0;
+  std::string decided_by;
+  for (const Kpi& kpi : kpis) {
+    std::size_t best = 0;
+    for (std::size_t k = 1; k < flown.size(); ++k) {
+      if (kpi_mean(flown[k], kpi) < kpi_mean(flown[best], kpi)) best = k;
+    }
+    bool separated = true;
+    for (std::size_t k = 0; k < flown.size() && separated; ++k) {
+      if (k == best) continue;
+      if (kpi.metric.empty()) {
+        separated = kpi_mean(flown[best], kpi) < kpi_mean(flown[k], kpi);
+      } else {
+        const std::vector<double> d = paired(flown[best], flown[k], kpi.metric);
+        separated = d.size() >= 2 && mean_interval(d, options_.confidence).upper < 0.0;
+      }
+    }
+    if (separated) {
+      winner = best;
+      decided_by = kpi.label;
+      break;
+    }
+  }
+  if (decided_by.empty()) {
+    for (std::size_t k = 1; k < flown.size(); ++k) {
+      if (kpi_mean(flown[k], kpis[0]) < kpi_mean(flown[winner], kpis[0])) winner = k;
+    }
+  }
+  const LawRuns& best = flown[winner];
+  const std::string name = best.law->mode;
+  // The KPIs of the winner against each other law, with paired intervals.
+  std::vector<std::string> against;
+  std::vector<std::string> losses;
+  for (std::size_t k = 0; k < flown.size(); ++k) {
+    if (k == winner) continue;
+    const LawRuns& other = flown[k];
+    std::string text;
+    for (const Kpi& kpi : kpis) {
+      const double mine = kpi_mean(best, kpi), theirs = kpi_mean(other, kpi);
+      if (!text.empty()) text += ", ";
+      if (kpi.metric.empty()) {
+        text += fmt::format("{} of {} flights failed against {} of {}", best.failed, best.by_seed.size(), other.failed,
+                            other.by_seed.size());
+      } else {
+        const std::vector<double> d = paired(best, other, kpi.metric);
+        text += fmt::format("{} {} {} against {} {}", kpi.label, display(mine), kpi.unit, display(theirs), kpi.unit);
+        if (d.size() >= 2) {
+          text += fmt::format(" (paired difference {} {}, {} interval {}, n = {})", display(mean(d)), kpi.unit, level,
+                              interval_text(mean_interval(d, options_.confidence)), d.size());
+        }
+      }
+      if (mine > theirs) losses.push_back(fmt::format("{} against {}: {} {} against {} {}", kpi.label, other.law->mode,
+                                                      display(mine), kpi.unit, display(theirs), kpi.unit));
+    }
+    against.push_back(fmt::format("against <code>{}</code>: {}", html_escape(other.law->mode), html_escape(text)));
+    for (int lvl = 1; lvl <= level_count(); ++lvl) {
+      const std::string metric = fmt::format("level_{}_constrained_deficit_mean_m", lvl);
+      const double mine = mean(law_values(best, metric)), theirs = mean(law_values(other, metric));
+      if (std::isfinite(mine) && std::isfinite(theirs) && mine > theirs) {
+        const double wind = mean(law_values(best, fmt::format("level_{}_mean_wind_m_s", lvl)));
+        losses.push_back(fmt::format("level {} ({} m/s) against {}: settled deficit below the constrained maximum {} m against {} m",
+                                     lvl, display(wind), other.law->mode, display(mine), display(theirs)));
+      }
+    }
+  }
+  const LawRuns& runner_up = flown[winner == 0 ? 1 : 0];
+  verdict.headline =
+      decided_by.empty()
+          ? fmt::format("No law is clearly better on these {} paired flights; {} has the lowest mean {} ({} m against {} m for {}).",
+                        best.by_seed.size(), name, kpis[0].label, display(kpi_mean(best, kpis[0])),
+                        display(kpi_mean(runner_up, kpis[0])), runner_up.law->mode)
+          : fmt::format("{} is the better law (decided by the {}): {} m below the constrained maximum against {} m ({}); "
+                        "{} s against {} s above the {} N limit; {} of {} against {} of {} flights failed.{}",
+                        name, decided_by, display(kpi_mean(best, kpis[0])), display(kpi_mean(runner_up, kpis[0])),
+                        runner_up.law->mode, display(kpi_mean(best, kpis[1])), display(kpi_mean(runner_up, kpis[1])),
+                        display(limits_.tension_limit_n), best.failed, best.by_seed.size(), runner_up.failed,
+                        runner_up.by_seed.size(),
+                        losses.empty() ? std::string(" It loses nowhere.") : fmt::format(" It loses on {}.", losses.front()));
+  const bool clean = best.failed == 0 && !(kpi_mean(best, kpis[1]) > 0.0);
+  verdict.state = decided_by.empty() ? page::Verdict::State::kInfo : clean ? page::Verdict::State::kPass : page::Verdict::State::kWarn;
+  verdict.points.push_back(fmt::format("<b>The better law: <code>{}</code></b>{}; {}.", html_escape(name),
+                                       decided_by.empty() ? " (by its mean; no paired interval separates the laws)"
+                                                          : " (decided by the " + html_escape(decided_by) + ")",
+                                       fmt::format("{}", fmt::join(against, "; "))));
+  if (!losses.empty()) {
+    std::string list;
+    for (const std::string& loss : losses) list += (list.empty() ? "" : "; ") + html_escape(loss);
+    verdict.points.push_back("<b>Where it loses:</b> " + list + ".");
+  } else {
+    verdict.points.push_back("<b>Where it loses:</b> nowhere (no KPI, no level).");
+  }
+  return true;
 }
 
 void ReportBuilder::single_verdict(std::int64_t run_index) {
