@@ -30,16 +30,31 @@ struct CompareArguments {
   std::string database_path = "autogyro.db";
   std::string out_html;
   double confidence = 0.95;
+  std::vector<std::string> allow_different;  // --allow-different: spec keys the jobs may differ in
 };
 
 void add_compare_options(CLI::App& command, CompareArguments& arguments);
 int run_compare(const CompareArguments& arguments, std::ostream& out, std::ostream& err);
 
-// The page `compare` writes (planned by the caller), with the limits of both stored specs drawn;
-// `autogyro serve` builds its comparison pages with it.
-// @throws reports::DesignMismatch, reports::ReportError, storage::StorageError as reports/job_comparison.h.
+// One key in which two specs differ: the dotted TOML key ("scenario.controller.mode",
+// "vary[1].high") and its value in each ("(absent)" where one lacks it).
+struct SpecDifference {
+  std::string key, a, b;
+};
+// Every key in which the two spec texts differ, [job] name excepted, in key order; none when
+// either text is not TOML.
+std::vector<SpecDifference> spec_differences(const std::string& spec_a, const std::string& spec_b);
+
+// The page `compare` writes (planned by the caller), with the limits of both stored specs drawn
+// and the keys in which the specs differ listed; `autogyro serve` builds its comparison pages
+// with it.
+// @throws std::invalid_argument when the specs differ in a key not in `allowed` (a key, or a table
+//   that holds it: "scenario.controller" allows every key under it), naming each key with both
+//   values; reports::DesignMismatch, reports::ReportError, storage::StorageError as
+//   reports/job_comparison.h.
 reports::JobComparisonResult write_comparison_page(const std::string& database_path, std::int64_t job_a, std::int64_t job_b,
-                                                   const std::string& out_html, double confidence, int plot_threads = 0);
+                                                   const std::string& out_html, double confidence, int plot_threads = 0,
+                                                   const std::vector<std::string>& allowed = {});
 
 // The limits of a stored job spec's [scenario.metrics] for the KPIs they bound, labelled with
 // `who` ("A", "B"); none when the text is not a job spec this program reads.

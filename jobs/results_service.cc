@@ -1,6 +1,7 @@
 #include "jobs/results_service.h"
 
 #include <fmt/format.h>
+#include <fmt/ranges.h>
 #include <stdlib.h>
 
 #include <cmath>
@@ -307,8 +308,18 @@ struct ResultsService::Impl {
                                  const std::int64_t b = whole(request.get_param_value("b"), "job b", 1, INT64_MAX);
                                  storage::ResultsReader db = reader();
                                  const std::string print = fingerprint(db, a) + "/" + fingerprint(db, b);
-                                 const std::string html = page(fmt::format("compare-{}-{}", a, b), print, [&](const std::string& path) {
-                                   write_comparison_page(options.database_path, a, b, path, 0.95, options.plot_threads);
+                                 std::vector<std::string> allowed;  // ?allow=KEY, repeatable (compare --allow-different)
+                                 for (std::size_t k = 0; k < request.get_param_value_count("allow"); ++k) {
+                                   allowed.push_back(request.get_param_value("allow", k));
+                                 }
+                                 std::string key = fmt::format("compare-{}-{}", a, b);
+                                 if (!allowed.empty()) key += "-" + storage::sha256_hex(fmt::format("{}", fmt::join(allowed, "\n"))).substr(0, 12);
+                                 const std::string html = page(key, print, [&](const std::string& path) {
+                                   try {
+                                     write_comparison_page(options.database_path, a, b, path, 0.95, options.plot_threads, allowed);
+                                   } catch (const std::invalid_argument& error) {
+                                     throw RequestError{409, std::string(error.what()) + "; here: add &allow=KEY to the address"};
+                                   }
                                  });
                                  response.set_content(html, "text/html; charset=utf-8");
                                },

@@ -13,6 +13,7 @@
 #include <set>
 #include <stdexcept>
 
+#include "core/outputs.h"
 #include "reports/comparison.h"
 #include "reports/job_page.h"
 #include "reports/report_page.h"
@@ -52,12 +53,11 @@ nlohmann::json parameters_of(const storage::RunRecord& run) {
 }
 
 // -1: less is better; +1: more is better; 0: no preferred direction.
+// From the registry of outputs (core/outputs.h); a metric it does not hold has no direction.
 int direction_of(const std::string& kpi) {
-  for (const char* lower : {"deficit", "rms", "tension", "time_above", "saturation", "failed"}) {  // not signed errors
-    if (kpi.find(lower) != std::string::npos) return -1;
-  }
-  if (kpi.find("energy_harvested") != std::string::npos) return +1;
-  return 0;
+  const std::optional<core::OutputInfo> info = core::find_metric(kpi);
+  if (!info) return 0;
+  return info->better == core::Better::kLower ? -1 : info->better == core::Better::kHigher ? +1 : 0;
 }
 
 // The KPIs of the page: the side-by-side metrics (reports/comparison.h), then the job page's main
@@ -245,13 +245,26 @@ class ComparisonPage {
                                            : page::Verdict::State::kInfo;
       std::size_t n_max = 0;
       for (const KpiComparison& c : result_.kpis) n_max = std::max(n_max, c.n);
-      v.headline = fmt::format("Job {} ({}) against job {} ({}): better on {}, worse on {}, {} of {} KPIs without a significant difference{} "
-                               "({:g} % paired t intervals of B - A, up to n = {} design points).",
-                               data_.b.job.id, data_.b.job.name, data_.a.job.id, data_.a.job.name, better, worse, none, result_.kpis.size(),
-                               other ? fmt::format(", {} different without a preferred direction", other) : "", 100 * options_.confidence,
-                               n_max);
+      // The KPIs that matter first lead: the settled deficit below the constrained maximum, the time
+      // above the tension limit, the failures; then the count over the rest.
+      std::string lead;
+      for (const char* first : {"settled_constrained_deficit_mean_m", "time_above_tension_limit_s"}) {
+        for (const KpiComparison& c : result_.kpis) {
+          if (c.kpi != first) continue;
+          lead += fmt::format("{}{} B - A = {} [{}, {}] ({})", lead.empty() ? "" : ", ", job_page::metric_label(c.kpi),
+                              with_unit_value(c.mean_difference, c.unit), display(c.ci_lower), display(c.ci_upper), c.judgement);
+        }
+      }
+      lead += fmt::format("{}failed runs {} of {} in B against {} of {} in A", lead.empty() ? "" : ", ", data_.b.failed,
+                          data_.b.runs.size(), data_.a.failed, data_.a.runs.size());
+      v.headline = fmt::format("Job {} ({}) against job {} ({}): {}. Over all {} KPIs: better on {}, worse on {}, {} without a significant "
+                               "difference{} ({:g} % paired t intervals of B - A, up to n = {} design points).",
+                               data_.b.job.id, data_.b.job.name, data_.a.job.id, data_.a.job.name, lead, result_.kpis.size(), better,
+                               worse, none, other ? fmt::format(", {} different without a preferred direction", other) : "",
+                               100 * options_.confidence, n_max);
     }
     result_.headline = v.headline;
+    result_.spec_differences = options_.spec_differences;
     for (const KpiComparison& c : result_.kpis) {
       if (!c.significant) continue;
       v.points.push_back(fmt::format("<b>{}</b> on {}: B &minus; A = {} [{}, {}] (n = {}; A {}, B {}).",
@@ -265,6 +278,14 @@ class ComparisonPage {
                                    data_.a.not_done + data_.b.not_done
                                        ? fmt::format(" ({} and {} runs not finished)", data_.a.not_done, data_.b.not_done)
                                        : ""));
+    if (options_.spec_differences.empty()) {
+      v.points.push_back("<b>What differs between the jobs:</b> nothing in their specs but the job name.");
+    } else {
+      std::string list;
+      for (const std::string& difference : options_.spec_differences) list += (list.empty() ? "" : "; ") + html_escape(difference);
+      v.points.push_back(fmt::format("<b>What differs between the jobs ({} key{}):</b> {}.", options_.spec_differences.size(),
+                                     options_.spec_differences.size() == 1 ? "" : "s", list));
+    }
     v.points.push_back(html_escape(fmt::format("{}; {}. Paired by run index over the same seeds and sampled parameters (checked).",
                                                name_a(), name_b())));
     page_.verdict(v);

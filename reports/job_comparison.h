@@ -57,6 +57,9 @@ struct KpiLimit {
 struct JobComparisonOptions {
   double confidence = 0.95;       // two-sided level of every interval, in (0, 1)
   std::vector<KpiLimit> limits;
+  // The keys in which the two jobs' specs differ, as "key: A value, B value" lines (plain text),
+  // listed in the verdict (jobs/compare_command.h computes them from the stored specs).
+  std::vector<std::string> spec_differences;
   int plot_threads = 0;           // parallel gnuplot processes (0: hardware threads, at most 8)
 };
 
@@ -76,6 +79,7 @@ struct KpiComparison {
 
 struct JobComparisonResult {
   ReportFiles files;
+  std::vector<std::string> spec_differences;  // JobComparisonOptions::spec_differences
   std::vector<KpiComparison> kpis;
   std::string headline;
 };

@@ -53,6 +53,50 @@ class Compare : public ::testing::Test {
   std::string database_;
 };
 
+TEST_F(Compare, JobsWhoseSpecsDifferAreRefusedUnlessEveryDifferingKeyIsNamed) {
+  const std::string spec_b = std::string(kSpecA) + "[scenario.controller]\nmode = \"map_schedule\"\n";
+  std::string edited = spec_b;
+  edited.replace(edited.find("tension_limit_n = 1350.0"), 24, "tension_limit_n = 1500.0");
+  std::int64_t a = 0, b = 0;
+  {
+    storage::ResultsStore store(database_);
+    a = add_job(store, "seed", 12, [](std::int64_t, std::map<std::string, double>&) {});
+    b = add_job(store, "tracking", 12, tracking_metrics, nullptr, 0, edited);
+  }
+  std::ostringstream out, err;
+  const fs::path page = directory_ / "compare.html";
+  const int refused = run_cli({"compare", std::to_string(a), std::to_string(b), "--db", database_, "--out", page.string(),
+                               "--allow-different", "scenario.controller.mode"},
+                              out, err);
+  EXPECT_EQ(refused, 2);
+  EXPECT_NE(err.str().find("differ in 2 keys of their specs"), std::string::npos) << err.str();
+  EXPECT_NE(err.str().find("scenario.controller.mode: A (absent), B \"map_schedule\""), std::string::npos) << err.str();
+  EXPECT_NE(err.str().find("scenario.metrics.tension_limit_n: A 1350.0, B 1500.0"), std::string::npos) << err.str();
+  EXPECT_NE(err.str().find("--allow-different scenario.metrics.tension_limit_n"), std::string::npos) << err.str();
+  EXPECT_FALSE(fs::exists(page)) << "refused before any page";
+  std::ostringstream out2, err2;
+  const int allowed = run_cli({"compare", std::to_string(a), std::to_string(b), "--db", database_, "--out", page.string(),
+                               "--allow-different", "scenario.controller.mode", "--allow-different", "scenario.metrics"},
+                              out2, err2);
+  EXPECT_EQ(allowed, 0) << err2.str();
+  EXPECT_NE(out2.str().find("the specs differ in (allowed):\n  scenario.controller.mode"), std::string::npos) << out2.str();
+  EXPECT_NE(read_text(page.string()).find("What differs between the jobs (2 keys)"), std::string::npos);
+}
+
+TEST_F(Compare, TheHeadlineLeadsWithTheDeficitTheTensionLimitAndTheFailures) {
+  std::int64_t a = 0, b = 0;
+  {
+    storage::ResultsStore store(database_);
+    a = add_job(store, "seed", 12, [](std::int64_t, std::map<std::string, double>&) {});
+    b = add_job(store, "tracking", 12, tracking_metrics);
+  }
+  std::string out;
+  ASSERT_EQ(compare(a, b, directory_ / "compare.html", &out, nullptr), 0);
+  const std::string headline = out.substr(0, out.find('\n'));
+  EXPECT_NE(headline.find("failed runs 1 of 12 in B against 0 of 12 in A"), std::string::npos) << headline;
+  EXPECT_LT(headline.find("failed runs"), headline.find("Over all")) << headline;
+}
+
 TEST_F(Compare, PairedDifferencesMatchTheDatabaseAndTheVerdictSaysWhichIsBetter) {
   std::int64_t a = 0, b = 0;
   {

@@ -28,11 +28,12 @@ tension_limit_n = 1350.0
 // A job of `runs` runs over the report tests' design (seeds and parameters by run index), with
 // the report tests' metrics edited by `edit`; `parameters` may replace a run's parameters JSON.
 inline std::int64_t add_job(storage::ResultsStore& store, const std::string& name, std::int64_t runs, const MetricEdit& edit,
-                     const std::function<std::string(std::int64_t)>& parameters = nullptr, std::uint64_t seed_offset = 0) {
+                     const std::function<std::string(std::int64_t)>& parameters = nullptr, std::uint64_t seed_offset = 0,
+                     const std::string& spec_text = kSpecA) {
   storage::JobRecord job;
   job.kind = storage::JobKind::kBatch;
   job.name = name;
-  job.spec_text = kSpecA;
+  job.spec_text = spec_text;
   job.spec_hash = "hash-" + name;
   job.job_seed = 7;
   job.provenance_json = R"({"git_commit": "abc"})";
