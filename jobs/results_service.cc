@@ -667,8 +667,9 @@ ResultsService::ResultsService(ServiceOptions options) {
   impl.server.set_payload_max_length(impl.options.max_body_bytes);
   impl.server.set_read_timeout(impl.options.request_timeout_s, 0);
   impl.server.set_write_timeout(impl.options.request_timeout_s, 0);
-  impl.server.set_keep_alive_max_count(100);
-  impl.server.set_keep_alive_timeout(5);
+  // No keep-alive: a kept-alive connection holds one of the pool's threads while it idles (50
+  // pollers would starve 8 threads); each answer closes its connection instead.
+  impl.server.set_keep_alive_max_count(1);
   impl.server.set_default_headers({{"Content-Security-Policy", kSecurityPolicy},
                                    {"X-Content-Type-Options", "nosniff"},
                                    {"Referrer-Policy", "no-referrer"},

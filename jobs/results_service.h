@@ -15,7 +15,7 @@
 // Safety: it binds loopback unless given a token (the constructor refuses any other address
 // without one; with one, every request must carry it). Writes need allow_submit and the token
 // ("Authorization: Bearer TOKEN"). Every GET reads through SQLite read-only connections; requests
-// are bounded (body size, read and write time, keep-alive count, a fixed pool of threads); lists
+// are bounded (body size, read and write time, no keep-alive, a fixed pool of threads); lists
 // are paged (no endpoint returns unbounded rows, no page preloads series); every text from the
 // database is JSON-encoded or HTML-escaped; no request names a path on the server's disk (the
 // results file is fixed at start, tables are served by generated names from a private cache).
