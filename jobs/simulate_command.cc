@@ -88,6 +88,7 @@ reports::ReportFiles write_flight_report(const std::string& out_html, const std:
   reports::ReportOptions options;
   options.generator = "autogyro simulate --report";
   options.show_replay = false;
+  options.flight_scenario = scenario_path;
   std::vector<double> winds;
   for (const core::LevelWindow& level : run.levels) winds.push_back(level.mean_speed_m_s);
   core::ModelCache cache;
@@ -178,6 +179,58 @@ void write_metrics_json(std::ostream& out, const core::ClosedLoopScenario& scena
 
 }  // namespace
 
+namespace {
+
+// A number for the terminal, or "-" when the flight has no such quantity (NaN).
+std::string shown(double value, const char* format) {
+  return std::isfinite(value) ? fmt::format(fmt::runtime(format), value) : std::string("-");
+}
+
+}  // namespace
+
+void print_flight_verdict(const core::ClosedLoopScenario& scenario, const core::ClosedLoopRun& run, std::ostream& out) {
+  const auto value = [&](const std::string& name) {
+    const auto found = run.metrics.values.find(name);
+    return found == run.metrics.values.end() ? NAN : found->second;
+  };
+  const core::MetricsOptions& limits = scenario.metrics;
+  const double above = value("time_above_tension_limit_s"), settled_above = value("settled_time_above_tension_limit_s");
+  const double mu_min = value("mu_min");
+  // The answer first, as the flight's page gives it: failed or not, the tension limit, mu.
+  std::vector<std::string> warnings;
+  if (above > 0) {
+    warnings.push_back(fmt::format("above the {:.0f} N tether limit for {:.0f} s of {:.0f} s ({:.0f} s in the levels' settled windows)",
+                                   limits.tension_limit_n, above, run.simulation.end_time_s, settled_above));
+  }
+  if (mu_min < limits.advance_ratio_min && !run.metrics.failed()) {
+    warnings.push_back(fmt::format("mu down to {:.3f}, below mu_min = {} (not for long enough to fail the check)", mu_min,
+                                   limits.advance_ratio_min));
+  }
+  const std::string answer = run.metrics.failed() ? "FAILED"
+                             : warnings.empty()   ? fmt::format("PASS: no check failed, within the {:.0f} N tether limit, mu >= {}",
+                                                                limits.tension_limit_n, limits.advance_ratio_min)
+                                                  : "passes its checks, but";
+  out << fmt::format("{}: {} after {:.0f} s simulated ({:.1f} s wall): {}\n", scenario.name, core::to_string(run.simulation.status),
+                     run.simulation.end_time_s, run.simulation.wall_time_s, answer);
+  for (const std::string& reason : run.metrics.failure_reasons) out << "  FAILED: " << reason << "\n";
+  for (const std::string& warning : warnings) out << "  WARNING: " << warning << "\n";
+  for (std::size_t k = 0; k < run.levels.size(); ++k) {
+    const std::string prefix = "level_" + std::to_string(k + 1) + "_";
+    std::string line = fmt::format("  level {} ({:.1f} m/s): settled deficit {} m below the true maximum ({} m at {} deg), {} m below "
+                                   "the constrained maximum ({} m at {} deg); pitch {} deg",
+                                   k + 1, run.levels[k].mean_speed_m_s, shown(value(prefix + "altitude_deficit_mean_m"), "{:.2f}"),
+                                   shown(value(prefix + "z_max_m"), "{:.1f}"), shown(value(prefix + "beta_max_deg"), "{:.2f}"),
+                                   shown(value(prefix + "constrained_deficit_mean_m"), "{:.2f}"),
+                                   shown(value(prefix + "z_constrained_m"), "{:.1f}"), shown(value(prefix + "beta_constrained_deg"), "{:.2f}"),
+                                   shown(value(prefix + "pitch_mean_deg"), "{:.2f}"));
+    if (const double e = value(prefix + "e_zmax_end_m"); std::isfinite(e)) line += fmt::format("; e_zmax at end {:.2f} m", e);
+    out << line << "\n";
+  }
+  out << fmt::format("  tension max {} N (P99 {} N; limit {:.0f} N), mu min {} (bound {}), energy harvested {} kJ\n",
+                     shown(value("tension_max_n"), "{:.0f}"), shown(value("tension_p99_n"), "{:.0f}"), limits.tension_limit_n,
+                     shown(mu_min, "{:.3f}"), limits.advance_ratio_min, shown(value("energy_harvested_j") / 1000, "{:.0f}"));
+}
+
 const std::vector<std::string>& flight_file_names() {
   static const std::vector<std::string> names = {"timeseries.csv", "metrics.json"};
   return names;
@@ -219,18 +272,7 @@ int run_simulate(const SimulateArguments& arguments, std::ostream& out, std::ost
   const std::string json_path = (std::filesystem::path(arguments.out_dir) / "metrics.json").string();
   write_flight_files(arguments.out_dir, scenario, run);
 
-  out << fmt::format("{}: {} after {:.0f} s simulated ({:.1f} s wall)\n", scenario.name,
-                     core::to_string(run.simulation.status), run.simulation.end_time_s, run.simulation.wall_time_s);
-  for (std::size_t k = 0; k < run.levels.size(); ++k) {
-    const std::string prefix = "level_" + std::to_string(k + 1) + "_";
-    const auto& v = run.metrics.values;
-    out << fmt::format("  level {} ({:.1f} m/s): e_zmax at end {:.2f} m, altitude deficit {:.2f} m, pitch {:.2f} deg\n", k + 1,
-                       run.levels[k].mean_speed_m_s, v.at(prefix + "e_zmax_end_m"), v.at(prefix + "altitude_deficit_mean_m"),
-                       v.at(prefix + "pitch_mean_deg"));
-  }
-  out << fmt::format("  tension max {:.0f} N (P99 {:.0f} N), energy harvested {:.0f} kJ\n", run.metrics.values.at("tension_max_n"),
-                     run.metrics.values.at("tension_p99_n"), run.metrics.values.at("energy_harvested_j") / 1000);
-  for (const std::string& reason : run.metrics.failure_reasons) out << "  FAILED: " << reason << "\n";
+  print_flight_verdict(scenario, run, out);
   out << "wrote " << csv_path << " and " << json_path << "\n";
   if (!arguments.report_html.empty()) {
     const reports::ReportFiles files = write_flight_report(arguments.report_html, arguments.scenario_path, scenario, run);

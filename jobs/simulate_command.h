@@ -35,6 +35,12 @@ const std::vector<std::string>& flight_file_names();
 // @throws storage::OutputRefused if they cannot be written.
 void write_flight_files(const std::string& out_dir, const core::ClosedLoopScenario& scenario, const core::ClosedLoopRun& run);
 
+// The flight's verdict as its page gives it: the status and PASS / FAILED first (failure reasons,
+// time above the tension limit, mu below its bound), then per level the settled deficits below the
+// true and the constrained maxima with those maxima, the pitch (e_zmax only for a law that
+// estimates it), and the tension, mu and energy. A quantity the flight does not have is "-".
+void print_flight_verdict(const core::ClosedLoopScenario& scenario, const core::ClosedLoopRun& run, std::ostream& out);
+
 // Exit code 0 for a completed flight, 1 for a flight that failed (its files are still written).
 int run_simulate(const SimulateArguments& arguments, std::ostream& out, std::ostream& err);
 

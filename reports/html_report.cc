@@ -113,6 +113,15 @@ ReportFiles ReportBuilder::build() {
     status += fmt::format(", {} pending or running", open);
   }
   if (counts[RunStatus::kCancelled] > 0) status += fmt::format(", {} cancelled", counts[RunStatus::kCancelled]);
+  if (!options_.flight_scenario.empty()) {
+    const RunRecord* run = data_.runs.empty() ? nullptr : &data_.runs.front();
+    return page_.write(fmt::format("Flight: {}", job.name),
+                       fmt::format("one closed-loop flight of {} ({}); generated {}", options_.flight_scenario,
+                                   run == nullptr ? std::string("not flown") : std::string(storage::to_string(run->status)),
+                                   utc_time(storage::wall_clock_seconds())),
+                       "Written by " + options_.generator + " from " + options_.flight_scenario +
+                           ". Self-contained: no script, no external resource.");
+  }
   return page_.write(fmt::format("Job {}: {}", job.id, job.name),
                      fmt::format("{} job, {} run{}: {}; generated {}", storage::to_string(job.kind), job.run_count,
                                  job.run_count == 1 ? "" : "s", status, utc_time(storage::wall_clock_seconds())),

@@ -150,6 +150,9 @@ struct ReportOptions {
   std::vector<EquilibriumCurve> equilibrium_curves;  // per level; empty: none drawn
   std::string generator = "autogyro report";         // who wrote the page, for its footer
   bool show_replay = true;  // false: no replay commands (a page from a temporary results file)
+  // Non-empty: the page of one flight of this scenario file (simulate --report), titled by the
+  // scenario, without the temporary job's id, counts, times or results file.
+  std::string flight_scenario;
 };
 
 struct ReportFiles {

@@ -31,27 +31,34 @@ void ReportBuilder::provenance_section() {
   auto number_row = [&](const std::string& field, double value, const std::string& unit) {
     row(field, csv_number(value), html_escape(display(value) + (unit.empty() || std::isnan(value) ? "" : " " + unit)));
   };
-  text_row("job.id", std::to_string(job.id));
-  text_row("job.name", job.name);
-  text_row("job.kind", std::string(storage::to_string(job.kind)));
-  text_row("job.status", std::string(storage::to_string(job.status)));
-  text_row("job.spec_hash", job.spec_hash);
-  text_row("job.seed", std::to_string(job.job_seed));
-  text_row("job.run_count", std::to_string(job.run_count));
-  row("job.created_at", csv_number(job.created_at), html_escape(utc_time(job.created_at)));
-  for (RunStatus status : {RunStatus::kDone, RunStatus::kFailed, RunStatus::kPending, RunStatus::kRunning, RunStatus::kCancelled}) {
-    text_row("runs." + std::string(storage::to_string(status)), std::to_string(counts[status]));
+  if (!options_.flight_scenario.empty()) {  // one flight of a scenario file (simulate --report): no job to speak of
+    text_row("scenario.file", options_.flight_scenario);
+    text_row("scenario.name", job.name);
+    text_row("wind.seed", std::to_string(job.job_seed));
+    number_row("flight.wall_time_s", wall_times.empty() ? kNaN : total_wall, "s");
+  } else {
+    text_row("job.id", std::to_string(job.id));
+    text_row("job.name", job.name);
+    text_row("job.kind", std::string(storage::to_string(job.kind)));
+    text_row("job.status", std::string(storage::to_string(job.status)));
+    text_row("job.spec_hash", job.spec_hash);
+    text_row("job.seed", std::to_string(job.job_seed));
+    text_row("job.run_count", std::to_string(job.run_count));
+    row("job.created_at", csv_number(job.created_at), html_escape(utc_time(job.created_at)));
+    for (RunStatus status : {RunStatus::kDone, RunStatus::kFailed, RunStatus::kPending, RunStatus::kRunning, RunStatus::kCancelled}) {
+      text_row("runs." + std::string(storage::to_string(status)), std::to_string(counts[status]));
+    }
+    number_row("wall_time.total_s", wall_times.empty() ? kNaN : total_wall, "s");
+    number_row("wall_time.per_run_mean_s", mean(wall_times), "s");
+    number_row("wall_time.per_run_median_s", quantile(wall_times, 0.5), "s");
+    number_row("wall_time.per_run_min_s", wall_times.empty() ? kNaN : *std::min_element(wall_times.begin(), wall_times.end()), "s");
+    number_row("wall_time.per_run_max_s", wall_times.empty() ? kNaN : *std::max_element(wall_times.begin(), wall_times.end()), "s");
+    number_row("wall_time.elapsed_s", elapsed, "s");
   }
-  number_row("wall_time.total_s", wall_times.empty() ? kNaN : total_wall, "s");
-  number_row("wall_time.per_run_mean_s", mean(wall_times), "s");
-  number_row("wall_time.per_run_median_s", quantile(wall_times, 0.5), "s");
-  number_row("wall_time.per_run_min_s", wall_times.empty() ? kNaN : *std::min_element(wall_times.begin(), wall_times.end()), "s");
-  number_row("wall_time.per_run_max_s", wall_times.empty() ? kNaN : *std::max_element(wall_times.begin(), wall_times.end()), "s");
-  number_row("wall_time.elapsed_s", elapsed, "s");
   const auto provenance = page::flatten_json_fields(job.provenance_json);
   for (const auto& [key, value] : provenance) text_row("provenance." + key, value);
   if (provenance.empty()) text_row("provenance", "(none stored)");
-  text_row("report.database", db_path_);
+  if (options_.flight_scenario.empty()) text_row("report.database", db_path_);
   text_row("report.generated_at", utc_time(storage::wall_clock_seconds()));
   text_row("report.gnuplot", gnuplot_version());
 

@@ -8,7 +8,7 @@ namespace autogyro::reports::job_page {
 void ReportBuilder::single_run_section(std::int64_t run_index) {
   const RunRecord* run = data_.run(run_index);
   if (run == nullptr) throw ReportError(fmt::format("run {} is not in job {}", run_index, data_.job.id));
-  begin_section("run", fmt::format("Run {}: the flight", run_index));
+  begin_section("run", options_.flight_scenario.empty() ? fmt::format("Run {}: the flight", run_index) : std::string("The flight"));
   page_.raw_html("<p>Seed <code>" + std::to_string(run->seed) + "</code>, status <b>" +
            html_escape(std::string(storage::to_string(run->status))) + "</b>");
   if (!run->failure_reason.empty()) page_.raw_html(" (" + html_escape(run->failure_reason) + ")");
@@ -152,6 +152,7 @@ void ReportBuilder::single_run_section(std::int64_t run_index) {
          Truth::kTensionLimit},
         {{{channel::kRotorSpeed1, "rotor 1"}, {channel::kRotorSpeed2, "rotor 2"}}, "rotor speed", "rad/s", "Rotor speeds.", true},
     };
+    std::vector<std::string> valueless;  // stored, but without a value in this flight (a law without an estimator)
     for (const SeriesFigure& spec : figures) {
       PlotRequest plot;
       std::vector<Line> lines;
@@ -172,7 +173,11 @@ void ReportBuilder::single_run_section(std::int64_t run_index) {
         lines.push_back({block, spec.lines[k].second, style});
       }
       if (lines.empty()) {
-        note(spec.caption + " Not drawn: channel " + spec.lines.front().first + " not stored.");
+        if (series.count(spec.lines.front().first)) {
+          valueless.push_back(spec.lines.front().first);
+        } else {
+          note(spec.caption + " Not drawn: channel " + spec.lines.front().first + " not stored.");
+        }
         continue;
       }
       if (spec.truth == Truth::kTruePitch) {
@@ -193,6 +198,13 @@ void ReportBuilder::single_run_section(std::int64_t run_index) {
       std::string caption = spec.caption;
       for (const std::string& name : missing) caption += " (" + name + " not stored.)";
       figure(std::move(plot), caption);
+    }
+    if (!valueless.empty()) {
+      std::string names;
+      for (const std::string& name : valueless) names += (names.empty() ? "" : ", ") + name;
+      note(fmt::format("Not drawn: {} {} no value in this flight: the law it flew does not estimate {} (only the seed's adaptive "
+                       "law's estimator does).",
+                       names, valueless.size() == 1 ? "has" : "have", valueless.size() == 1 ? "it" : "them"));
     }
     // The advance ratio with the band below mu_min where the rotor model is not valid.
     if (const SeriesRecord* mu = usable(channel::kAdvanceRatio1)) {

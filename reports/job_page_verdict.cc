@@ -510,12 +510,14 @@ void ReportBuilder::single_verdict(std::int64_t run_index) {
                                        html_escape(laws.empty() ? std::string("(unknown)") : laws.front().mode),
                                        html_escape(display(value("settled_deficit_mean_m"))),
                                        html_escape(display(value("settled_constrained_deficit_mean_m")))));
+  // A flight of a scenario file is named by its scenario, a stored run by its index.
+  const std::string who = options_.flight_scenario.empty() ? fmt::format("Run {}", run_index) : "The flight";
   if (problems.empty()) {
     verdict.state = page::Verdict::State::kPass;
-    verdict.headline = fmt::format("Run {}: finished within the {} N tether limit.", run_index, display(limits_.tension_limit_n));
+    verdict.headline = fmt::format("{}: finished within the {} N tether limit.", who, display(limits_.tension_limit_n));
   } else {
     verdict.state = page::Verdict::State::kFail;
-    std::string headline = fmt::format("Run {}: ", run_index);
+    std::string headline = who + ": ";
     for (std::size_t k = 0; k < problems.size(); ++k) headline += (k ? "; " : "") + problems[k];
     verdict.headline = headline + ".";
   }
