@@ -69,6 +69,30 @@ TEST(SimulateReport, WritesTheFlightPageWithItsVerdict) {
   EXPECT_NE(html.find("equilibria z(beta), level 1 (10.00 m/s)"), std::string::npos);
   EXPECT_NE(html.find("limit 1400 N"), std::string::npos);
   EXPECT_TRUE(fs::exists(reports::csv_path_for(page.string(), "verdict-levels")));
+  // The page is the scenario's flight, not a temporary job; the terminal says what the page says.
+  EXPECT_NE(html.find("<title>Flight: short - autogyro report</title>"), std::string::npos);
+  EXPECT_EQ(html.find("Job 1"), std::string::npos);
+  EXPECT_EQ(html.find("flight.db"), std::string::npos) << "the temporary results file is not named";
+  const std::string first = out.str().substr(0, out.str().find('\n'));
+  EXPECT_NE(first.find("short: completed after 60 s simulated"), std::string::npos) << first;
+  EXPECT_NE(out.str().find("settled deficit"), std::string::npos) << out.str();
+  EXPECT_NE(out.str().find("limit 1400 N"), std::string::npos) << out.str();
+  EXPECT_EQ(out.str().find("nan"), std::string::npos) << out.str();
+  fs::remove_all(work);
+}
+
+TEST(SimulateReport, ATrackingLawsFlightPrintsNoNanAndNamesTheTensionLimit) {
+  const fs::path work = fs::path(::testing::TempDir()) / "simulate-map-schedule";
+  fs::remove_all(work);
+  fs::create_directories(work);
+  const fs::path scenario = work / "map.toml";
+  std::ofstream(scenario) << "name = \"map\"\nduration_s = 200\n[wind]\nspeeds_m_s = [10]\nchange_times_s = []\n"
+                             "[controller]\nmode = \"map_schedule\"\nhold_until_s = 50\n[metrics]\ntension_limit_n = 600\n";
+  std::ostringstream out, err;
+  run_cli({"--quiet", "simulate", scenario.string(), "--out", (work / "out").string()}, out, err);
+  EXPECT_EQ(out.str().find("nan"), std::string::npos) << out.str();
+  EXPECT_EQ(out.str().find("e_zmax"), std::string::npos) << "map_schedule estimates no e_zmax: " << out.str();
+  EXPECT_NE(out.str().find("WARNING: above the 600 N tether limit for"), std::string::npos) << out.str();
   fs::remove_all(work);
 }
 
