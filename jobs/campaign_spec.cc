@@ -486,4 +486,19 @@ core::ClosedLoopScenario scenario_for_point(const CampaignSpec& spec, const std:
   return scenario;
 }
 
+std::vector<double> applied_constraint_limits(const CampaignSpec* spec, const storage::CampaignEvaluationRecord& evaluation) {
+  std::vector<double> applied;
+  const bool in_sample = spec != nullptr && evaluation.stage < static_cast<std::int64_t>(spec->stages.size());
+  for (const storage::CampaignConstraintValue& stored : evaluation.constraints) {
+    double limit = stored.limit;
+    if (spec != nullptr) {
+      for (const optimize::ConstraintSpec& constraint : spec->constraints) {
+        if (constraint.name() == stored.name) limit = constraint.effective_limit(in_sample);
+      }
+    }
+    applied.push_back(limit);
+  }
+  return applied;
+}
+
 }  // namespace autogyro::jobs

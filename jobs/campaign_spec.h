@@ -49,6 +49,7 @@
 #include "jobs/toml_reader.h"
 #include "optimize/tuning_options.h"
 #include "reports/campaign_report.h"
+#include "storage/results_store.h"
 
 namespace autogyro::jobs {
 
@@ -98,6 +99,12 @@ bool is_run_metric(const std::string& name, std::size_t level_count);
 // The values of the variables in the seed paper (core defaults) or in the [scenario].
 std::vector<double> reference_point(const CampaignSpec& spec);
 std::vector<double> initial_point(const CampaignSpec& spec);
+
+// The limit the optimiser and the campaign's page applied to each stored constraint of an
+// evaluation: in a training stage the spec's limit less its in-sample margin, in validation the
+// limit itself; the stored limit where `spec` is null (a spec this version cannot read) or does
+// not name the constraint. One per evaluation.constraints, in order.
+std::vector<double> applied_constraint_limits(const CampaignSpec* spec, const storage::CampaignEvaluationRecord& evaluation);
 
 // The reader reports/campaign_report.h needs: parse_campaign_spec() of a stored spec text, as the
 // typed options and reference_point().

@@ -13,6 +13,7 @@
 #include <vector>
 
 #include "batch/worker_support.h"
+#include "jobs/campaign_spec.h"
 #include "jobs/cli_checks.h"
 #include "reports/csv.h"
 #include "storage/output_files.h"
@@ -139,6 +140,10 @@ nlohmann::json runs_json(const RunTable& table) {
 
 struct EvaluationTable {
   std::vector<storage::CampaignEvaluationRecord> evaluations;
+  // The limits the optimiser and the campaign's page applied: in the training stages the limit
+  // less its in-sample margin, in validation the limit itself (from the stored spec; when it
+  // cannot be read, the stored limit).
+  std::vector<std::vector<double>> applied_limits;  // per evaluation, per stored constraint
   std::vector<nlohmann::json> gains;        // per evaluation
   std::vector<std::string> gain_names;      // first seen order
   std::vector<std::string> constraint_names;  // first seen order (the spec's)
@@ -147,6 +152,15 @@ struct EvaluationTable {
 EvaluationTable read_evaluations(storage::ResultsReader& reader, std::int64_t job_id, bool with_runs) {
   EvaluationTable table;
   table.evaluations = reader.campaign_evaluations(job_id, with_runs);
+  std::optional<CampaignSpec> spec;
+  try {
+    if (const std::optional<storage::JobRecord> job = reader.job(job_id)) spec = parse_campaign_spec(job->spec_text, "the stored campaign spec");
+  } catch (const std::exception&) {
+    spec.reset();  // a spec this version cannot read: the stored limits
+  }
+  for (const storage::CampaignEvaluationRecord& evaluation : table.evaluations) {
+    table.applied_limits.push_back(applied_constraint_limits(spec ? &*spec : nullptr, evaluation));
+  }
   auto remember = [](std::vector<std::string>& names, const std::string& name) {
     if (std::find(names.begin(), names.end(), name) == names.end()) names.push_back(name);
   };
@@ -166,6 +180,8 @@ void write_evaluations_csv(const EvaluationTable& table, std::ostream& csv) {
   for (const std::string& name : table.constraint_names) {
     header.push_back(name);
     header.push_back(name + " limit");
+    header.push_back(name + " applied limit");
+    header.push_back(name + " met");
   }
   csv << csv_row(header);
   for (std::size_t k = 0; k < table.evaluations.size(); ++k) {
@@ -181,8 +197,15 @@ void write_evaluations_csv(const EvaluationTable& table, std::ostream& csv) {
     for (const std::string& name : table.constraint_names) {
       const auto found = std::find_if(e.constraints.begin(), e.constraints.end(),
                                       [&](const storage::CampaignConstraintValue& c) { return c.name == name; });
-      cells.push_back(found == e.constraints.end() ? "" : csv_number(found->value));
-      cells.push_back(found == e.constraints.end() ? "" : csv_number(found->limit));
+      if (found == e.constraints.end()) {
+        cells.insert(cells.end(), {"", "", "", ""});
+        continue;
+      }
+      const double applied = table.applied_limits[k][static_cast<std::size_t>(found - e.constraints.begin())];
+      cells.push_back(csv_number(found->value));
+      cells.push_back(csv_number(found->limit));
+      cells.push_back(csv_number(applied));
+      cells.push_back(std::isfinite(found->value) && found->value <= applied ? "1" : "0");
     }
     csv << csv_row(cells);
   }
@@ -193,9 +216,12 @@ nlohmann::json evaluations_json(const EvaluationTable& table) {
   for (std::size_t k = 0; k < table.evaluations.size(); ++k) {
     const storage::CampaignEvaluationRecord& e = table.evaluations[k];
     nlohmann::json constraints = nlohmann::json::array();
-    for (const storage::CampaignConstraintValue& c : e.constraints) {
-      constraints.push_back({{"name", c.name}, {"value", json_number(c.value)}, {"limit", json_number(c.limit)},
-                             {"met", std::isfinite(c.value) && c.value <= c.limit}});
+    for (std::size_t c = 0; c < e.constraints.size(); ++c) {
+      const storage::CampaignConstraintValue& constraint = e.constraints[c];
+      const double applied = table.applied_limits[k][c];
+      constraints.push_back({{"name", constraint.name}, {"value", json_number(constraint.value)}, {"limit", json_number(constraint.limit)},
+                             {"applied_limit", json_number(applied)},
+                             {"met", std::isfinite(constraint.value) && constraint.value <= applied}});
     }
     nlohmann::json runs = nlohmann::json::array();
     for (const storage::CampaignRunRecord& run : e.runs) {

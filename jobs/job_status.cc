@@ -46,15 +46,16 @@ CampaignProgress campaign_progress(storage::ResultsReader& reader, const storage
   CampaignProgress progress;
   const std::vector<storage::CampaignEvaluationRecord> evaluations = reader.campaign_evaluations(summary.job.id);
   progress.evaluations = static_cast<std::int64_t>(evaluations.size());
+  std::optional<CampaignSpec> spec;
   try {
     const std::optional<storage::JobRecord> job = reader.job(summary.job.id);
     if (job) {
-      const CampaignSpec spec = parse_campaign_spec(job->spec_text, fmt::format("the stored spec of campaign {}", job->id));
-      for (const std::int64_t cap : spec.max_evaluations) progress.budget += cap;
-      progress.objective_name = spec.objective.describe();
+      spec = parse_campaign_spec(job->spec_text, fmt::format("the stored spec of campaign {}", job->id));
+      for (const std::int64_t cap : spec->max_evaluations) progress.budget += cap;
+      progress.objective_name = spec->objective.describe();
     }
   } catch (const std::exception&) {
-    // a spec this version cannot read: no budget
+    spec.reset();  // a spec this version cannot read: no budget, the stored limits
   }
   std::optional<double> first_at;
   for (const storage::CampaignEvaluationRecord& evaluation : evaluations) {
@@ -66,6 +67,8 @@ CampaignProgress campaign_progress(storage::ResultsReader& reader, const storage
       progress.best_objective = evaluation.objective;
       progress.best_index = evaluation.evaluation_index;
       progress.best_constraints = evaluation.constraints;
+      const std::vector<double> applied = applied_constraint_limits(spec ? &*spec : nullptr, evaluation);
+      for (std::size_t c = 0; c < applied.size(); ++c) progress.best_constraints[c].limit = applied[c];
     }
   }
   const std::int64_t left = progress.budget - progress.evaluations;

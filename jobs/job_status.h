@@ -51,7 +51,8 @@ struct CampaignProgress {
   std::optional<std::int64_t> best_index;  // the best feasible evaluation (lowest objective)
   std::optional<double> best_objective;
   std::string objective_name;              // e.g. "altitude_deficit_mean_m mean" ("" when unknown)
-  std::vector<storage::CampaignConstraintValue> best_constraints;  // at the best evaluation
+  std::vector<storage::CampaignConstraintValue> best_constraints;  // at the best evaluation, each with the limit
+                                                                   // applied to it (in sample: less the margin)
   std::optional<double> last_evaluation_at;  // store clock [s]
   std::optional<double> eta_s;             // evaluations left at the rate so far (while active)
 };

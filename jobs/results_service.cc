@@ -16,6 +16,7 @@
 #include <stdexcept>
 
 #include "core/outputs.h"
+#include "jobs/campaign_spec.h"
 #include "jobs/cli_checks.h"
 #include "jobs/compare_command.h"
 #include "jobs/job_spec.h"
@@ -485,13 +486,22 @@ struct ResultsService::Impl {
                        throw RequestError{404, fmt::format("job {} is not a tuning campaign: it has runs (/api/jobs/{}/runs)", id, id)};
                      }
                      const std::vector<storage::CampaignEvaluationRecord> all = db.campaign_evaluations(id);
+                     std::optional<CampaignSpec> spec;
+                     try {
+                       if (const auto job = db.job(id)) spec = parse_campaign_spec(job->spec_text, "the stored campaign spec");
+                     } catch (const std::exception&) {
+                       spec.reset();  // the stored limits
+                     }
                      json evaluations = json::array();
                      for (std::int64_t k = offset; k < static_cast<std::int64_t>(all.size()) && k < offset + limit; ++k) {
                        const storage::CampaignEvaluationRecord& e = all[static_cast<std::size_t>(k)];
                        json constraints = json::array();
-                       for (const storage::CampaignConstraintValue& c : e.constraints) {
-                         constraints.push_back({{"name", c.name}, {"value", number_or_null(c.value)}, {"limit", c.limit},
-                                                {"met", c.value <= c.limit}});
+                       const std::vector<double> applied = applied_constraint_limits(spec ? &*spec : nullptr, e);
+                       for (std::size_t c = 0; c < e.constraints.size(); ++c) {
+                         const storage::CampaignConstraintValue& value = e.constraints[c];
+                         constraints.push_back({{"name", value.name}, {"value", number_or_null(value.value)}, {"limit", value.limit},
+                                                {"applied_limit", applied[c]},
+                                                {"met", std::isfinite(value.value) && value.value <= applied[c]}});
                        }
                        evaluations.push_back({{"evaluation_index", e.evaluation_index}, {"stage", e.stage},
                                               {"gains", object_or_empty(e.gains_json)}, {"seed_set", e.seed_set},

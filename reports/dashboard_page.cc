@@ -224,7 +224,7 @@ const char* const kScript = R"js(
       row.appendChild(el('td', fixed(e.objective, 6)));
       row.appendChild(el('td', e.feasible ? 'yes' : 'no', e.feasible ? 'text alive' : 'text dead'));
       row.appendChild(el('td', Object.entries(e.gains).map(([k, v]) => `${k} = ${fixed(v, 5)}`).join(', '), 'text'));
-      row.appendChild(el('td', e.constraints.map((k) => `${k.name} ${fixed(k.value, 5)} / ${fixed(k.limit, 5)} ${k.met ? 'met' : 'NOT met'}`).join('; '), 'text'));
+      row.appendChild(el('td', e.constraints.map((k) => `${k.name} ${fixed(k.value, 5)} / ${fixed(k.applied_limit, 5)} ${k.met ? 'met' : 'NOT met'}`).join('; '), 'text'));
       return row;
     }));
   }

@@ -220,6 +220,50 @@ std::string campaign_database(const std::string& dir) {
   return db;
 }
 
+// Issue 27: in the training stages a constraint is met against its limit less the in-sample
+// margin, as the optimiser and the campaign's page judge it, not against the plain limit.
+TEST(Export, ACampaignsConstraintsAreJudgedAgainstTheLimitsThatWereApplied) {
+  const std::string dir = fresh_directory("export-applied-limits");
+  const std::string db = dir + "/C.db";
+  {
+    storage::ResultsStore store(db);
+    storage::JobRecord job;
+    job.name = "applied";
+    job.spec_text =
+        "[campaign]\nname = \"applied\"\nmax_evaluations = 4\nstages = [2]\nvalidation_seeds = 2\n"
+        "[scenario]\nduration_s = 600\n[[variable]]\nkey = \"kp2\"\nlower = 20\nupper = 400\n"
+        "[[constraint]]\nmetric = \"tension_max_n\"\nstatistic = \"p95\"\nlimit = 1350.0\nin_sample_margin = 0.01\n";
+    job.spec_hash = "applied";
+    const std::int64_t id = store.create_campaign(job);
+    for (const auto& [stage, set] : {std::pair<std::int64_t, const char*>{0, "training[0:2]"}, {1, "validation[0:2]"}}) {
+      storage::CampaignEvaluationRecord e;
+      e.job_id = id;
+      e.stage = stage;
+      e.point_key = set;
+      e.gains_json = R"({"kp2": 100})";
+      e.seed_set = set;
+      e.seed_count = 2;
+      e.objective = 1.0;
+      e.status = "ok";
+      e.constraints = {{"tension_max_n p95", 1340.0, 1350.0}};
+      store.store_evaluation(e);
+    }
+  }
+  const CliOutcome exported = cli({"export", "1", "--db", db, "--csv", dir + "/e.csv", "--json", dir + "/e.json"});
+  ASSERT_EQ(exported.exit_code, 0) << exported.err;
+  const auto rows = parse_csv(read_text(dir + "/e.csv"));
+  ASSERT_EQ(rows.size(), 3u);
+  const auto& h = rows[0];
+  EXPECT_EQ(std::stod(rows[1][column(h, "tension_max_n p95 applied limit")]), 1336.5);
+  EXPECT_EQ(rows[1][column(h, "tension_max_n p95 met")], "0") << "1340 N is above the in-sample limit 1336.5 N";
+  EXPECT_EQ(std::stod(rows[2][column(h, "tension_max_n p95 applied limit")]), 1350.0);
+  EXPECT_EQ(rows[2][column(h, "tension_max_n p95 met")], "1") << "out of sample the plain limit applies";
+  const nlohmann::json document = nlohmann::json::parse(read_text(dir + "/e.json"));
+  EXPECT_FALSE(document["evaluations"][0]["constraints"][0]["met"].get<bool>());
+  EXPECT_EQ(document["evaluations"][0]["constraints"][0]["applied_limit"].get<double>(), 1336.5);
+  EXPECT_TRUE(document["evaluations"][1]["constraints"][0]["met"].get<bool>());
+}
+
 TEST(Export, ACampaignWritesItsEvaluationsNotZeroRuns) {
   const std::string dir = fresh_directory("export-campaign");
   const std::string db = campaign_database(dir);
