@@ -218,6 +218,17 @@ void ReportBuilder::distribution_section() {
   begin_section("distributions", "Distributions");
   begin_figures();
   const std::string deficit = data_.has_metric("settled_deficit_mean_m") ? "settled_deficit_mean_m" : "altitude_deficit_mean_m";
+  // A job that flies several laws draws each law's histogram in its own colour over common bins.
+  const std::vector<FlownLaw> laws = flown_laws(data_.runs, data_.job.spec_text);
+  const auto law_values = [&](const FlownLaw& law, const std::string& name) {
+    std::vector<double> values;
+    for (const std::int64_t run : law.runs) {
+      const RunRecord* record = data_.run(run);
+      if (record == nullptr || !JobData::is_finished(*record)) continue;
+      if (const auto value = data_.metric(run, name); value && std::isfinite(*value)) values.push_back(*value);
+    }
+    return values;
+  };
   for (const std::string& name : {std::string("tension_max_n"), std::string("time_above_tension_limit_s"), deficit}) {
     const std::vector<double> values = data_.plain_values(name);
     const std::string axis = with_unit(metric_label(name), metric_unit(name));
@@ -227,17 +238,47 @@ void ReportBuilder::distribution_section() {
     }
     const Histogram bins = histogram(values, default_bin_count(values.size()));
     PlotRequest hist;
-    Datablock block{"h", {}};
     double highest = 0;
-    for (std::size_t k = 0; k < bins.counts.size(); ++k) {
-      block.rows.push_back({bins.bin_center(k), static_cast<double>(bins.counts[k])});
-      highest = std::max(highest, static_cast<double>(bins.counts[k]));
+    std::vector<Line> hist_lines;
+    if (laws.size() > 1) {
+      for (std::size_t l = 0; l < laws.size(); ++l) {
+        const std::vector<double> mine = law_values(laws[l], name);
+        std::vector<std::size_t> counts(bins.counts.size(), 0);
+        for (const double v : mine) {
+          const auto k = static_cast<std::size_t>(std::clamp((v - bins.lower) / bins.bin_width, 0.0, static_cast<double>(counts.size() - 1)));
+          ++counts[k];
+        }
+        Datablock block{fmt::format("h{}", l), {}};
+        for (std::size_t k = 0; k < counts.size(); ++k) {
+          block.rows.push_back({bins.bin_center(k), static_cast<double>(counts[k])});
+          highest = std::max(highest, static_cast<double>(counts[k]));
+        }
+        hist.data.push_back(block);
+        const std::string colour = page::colour(l);
+        hist_lines.push_back({block.name, fmt::format("{} (n = {})", laws[l].mode, mine.size()),
+                              fmt::format("with boxes fs transparent solid 0.35 lc rgb '{}'", colour)});
+        if (!mine.empty()) {
+          const double p50 = quantile(mine, 0.5);
+          hist.data.push_back(Datablock{fmt::format("m{}", l), {{p50, 0}, {p50, 0}}});  // heights set below
+          hist_lines.push_back({fmt::format("m{}", l), fmt::format("{} P50 = {}", laws[l].mode, display(p50)),
+                                fmt::format("with lines dt 2 lw 2 lc rgb '{}'", colour)});
+        }
+      }
+      for (Datablock& block : hist.data) {
+        if (block.name.rfind("m", 0) == 0) block.rows.back()[1] = highest * 1.05;
+      }
+    } else {
+      Datablock block{"h", {}};
+      for (std::size_t k = 0; k < bins.counts.size(); ++k) {
+        block.rows.push_back({bins.bin_center(k), static_cast<double>(bins.counts[k])});
+        highest = std::max(highest, static_cast<double>(bins.counts[k]));
+      }
+      const double p50 = quantile(values, 0.5), p95 = quantile(values, 0.95);
+      hist.data = {block, Datablock{"p50", {{p50, 0}, {p50, highest * 1.05}}}, Datablock{"p95", {{p95, 0}, {p95, highest * 1.05}}}};
+      hist_lines = {{"h", fmt::format("runs (n = {})", values.size()), "with boxes lc rgb '#1f77b4'"},
+                    {"p50", "P50 = " + display(p50), "with lines dt 2 lw 2 lc rgb '#2ca02c'"},
+                    {"p95", "P95 = " + display(p95), "with lines dt 2 lw 2 lc rgb '#ff7f0e'"}};
     }
-    const double p50 = quantile(values, 0.5), p95 = quantile(values, 0.95);
-    hist.data = {block, Datablock{"p50", {{p50, 0}, {p50, highest * 1.05}}}, Datablock{"p95", {{p95, 0}, {p95, highest * 1.05}}}};
-    std::vector<Line> hist_lines = {{"h", fmt::format("runs (n = {})", values.size()), "with boxes lc rgb '#1f77b4'"},
-                                    {"p50", "P50 = " + display(p50), "with lines dt 2 lw 2 lc rgb '#2ca02c'"},
-                                    {"p95", "P95 = " + display(p95), "with lines dt 2 lw 2 lc rgb '#ff7f0e'"}};
     // The tension limit the peaks are judged against, inside the x range.
     const bool tension = name == "tension_max_n";
     const double limit = limits_.tension_limit_n;
@@ -253,7 +294,8 @@ void ReportBuilder::distribution_section() {
                                                                          "set key inside top right opaque box lc rgb '#bbbbbb'\n",
                                                                          bins.bin_width * 0.92, highest * 1.4 + 0.5),
                                hist_lines);
-    figure(std::move(hist), fmt::format("Histogram of {} ({}) over {} runs{}.", metric_label(name), name, values.size(),
+    figure(std::move(hist), fmt::format("Histogram of {} ({}) over {} runs{}{}.", metric_label(name), name, values.size(),
+                                        laws.size() > 1 ? ", one colour per law (common bins), each law's median dashed" : "",
                                         tension ? fmt::format(", with the tension limit {} N", display(limit)) : ""));
 
     const std::vector<ExceedancePoint> curve = exceedance_curve(values);
