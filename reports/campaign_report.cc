@@ -119,6 +119,9 @@ std::string interval_html(double mean, const Interval& interval) {
 
 // A metric's unit for axis labels: "failure_rate" is a fraction of the seeds, other metrics carry
 // it in their name (reports/job_page.h).
+// A gain for people: 6 significant digits (0.0012, not 0.0011999999999999997); the CSV keeps every digit.
+std::string gain_text(double value) { return fmt::format("{:.6g}", value); }
+
 std::string unit_of(const std::string& metric) { return metric == "failure_rate" ? "fraction of seeds" : job_page::metric_unit(metric); }
 std::string unit_suffix(const std::string& metric) {
   const std::string unit = unit_of(metric);
@@ -281,7 +284,7 @@ class CampaignPage {
     std::string gains;
     for (std::size_t k = 0; k < spec().variables.size(); ++k) {
       gains += fmt::format("{}{} = {} ({} {})", k ? ", " : "", code(spec().variables[k].name),
-                           html_escape(csv_number(best_in.point[k])), reference_label(), html_escape(csv_number(data_.reference_gains[k])));
+                           html_escape(gain_text(best_in.point[k])), reference_label(), html_escape(gain_text(data_.reference_gains[k])));
     }
     v.points.push_back(fmt::format("<b>Best gains</b> (evaluation {}, {}): {}.", best_in.evaluation_index, html_escape(data_.stage_name(best_in.stage)),
                                    gains));
@@ -545,7 +548,7 @@ class CampaignPage {
                               csv_number(reference[k]), csv_number(best.point[k]), csv_number(v.to_unit(best.point[k]))});
         // Gains in shortest round-trip form: the exact values flown, as in the CSV.
         html.push_back({code(v.name), code(v.scenario_key), scale, html_escape(csv_number(v.lower)), html_escape(csv_number(v.upper)),
-                        html_escape(csv_number(initial[k])), html_escape(csv_number(reference[k])), "<b>" + html_escape(csv_number(best.point[k])) + "</b>",
+                        html_escape(gain_text(initial[k])), html_escape(gain_text(reference[k])), "<b>" + html_escape(gain_text(best.point[k])) + "</b>",
                         html_escape(display(v.to_unit(best.point[k])))});
       }
       page_.table(table, html, {"variable", "scenario key", "scale", "lower", "upper", "initial", std::string(reference_name), "best", "best (0-1)"},
@@ -702,7 +705,7 @@ class CampaignPage {
       for (std::size_t v = 0; v < spec().variables.size(); ++v) {
         row.push_back(csv_number(e.point[v]));
         gains += fmt::format("{}<span class=\"kv\"><code>{}</code> = {}</span>", v ? "<br>" : "", html_escape(spec().variables[v].name),
-                             html_escape(csv_number(e.point[v])));
+                             html_escape(gain_text(e.point[v])));
       }
       row.push_back(csv_number(e.objective));
       std::string constraints;
