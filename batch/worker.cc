@@ -127,7 +127,9 @@ WorkerSummary run_worker(const WorkerOptions& options, const JobPreparer& prepar
   };
 
   summary.threads = resolve_thread_count(options.threads);
-  const std::int64_t claim_batch = options.claim_batch > 0 ? options.claim_batch : 2 * std::int64_t{summary.threads};
+  // A worker claims what it executes at once (one run per thread), so that `status` shows as
+  // running only runs in flight and `cancel` reaches every run not started yet.
+  const std::int64_t claim_batch = options.claim_batch > 0 ? options.claim_batch : std::int64_t{summary.threads};
   const double heartbeat_s = detail::heartbeat_period_s(options);
 
   storage::StoreOptions store_options;
@@ -206,6 +208,13 @@ WorkerSummary run_worker(const WorkerOptions& options, const JobPreparer& prepar
       }
       idle_said = waiting_said = false;
       ++summary.batches;
+      for (const storage::ClaimedRun& claim : claims) {  // a takeover is said, not silent
+        if (claim.attempt > 1) {
+          err << fmt::format("autogyro worker: job {} run {} is on attempt {}: an earlier claim's lease expired or its worker died "
+                             "(or the run was resumed); running it here\n",
+                             claim.job_id, claim.run_index, claim.attempt);
+        }
+      }
       for (const storage::ClaimedRun& claim : claims) {
         if (specs.contains(claim.job_id)) continue;
         specs.prepare(claim.job_id, [&]() -> std::optional<std::string> {

@@ -60,7 +60,7 @@ struct WorkerOptions {
   double lease_seconds = 60.0;            // lease of a claimed run [s] (> 0)
   double heartbeat_seconds = 0.0;         // lease renewal period [s]; 0: min(10, lease / 3)
   double poll_seconds = 1.0;              // wait between claims when nothing is pending [s]
-  std::int64_t claim_batch = 0;           // runs per claim; 0: 2 x threads
+  std::int64_t claim_batch = 0;           // runs per claim; 0: the threads (what it executes at once)
   std::size_t store_batch = 16;           // results per store transaction (at most)
   double store_period_s = 1.0;            // a result waits at most this long to be stored [s]
   std::string worker_id;                  // "": hostname:pid:random

@@ -386,6 +386,34 @@ TEST(Reliability, TheLeasesOfADeadWorkerOnThisHostAreRequeuedAtOnce) {
   storage::ResultsReader reader(db);
   EXPECT_EQ(reader.job_summary(1)->done, 2);
   for (const storage::RunRecord& run : reader.runs(1)) EXPECT_EQ(run.attempts, 2);
+  // Issue 27: the takeover is said.
+  EXPECT_NE(outcome.err.find("job 1 run 0 is on attempt 2: an earlier claim's lease expired or its worker died"), std::string::npos)
+      << outcome.err;
+}
+
+// Issue 27: a worker claims what it executes at once, so status shows as running only the runs in
+// flight and cancel reaches every run not started.
+TEST(Reliability, AOneThreadWorkerHoldsOneRunAndCancelReachesTheRest) {
+  const std::string dir = fresh_directory("claims");
+  const std::string db = submitted(dir, 4, tiny_spec(4, 600.0));
+  const pid_t worker = spawn({kAutogyro, "--quiet", "worker", "--once", "--threads", "1", "--db", db}, dir + "/w.out", dir + "/w.err");
+  bool seen = false;
+  for (int k = 0; k < 200 && !seen; ++k) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(25));
+    storage::ResultsReader reader(db);
+    const auto summary = reader.job_summary(1);
+    if (summary && summary->running > 0) {
+      seen = true;
+      EXPECT_EQ(summary->running, 1) << "a one-thread worker holds one run at a time";
+    }
+  }
+  ASSERT_TRUE(seen) << "the worker never held a run";
+  const CliOutcome cancelled = cli({"cancel", "1", "--db", db});
+  EXPECT_EQ(cancelled.exit_code, 0) << cancelled.err;
+  EXPECT_NE(cancelled.out.find("job 1: 3 pending runs cancelled"), std::string::npos) << cancelled.out;
+  wait_for(worker);
+  storage::ResultsReader reader(db);
+  EXPECT_EQ(reader.job_summary(1)->cancelled, 3);
 }
 
 TEST(Reliability, WorkerOnceWaitsForTheExpiredLeaseOfAnotherHostsWorkerAndRunsItsRun) {
