@@ -350,6 +350,20 @@ void ReportBuilder::levels_section() {
   }
   CsvTable table{"levels", {"level", "mean_wind_m_s", "metric", "unit", "n", "mean", "sd", "p5", "p50", "p95", "max"}, {}};
   std::vector<std::vector<std::string>> html;
+  // A job of several laws: one row per law and quantity (never pooled).
+  const std::vector<FlownLaw> laws = flown_laws(data_.runs, data_.job.spec_text);
+  const bool per_law = laws.size() > 1;
+  if (per_law) table.columns.insert(table.columns.begin() + 3, "law");
+  const auto values_of = [&](const std::string& name, const FlownLaw* law) {
+    if (law == nullptr) return data_.plain_values(name);
+    std::vector<double> values;
+    for (const std::int64_t run : law->runs) {
+      const RunRecord* record = data_.run(run);
+      if (record == nullptr || !JobData::is_finished(*record)) continue;
+      if (const auto value = data_.metric(run, name); value && std::isfinite(*value)) values.push_back(*value);
+    }
+    return values;
+  };
   for (const auto& [level, quantities] : levels) {
     const std::string prefix = "level_" + std::to_string(level) + "_";
     const double wind = mean(data_.plain_values(prefix + "mean_wind_m_s"));
@@ -362,26 +376,43 @@ void ReportBuilder::levels_section() {
     }
     bool first = true;
     for (const std::string& q : ordered) {
-      const std::vector<double> values = data_.plain_values(prefix + q);
-      std::vector<double> sorted = values;
-      std::sort(sorted.begin(), sorted.end());
-      const std::string unit = metric_unit(q);
-      const double max = sorted.empty() ? kNaN : sorted.back();
-      table.rows.push_back({std::to_string(level), csv_number(wind), q, unit, std::to_string(values.size()),
-                            csv_number(mean(values)), csv_number(standard_deviation(values)),
-                            csv_number(quantile_sorted(sorted, 0.05)), csv_number(quantile_sorted(sorted, 0.5)),
-                            csv_number(quantile_sorted(sorted, 0.95)), csv_number(max)});
-      html.push_back({first ? std::to_string(level) : "", first ? html_escape(display(wind)) : "",
-                      "<code>" + html_escape(q) + "</code>", html_escape(unit), std::to_string(values.size()),
-                      html_escape(display(mean(values))), html_escape(display(standard_deviation(values))),
-                      html_escape(display(quantile_sorted(sorted, 0.05))), html_escape(display(quantile_sorted(sorted, 0.5))),
-                      html_escape(display(quantile_sorted(sorted, 0.95))), html_escape(display(max))});
-      first = false;
+      for (std::size_t group = 0; group < (per_law ? laws.size() : 1); ++group) {
+        const FlownLaw* law = per_law ? &laws[group] : nullptr;
+        const std::vector<double> values = values_of(prefix + q, law);
+        std::vector<double> sorted = values;
+        std::sort(sorted.begin(), sorted.end());
+        const std::string unit = metric_unit(q);
+        const double max = sorted.empty() ? kNaN : sorted.back();
+        std::vector<std::string> row = {std::to_string(level), csv_number(wind), q, unit, std::to_string(values.size()),
+                                        csv_number(mean(values)), csv_number(standard_deviation(values)),
+                                        csv_number(quantile_sorted(sorted, 0.05)), csv_number(quantile_sorted(sorted, 0.5)),
+                                        csv_number(quantile_sorted(sorted, 0.95)), csv_number(max)};
+        std::vector<std::string> shown = {first ? std::to_string(level) : "", first ? html_escape(display(wind)) : "",
+                                          group == 0 ? "<code>" + html_escape(q) + "</code>" : "", html_escape(unit),
+                                          std::to_string(values.size()), html_escape(display(mean(values))),
+                                          html_escape(display(standard_deviation(values))),
+                                          html_escape(display(quantile_sorted(sorted, 0.05))),
+                                          html_escape(display(quantile_sorted(sorted, 0.5))),
+                                          html_escape(display(quantile_sorted(sorted, 0.95))), html_escape(display(max))};
+        if (per_law) {
+          row.insert(row.begin() + 3, law->mode);
+          shown.insert(shown.begin() + 3, "<code>" + html_escape(law->mode) + "</code>");
+        }
+        table.rows.push_back(std::move(row));
+        html.push_back(std::move(shown));
+        first = false;
+      }
     }
   }
-  add_table(table, html, {"level", "mean wind [m/s]", "quantity", "unit", "n", "mean", "sd", "P5", "P50", "P95", "max"},
-            {"", "", "text", "text"},
-            "Per-level metrics over the runs (e_zmax at the level's end; averages over the settled part of each level).");
+  std::vector<std::string> header = {"level", "mean wind [m/s]", "quantity", "unit", "n", "mean", "sd", "P5", "P50", "P95", "max"};
+  std::vector<std::string> classes = {"", "", "text", "text"};
+  if (per_law) {
+    header.insert(header.begin() + 3, "law");
+    classes.insert(classes.begin() + 3, "text");
+  }
+  add_table(table, html, header, classes,
+            std::string("Per-level metrics over the runs") + (per_law ? ", per law (never pooled)" : "") +
+                " (e_zmax at the level's end; averages over the settled part of each level).");
   end_section();
 }
 

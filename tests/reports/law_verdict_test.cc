@@ -125,6 +125,11 @@ TEST(LawVerdict, TheJobPageNamesTheBetterLawPerKpiAndWhereItLoses) {
   EXPECT_EQ(runs[1][3], "adaptive");
   EXPECT_EQ(runs[2][3], "map_schedule");
   EXPECT_NE(std::find(runs[0].begin(), runs[0].end(), "parameter:controller.mode"), runs[0].end());
+  const auto levels = test_support::parse_csv(read(csv_path_for(page, "levels")));
+  ASSERT_GT(levels.size(), 2u);
+  EXPECT_EQ(levels[0][3], "law");
+  EXPECT_EQ(levels[1][3], "adaptive");
+  EXPECT_EQ(levels[2][3], "map_schedule");
 }
 
 }  // namespace
