@@ -24,6 +24,7 @@
 #include "jobs/report_command.h"
 #include "jobs/service_commands.h"
 #include "reports/dashboard_page.h"
+#include "reports/failure_reasons.h"
 #include "reports/html_report.h"
 #include "reports/job_comparison.h"
 #include "reports/report_page.h"
@@ -242,7 +243,20 @@ struct ResultsService::Impl {
   }
 
   json job_json(storage::ResultsReader& reader, const storage::JobSummary& summary, double now_s) const {
-    json job = job_status_json(job_status(reader, summary, now_s));
+    const JobStatusReport report = job_status(reader, summary, now_s);
+    json job = job_status_json(report);
+    // The failure reasons grouped by kind (reasons that differ only in their numbers are one, with
+    // those numbers' ranges), as the job page gives them: what the dashboard shows.
+    std::vector<std::pair<std::string, std::int64_t>> parts;
+    std::int64_t index = 0;
+    for (const auto& [reason, count] : report.failure_reasons) {
+      for (std::int64_t k = 0; k < count; ++k) parts.emplace_back(reason, index++);
+    }
+    json kinds = json::array();
+    for (const reports::FailureReasonGroup& group : reports::group_failure_reasons(parts)) {
+      kinds.push_back({{"reason", group.text}, {"count", group.runs.size()}});
+    }
+    job["failure_kinds"] = kinds;
     job["links"] = {{"page", summary.job.kind == storage::JobKind::kCampaign ? fmt::format("/campaigns/{}", summary.job.id)
                                                                               : fmt::format("/jobs/{}", summary.job.id)},
                     {"api", fmt::format("/api/jobs/{}", summary.job.id)},

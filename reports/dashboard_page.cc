@@ -104,7 +104,7 @@ const char* const kScript = R"js(
     }
     row.appendChild(el('td', job.eta_s === null ? (job.eta_note || '\u2013') : duration(job.eta_s), 'text'));
     const reasons = el('td', null, 'text reasons');
-    for (const r of (job.failure_reasons || []).slice(0, 3)) reasons.appendChild(el('div', `${r.count} \u00d7 ${r.reason}`));
+    for (const r of (job.failure_kinds || job.failure_reasons || []).slice(0, 3)) reasons.appendChild(el('div', `${r.count} \u00d7 ${r.reason}`));
     row.appendChild(reasons);
     const workers = el('td', null, 'text');
     const owners = {};
