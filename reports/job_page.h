@@ -439,7 +439,12 @@ class ReportBuilder {
   // rate), with paired differences (runs paired by seed: the same design point) and their
   // intervals, and where the better law loses (a KPI, a level). Sets `verdict`'s headline and state
   // and appends its points; false (nothing set) for fewer than two laws with finished runs.
-  bool law_comparison_verdict(const std::vector<FlownLaw>& laws, page::Verdict& verdict) const;
+  // What the page compares and its noun: the runs per "each" value (reports/law_notes.h
+  // compared_values) and "law" when those are the laws flown, else "value".
+  std::pair<std::vector<FlownLaw>, std::string> compared_groups() const;
+  // `noun` names what is compared: "law" when the groups are the laws flown, else "value" (of the
+  // job's "each" keys).
+  bool law_comparison_verdict(const std::vector<FlownLaw>& laws, page::Verdict& verdict, const std::string& noun = "law") const;
   int level_count() const;
   void runs_section();
   void campaign_section();

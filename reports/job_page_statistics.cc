@@ -20,11 +20,11 @@ void ReportBuilder::kpi_table(const std::string& id, const std::string& title, c
   for (const char* label : kProbabilityLabels) header.push_back(label);
   header.push_back("max");
   // A job that flies several laws: one row per law and metric (never pooled), the laws adjacent.
-  const std::vector<FlownLaw> laws = flown_laws(data_.runs, data_.job.spec_text);
+  const auto [laws, noun] = compared_groups();  // per "each" value (the laws flown, or another key's values)
   const bool per_law = laws.size() > 1;
   if (per_law) {
-    table.columns.insert(table.columns.begin(), "law");
-    header.insert(header.begin(), "law");
+    table.columns.insert(table.columns.begin(), noun);
+    header.insert(header.begin(), noun);
   }
   std::vector<std::vector<std::string>> html;
   for (const std::string& name : metrics) {
@@ -78,8 +78,8 @@ void ReportBuilder::kpi_table(const std::string& id, const std::string& title, c
     }
   }
   add_table(table, html, header, per_law ? std::vector<std::string>{"text", "text"} : std::vector<std::string>{"text"},
-            per_law ? fmt::format("{} per law (never pooled) over {} finished runs; {:g} % confidence intervals in brackets.", title,
-                                  data_.finished, 100 * options_.confidence)
+            per_law ? fmt::format("{} per {} (never pooled) over {} finished runs; {:g} % confidence intervals in brackets.", title,
+                                  noun, data_.finished, 100 * options_.confidence)
                     : fmt::format("{} over {} finished runs; {:g} % confidence intervals in brackets.", title, data_.finished,
                                   100 * options_.confidence));
   end_section();
@@ -219,7 +219,7 @@ void ReportBuilder::distribution_section() {
   begin_figures();
   const std::string deficit = data_.has_metric("settled_deficit_mean_m") ? "settled_deficit_mean_m" : "altitude_deficit_mean_m";
   // A job that flies several laws draws each law's histogram in its own colour over common bins.
-  const std::vector<FlownLaw> laws = flown_laws(data_.runs, data_.job.spec_text);
+  const auto [laws, noun] = compared_groups();  // per "each" value (the laws flown, or another key's values)
   const auto law_values = [&](const FlownLaw& law, const std::string& name) {
     std::vector<double> values;
     for (const std::int64_t run : law.runs) {
@@ -295,7 +295,7 @@ void ReportBuilder::distribution_section() {
                                                                          bins.bin_width * 0.92, highest * 1.4 + 0.5),
                                hist_lines);
     figure(std::move(hist), fmt::format("Histogram of {} ({}) over {} runs{}{}.", metric_label(name), name, values.size(),
-                                        laws.size() > 1 ? ", one colour per law (common bins), each law's median dashed" : "",
+                                        laws.size() > 1 ? fmt::format(", one colour per {0} (common bins), each {0}'s median dashed", noun) : "",
                                         tension ? fmt::format(", with the tension limit {} N", display(limit)) : ""));
 
     const std::vector<ExceedancePoint> curve = exceedance_curve(values);
@@ -351,9 +351,9 @@ void ReportBuilder::levels_section() {
   CsvTable table{"levels", {"level", "mean_wind_m_s", "metric", "unit", "n", "mean", "sd", "p5", "p50", "p95", "max"}, {}};
   std::vector<std::vector<std::string>> html;
   // A job of several laws: one row per law and quantity (never pooled).
-  const std::vector<FlownLaw> laws = flown_laws(data_.runs, data_.job.spec_text);
+  const auto [laws, noun] = compared_groups();  // per "each" value (the laws flown, or another key's values)
   const bool per_law = laws.size() > 1;
-  if (per_law) table.columns.insert(table.columns.begin() + 3, "law");
+  if (per_law) table.columns.insert(table.columns.begin() + 3, noun);
   const auto values_of = [&](const std::string& name, const FlownLaw* law) {
     if (law == nullptr) return data_.plain_values(name);
     std::vector<double> values;
@@ -407,11 +407,11 @@ void ReportBuilder::levels_section() {
   std::vector<std::string> header = {"level", "mean wind [m/s]", "quantity", "unit", "n", "mean", "sd", "P5", "P50", "P95", "max"};
   std::vector<std::string> classes = {"", "", "text", "text"};
   if (per_law) {
-    header.insert(header.begin() + 3, "law");
+    header.insert(header.begin() + 3, noun);
     classes.insert(classes.begin() + 3, "text");
   }
   add_table(table, html, header, classes,
-            std::string("Per-level metrics over the runs") + (per_law ? ", per law (never pooled)" : "") +
+            std::string("Per-level metrics over the runs") + (per_law ? ", per " + noun + " (never pooled)" : "") +
                 " (e_zmax at the level's end; averages over the settled part of each level).");
   end_section();
 }

@@ -269,6 +269,9 @@ void ReportBuilder::batch_verdict() {
                                          html_escape(display(mu.empty() ? kNaN : *std::min_element(mu.begin(), mu.end())))));
   }
   const std::vector<FlownLaw> laws = flown_laws(data_.runs, data_.job.spec_text);
+  // What the job compares: its "each" values (the laws when controller.mode is its one each key).
+  const auto [groups, noun] = compared_groups();
+  const bool groups_are_laws = noun == "law";
   for (const FlownLaw& law : laws) {
     auto law_sample = [&](const std::string& name) {
       std::vector<double> values;
@@ -295,18 +298,21 @@ void ReportBuilder::batch_verdict() {
   if (finished == 0) {
     verdict.state = page::Verdict::State::kInfo;
     verdict.headline = fmt::format("No finished flight yet ({} runs pending or running).", pending);
-  } else if (page::Verdict by_law; law_comparison_verdict(laws, by_law)) {
+  } else if (page::Verdict by_law; law_comparison_verdict(groups, by_law, groups_are_laws ? "law" : "value")) {
     // Several laws: the answer is which one is better, per KPI and level; the pooled figures follow.
     verdict.state = by_law.state;
     verdict.headline = by_law.headline;
     for (std::string& point : verdict.points) {
-      if (point.rfind("<b>Law ", 0) != 0 && point.rfind("<b>Not finished", 0) != 0) point = "<b>All laws together:</b> " + point;
+      if (point.rfind("<b>Law ", 0) != 0 && point.rfind("<b>Not finished", 0) != 0) {
+        point = fmt::format("<b>All {}s together:</b> ", groups_are_laws ? "law" : "value") + point;
+      }
     }
     verdict.points.insert(verdict.points.begin(), by_law.points.begin(), by_law.points.end());
     if (!problems.empty()) {
       std::string pooled;
       for (const std::string& problem : problems) pooled += (pooled.empty() ? "" : "; ") + problem;
-      verdict.points.push_back("<b>All laws together</b> (pooled, for reference only): " + html_escape(pooled) + ".");
+      verdict.points.push_back(fmt::format("<b>All {}s together</b> (pooled, for reference only): ", groups_are_laws ? "law" : "value") +
+                               html_escape(pooled) + ".");
     }
   } else if (problems.empty()) {
     verdict.state = page::Verdict::State::kPass;
@@ -323,7 +329,16 @@ void ReportBuilder::batch_verdict() {
   level_verdict_table(laws, true);
 }
 
-bool ReportBuilder::law_comparison_verdict(const std::vector<FlownLaw>& laws, page::Verdict& verdict) const {
+std::pair<std::vector<FlownLaw>, std::string> ReportBuilder::compared_groups() const {
+  std::vector<FlownLaw> groups = compared_values(data_.runs, data_.job.spec_text);
+  const std::vector<FlownLaw> laws = flown_laws(data_.runs, data_.job.spec_text);
+  const bool are_laws = groups.size() == laws.size() && std::equal(groups.begin(), groups.end(), laws.begin(), [](const FlownLaw& a, const FlownLaw& b) {
+    return a.mode == b.mode && a.runs == b.runs;
+  });
+  return {std::move(groups), are_laws ? "law" : "value"};
+}
+
+bool ReportBuilder::law_comparison_verdict(const std::vector<FlownLaw>& laws, page::Verdict& verdict, const std::string& noun) const {
   // The finished runs of each law by seed (the design point: each law flies every point once).
   struct LawRuns {
     const FlownLaw* law;
@@ -448,20 +463,20 @@ bool ReportBuilder::law_comparison_verdict(const std::vector<FlownLaw>& laws, pa
   const LawRuns& runner_up = flown[winner == 0 ? 1 : 0];
   verdict.headline =
       decided_by.empty()
-          ? fmt::format("No law is clearly better on these {} paired flights; {} has the lowest mean {} ({} m against {} m for {}).",
-                        best.by_seed.size(), name, kpis[0].label, display(kpi_mean(best, kpis[0])),
+          ? fmt::format("No {} is clearly better on these {} paired flights; {} has the lowest mean {} ({} m against {} m for {}).",
+                        noun, best.by_seed.size(), name, kpis[0].label, display(kpi_mean(best, kpis[0])),
                         display(kpi_mean(runner_up, kpis[0])), runner_up.law->mode)
-          : fmt::format("{} is the better law (decided by the {}): {} m below the constrained maximum against {} m ({}); "
+          : fmt::format("{} is the better {} (decided by the {}): {} m below the constrained maximum against {} m ({}); "
                         "{} s against {} s above the {} N limit; {} of {} against {} of {} flights failed.{}",
-                        name, decided_by, display(kpi_mean(best, kpis[0])), display(kpi_mean(runner_up, kpis[0])),
+                        name, noun, decided_by, display(kpi_mean(best, kpis[0])), display(kpi_mean(runner_up, kpis[0])),
                         runner_up.law->mode, display(kpi_mean(best, kpis[1])), display(kpi_mean(runner_up, kpis[1])),
                         display(limits_.tension_limit_n), best.failed, best.by_seed.size(), runner_up.failed,
                         runner_up.by_seed.size(),
                         losses.empty() ? std::string(" It loses nowhere.") : fmt::format(" It loses on {}.", losses.front()));
   const bool clean = best.failed == 0 && !(kpi_mean(best, kpis[1]) > 0.0);
   verdict.state = decided_by.empty() ? page::Verdict::State::kInfo : clean ? page::Verdict::State::kPass : page::Verdict::State::kWarn;
-  verdict.points.push_back(fmt::format("<b>The better law: <code>{}</code></b>{}; {}.", html_escape(name),
-                                       decided_by.empty() ? " (by its mean; no paired interval separates the laws)"
+  verdict.points.push_back(fmt::format("<b>The better {}: <code>{}</code></b>{}; {}.", noun, html_escape(name),
+                                       decided_by.empty() ? fmt::format(" (by its mean; no paired interval separates the {}s)", noun)
                                                           : " (decided by the " + html_escape(decided_by) + ")",
                                        fmt::format("{}", fmt::join(against, "; "))));
   if (!losses.empty()) {

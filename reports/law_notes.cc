@@ -53,6 +53,46 @@ std::vector<FlownLaw> flown_laws(const std::vector<storage::RunRecord>& runs, co
   return laws;
 }
 
+std::vector<FlownLaw> compared_values(const std::vector<storage::RunRecord>& runs, const std::string& spec_text) {
+  std::vector<std::string> keys;  // the "each" keys, in the spec's order
+  try {
+    const toml::table root = toml::parse(spec_text);
+    if (const toml::array* vary = root["vary"].as_array()) {
+      for (const toml::node& entry : *vary) {
+        const toml::table* table = entry.as_table();
+        if (table == nullptr) continue;
+        const auto key = (*table)["key"].value<std::string>();
+        const auto distribution = (*table)["distribution"].value<std::string>();
+        if (key && distribution && *distribution == "each") keys.push_back(*key);
+      }
+    }
+  } catch (const toml::parse_error&) {
+    keys.clear();
+  }
+  if (keys.empty()) return flown_laws(runs, spec_text);
+  std::vector<const storage::RunRecord*> ordered;
+  for (const storage::RunRecord& run : runs) ordered.push_back(&run);
+  std::stable_sort(ordered.begin(), ordered.end(), [](const auto* a, const auto* b) { return a->run_index < b->run_index; });
+  std::vector<FlownLaw> groups;
+  std::map<std::string, std::size_t> index_of;
+  for (const storage::RunRecord* run : ordered) {
+    const nlohmann::json parsed = run->parameters_json.empty() ? nlohmann::json() : nlohmann::json::parse(run->parameters_json, nullptr, false);
+    std::string label;
+    for (const std::string& key : keys) {
+      std::string value = "?";
+      if (parsed.is_object()) {
+        if (const auto found = parsed.find(key); found != parsed.end()) value = found->is_string() ? found->get<std::string>() : found->dump();
+      }
+      const bool mode_alone = keys.size() == 1 && key == "controller.mode";
+      label += (label.empty() ? "" : ", ") + (mode_alone ? value : key + " = " + value);
+    }
+    const auto [found, inserted] = index_of.emplace(label, groups.size());
+    if (inserted) groups.push_back({label, {}});
+    groups[found->second].runs.push_back(run->run_index);
+  }
+  return groups;
+}
+
 std::string law_statement(const std::string& mode) {
   if (mode == "adaptive") {
     return "The seed paper's adaptive law, reproduced exactly as published. On this model it does not track the "

@@ -28,6 +28,14 @@ struct FlownLaw {
 // no mode, counts as "adaptive".
 std::vector<FlownLaw> flown_laws(const std::vector<storage::RunRecord>& runs, const std::string& spec_text);
 
+// What a job compares: the runs grouped by the values of its "each" keys ([[vary]] with
+// distribution = "each"), labelled "key = value" (several keys joined by ", "; the controller mode
+// alone by its name, e.g. "map_schedule"), in the order of their first run; a job without "each"
+// keys (or whose spec does not parse), by the mode flown (flown_laws). `mode` holds the label.
+// The job page's verdict, KPI, level and distribution tables and figures are per group, never
+// pooled.
+std::vector<FlownLaw> compared_values(const std::vector<storage::RunRecord>& runs, const std::string& spec_text);
+
 // Plain text (no markup): what the mode does, what it does not do on this model, and how to see
 // it. Unknown modes get a one-line pointer to docs/controllers.md.
 std::string law_statement(const std::string& mode);

@@ -44,17 +44,19 @@ std::string read(const std::string& path) {
 // 6 design points (seeds) x 2 laws. map_schedule: 2 m below the constrained maximum (adaptive 9 m),
 // never above the tension limit (adaptive 2000 s), no failure (adaptive 2 of 6); but at level 1 it
 // is 5 m below against adaptive's 3 m.
-std::int64_t two_law_job(storage::ResultsStore& store) {
+// `second` and `first`: the parameters JSON of the better and the other value's runs.
+std::int64_t two_law_job(storage::ResultsStore& store, const std::string& spec = kSpec,
+                         const std::string& first = "{\"controller.mode\": \"adaptive\"}",
+                         const std::string& second = "{\"controller.mode\": \"map_schedule\"}") {
   storage::JobRecord job;
   job.kind = storage::JobKind::kBatch;
   job.name = "two laws";
-  job.spec_text = kSpec;
+  job.spec_text = spec;
   job.spec_hash = "two-laws";
   std::vector<storage::RunSeed> seeds;
   for (int run = 0; run < 12; ++run) {
     const bool map = run % 2 == 1;
-    seeds.push_back({static_cast<std::uint64_t>(1000 + run / 2),
-                     std::string("{\"controller.mode\": \"") + (map ? "map_schedule" : "adaptive") + "\"}"});
+    seeds.push_back({static_cast<std::uint64_t>(1000 + run / 2), map ? second : first});
   }
   const std::int64_t id = store.create_job(job, 12, seeds);
   std::vector<storage::RunResultRecord> results;
@@ -130,6 +132,33 @@ TEST(LawVerdict, TheJobPageNamesTheBetterLawPerKpiAndWhereItLoses) {
   EXPECT_EQ(levels[0][3], "law");
   EXPECT_EQ(levels[1][3], "adaptive");
   EXPECT_EQ(levels[2][3], "map_schedule");
+}
+
+// Any "each" key is compared the same way: here two tension margins of one law.
+TEST(LawVerdict, AnyEachKeysValuesAreComparedNamedByKeyAndValue) {
+  const fs::path dir = fs::path(::testing::TempDir()) / "each-verdict";
+  fs::remove_all(dir);
+  fs::create_directories(dir);
+  const std::string db = (dir / "R.db").string();
+  std::string spec = kSpec;
+  spec.replace(spec.find("key = \"controller.mode\""), 23, "key = \"controller.tracking.tension_margin_n\"");
+  spec.replace(spec.find("values = [\"adaptive\", \"map_schedule\"]"), 37, "values = [0.0, 50.0]");
+  std::int64_t id = 0;
+  {
+    storage::ResultsStore store(db);
+    id = two_law_job(store, spec, "{\"controller.tracking.tension_margin_n\": 0.0}", "{\"controller.tracking.tension_margin_n\": 50.0}");
+  }
+  const std::string page = (dir / "page.html").string();
+  ReportOptions options;
+  options.plot_threads = 1;
+  write_job_report(db, id, page, options);
+  const std::string html = read(page);
+  EXPECT_NE(html.find("controller.tracking.tension_margin_n = 50.0 is the better value (decided by"), std::string::npos);
+  EXPECT_NE(html.find("All values together:"), std::string::npos);
+  const auto kpi = test_support::parse_csv(read(csv_path_for(page, "kpi")));
+  ASSERT_FALSE(kpi.empty());
+  EXPECT_EQ(kpi[0][0], "value");
+  EXPECT_EQ(kpi[1][0], "controller.tracking.tension_margin_n = 0.0");
 }
 
 }  // namespace
