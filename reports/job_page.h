@@ -426,6 +426,9 @@ class ReportBuilder {
   void inputs_section();
   void distribution_section();
   void sensitivity_section();
+  // One sensitivity section over the runs of `group` (all runs when null); `suffix` keeps its
+  // section, table and figure ids apart from the other groups'.
+  void sensitivity_of(const FlownLaw* group, const std::string& noun, const std::string& suffix);
   void levels_section();
   void worst_runs_section();
   void band_section();

@@ -98,7 +98,7 @@ Band band_of(const std::vector<SeriesRecord>& series) {
 
 void ReportBuilder::band_section() {
   begin_section("bands", "All runs over time: P5-P50-P95");
-  const std::vector<FlownLaw> laws = flown_laws(data_.runs, data_.job.spec_text);
+  const std::vector<FlownLaw> laws = compared_groups().first;  // per law, or per value of another each key
   std::vector<std::vector<std::int64_t>> law_runs;
   for (const FlownLaw& law : laws) {
     std::vector<std::int64_t> finished;

@@ -48,20 +48,48 @@ std::string p_text(const RankCorrelation& r) {
 }  // namespace
 
 void ReportBuilder::sensitivity_section() {
-  begin_section("sensitivity", "Sensitivity to the sampled inputs");
-  const std::vector<std::string> varied = varied_parameters();
+  // A job that compares values (laws, or another each key's values): the sensitivity within each
+  // value, never across them (the value's own effect would pass for an input's).
+  const auto [groups, noun] = compared_groups();
+  if (groups.size() <= 1) {
+    sensitivity_of(nullptr, "", "");
+    return;
+  }
+  for (std::size_t k = 0; k < groups.size(); ++k) sensitivity_of(&groups[k], noun, fmt::format("-{}", k + 1));
+}
+
+void ReportBuilder::sensitivity_of(const FlownLaw* group, const std::string& noun, const std::string& suffix) {
+  begin_section("sensitivity" + suffix,
+                group == nullptr ? std::string("Sensitivity to the sampled inputs")
+                                 : fmt::format("Sensitivity to the sampled inputs, {} {}", noun, group->mode));
+  const std::set<std::int64_t> members = group == nullptr ? std::set<std::int64_t>() : std::set<std::int64_t>(group->runs.begin(), group->runs.end());
+  const auto in_group = [&](std::int64_t run) { return group == nullptr || members.count(run) > 0; };
+  std::vector<std::string> varied;
+  for (const std::string& name : varied_parameters()) {  // those that vary within the group
+    std::set<double> distinct;
+    for (const auto& [run, values] : data_.parameters) {
+      if (!in_group(run)) continue;
+      if (const auto found = values.find(name); found != values.end()) distinct.insert(found->second);
+    }
+    if (distinct.size() > 1) varied.push_back(name);
+  }
   if (varied.empty()) {
     note("No sampled parameter varies across the runs, so there is nothing to correlate with (the runs differ by "
          "their wind seed only).");
     end_section();
     return;
   }
+  const auto finished_in_group = [&] {
+    std::int64_t count = 0;
+    for (const RunRecord& run : data_.runs) count += JobData::is_finished(run) && in_group(run.run_index) ? 1 : 0;
+    return count;
+  };
   const std::vector<std::string> metrics = sensitivity_metrics(data_);
   auto pairs = [&](const std::string& parameter, const std::string& metric) {
     std::vector<double> x, y;
     std::vector<bool> failed;
     for (const RunRecord& run : data_.runs) {
-      if (!JobData::is_finished(run)) continue;
+      if (!JobData::is_finished(run) || !in_group(run.run_index)) continue;
       const auto p = data_.parameters.find(run.run_index);
       if (p == data_.parameters.end()) continue;
       const auto value = p->second.find(parameter);
@@ -75,7 +103,7 @@ void ReportBuilder::sensitivity_section() {
   };
 
   std::map<std::pair<std::string, std::string>, RankCorrelation> correlations;
-  CsvTable table{"sensitivity", {"parameter", "metric", "n", "spearman_rho", "p_value", "p_method"}, {}};
+  CsvTable table{"sensitivity" + suffix, {"parameter", "metric", "n", "spearman_rho", "p_value", "p_method"}, {}};
   for (const std::string& parameter : varied) {
     for (const std::string& metric : metrics) {
       const auto [x, y, failed] = pairs(parameter, metric);
@@ -100,7 +128,7 @@ void ReportBuilder::sensitivity_section() {
   if (!metrics.empty()) {
     const std::size_t shown = std::min(kTornadoMetrics, metrics.size());
     PlotRequest plot;
-    plot.id = "tornado";
+    plot.id = "tornado" + suffix;
     const double bar = 0.8 / static_cast<double>(shown);
     std::string tics = "set ytics (";
     std::vector<std::string> items;
@@ -140,8 +168,9 @@ void ReportBuilder::sensitivity_section() {
              fmt::format("Tornado chart: Spearman's rho of the {} against each sampled input, strongest input at the top; "
                          "two-sided p beside each bar (exact by enumeration for n <= 9 untied, the Edgeworth series of AS 89 "
                          "for larger untied samples, else Student's t); n = {} finished runs. Bars to the right: the KPI "
-                         "grows with the input.",
-                         shown == 1 ? short_label(metrics[0]) : "key KPIs", data_.finished));
+                         "grows with the input{}.",
+                         shown == 1 ? short_label(metrics[0]) : "key KPIs", group == nullptr ? data_.finished : finished_in_group(),
+                         group == nullptr ? std::string() : fmt::format("; the runs of {} {} only", noun, group->mode)));
     }
   }
 

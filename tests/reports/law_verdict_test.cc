@@ -127,6 +127,8 @@ TEST(LawVerdict, TheJobPageNamesTheBetterLawPerKpiAndWhereItLoses) {
   EXPECT_EQ(runs[1][3], "adaptive");
   EXPECT_EQ(runs[2][3], "map_schedule");
   EXPECT_NE(std::find(runs[0].begin(), runs[0].end(), "parameter:controller.mode"), runs[0].end());
+  EXPECT_NE(html.find("<section id=\"sensitivity-2\">"), std::string::npos) << "the sensitivity within each law, not across them";
+  EXPECT_EQ(html.find("<section id=\"sensitivity\">"), std::string::npos);
   const auto levels = test_support::parse_csv(read(csv_path_for(page, "levels")));
   ASSERT_GT(levels.size(), 2u);
   EXPECT_EQ(levels[0][3], "law");
