@@ -16,7 +16,7 @@ const char* const kLiveStyle = R"css(
 .state-active { color: #1f5f99; font-weight: 600; } .state-done { color: #1b7a35; } .state-cancelled { color: #8c564b; }
 .dead { color: #b3261e; font-weight: 600; } .alive { color: #1b7a35; }
 .live-note { font-size: 0.82rem; color: #5d6773; }
-#chart svg { width: 100%; height: auto; border: 1px solid #e3e6ea; border-radius: 6px; background: #fff; }
+#chart svg { width: 100%; height: auto; border: 1px solid #e3e6ea; border-radius: 6px; background: #fff; margin-bottom: 0.6rem; }
 td.reasons { max-width: 26rem; white-space: normal; font-size: 0.78rem; }
 form.compare select { min-width: 12rem; }
 )css";
@@ -173,18 +173,27 @@ const char* const kScript = R"js(
 
   // ---- a campaign's live page ----
   const evaluations = [];
-  function draw_chart() {
+  // One panel: `value(e)` per evaluation, green where feasible and red where not; `limit(e)` (a
+  // constraint's applied limit) dashed; `best` draws the best feasible value so far.
+  function panel(title, value, limit, best) {
     const svg_ns = 'http://www.w3.org/2000/svg';
-    const width = 900, height = 360, left = 70, right = 20, top = 20, bottom = 40;
+    const width = 900, height = 300, left = 80, right = 20, top = 48, bottom = 40;
     const svg = document.createElementNS(svg_ns, 'svg');
     svg.setAttribute('viewBox', `0 0 ${width} ${height}`);
     svg.setAttribute('role', 'img');
-    svg.setAttribute('aria-label', 'objective per evaluation, best feasible so far');
-    const finite = evaluations.filter((e) => e.objective !== null && isFinite(e.objective));
-    const chart = document.getElementById('chart');
-    if (!finite.length) { chart.replaceChildren(el('p', 'no evaluation stored yet', 'note')); return; }
-    let lo = Math.min(...finite.map((e) => e.objective)), hi = Math.max(...finite.map((e) => e.objective));
+    svg.setAttribute('aria-label', title);
+    const values = [];
+    evaluations.forEach((e) => {
+      const v = value(e);
+      if (v !== null && isFinite(v)) values.push(v);
+      const l = limit ? limit(e) : null;
+      if (l !== null && isFinite(l)) values.push(l);
+    });
+    if (!values.length) return null;
+    let lo = Math.min(...values), hi = Math.max(...values);
     if (hi === lo) { hi += 1; lo -= 1; }
+    const pad = 0.05 * (hi - lo);
+    lo -= pad; hi += pad;
     const n = Math.max(evaluations.length, 2);
     const x = (i) => left + (width - left - right) * i / (n - 1);
     const y = (v) => top + (height - top - bottom) * (hi - v) / (hi - lo);
@@ -195,24 +204,56 @@ const char* const kScript = R"js(
       svg.appendChild(node);
       return node;
     };
+    add('text', {x: 4, y: 16, 'font-size': 13, 'font-weight': 600}, title);
     add('line', {x1: left, y1: height - bottom, x2: width - right, y2: height - bottom, stroke: '#444'});
     add('line', {x1: left, y1: top, x2: left, y2: height - bottom, stroke: '#444'});
     add('text', {x: left, y: height - 8, 'font-size': 12}, 'evaluation');
-    add('text', {x: 4, y: top + 4, 'font-size': 12}, 'objective');
-    for (const v of [lo, (lo + hi) / 2, hi]) add('text', {x: 4, y: y(v) + 4, 'font-size': 11}, fixed(v, 4));
-    let best = null, path = '';
+    for (const v of [lo + pad, (lo + hi) / 2, hi - pad]) add('text', {x: 4, y: y(v) + 4, 'font-size': 11}, fixed(v, 4));
+    if (limit) {
+      let path = '';
+      evaluations.forEach((e, i) => {
+        const l = limit(e);
+        if (l !== null && isFinite(l)) path += `${path ? 'L' : 'M'}${x(i)},${y(l)}`;
+      });
+      if (path) add('path', {d: path, fill: 'none', stroke: '#b3261e', 'stroke-width': 2, 'stroke-dasharray': '6 4', 'class': 'limit'});
+    }
+    let so_far = null, path = '';
     evaluations.forEach((e, i) => {
-      if (e.objective === null || !isFinite(e.objective)) return;
+      const v = value(e);
+      if (v === null || !isFinite(v)) return;
       const ok = e.feasible && e.status !== 'invalid';
-      add('circle', {cx: x(i), cy: y(e.objective), r: 3.5, fill: ok ? '#2e7d32' : '#c62828', 'class': ok ? 'feasible' : 'infeasible'})
-        .appendChild(document.createElementNS(svg_ns, 'title')).textContent = `evaluation ${e.evaluation_index}: ${e.objective}${ok ? '' : ' (infeasible)'}`;
-      if (ok && (best === null || e.objective < best)) best = e.objective;
-      if (best !== null) path += `${path ? 'L' : 'M'}${x(i)},${y(best)}`;
+      add('circle', {cx: x(i), cy: y(v), r: 3.5, fill: ok ? '#2e7d32' : '#c62828', 'class': ok ? 'feasible' : 'infeasible'})
+        .appendChild(document.createElementNS(svg_ns, 'title')).textContent = `evaluation ${e.evaluation_index}: ${v}${ok ? '' : ' (infeasible)'}`;
+      if (best && ok && (so_far === null || v < so_far)) so_far = v;
+      if (so_far !== null) path += `${path ? 'L' : 'M'}${x(i)},${y(so_far)}`;
     });
     if (path) add('path', {d: path, fill: 'none', stroke: '#1f77b4', 'stroke-width': 2, 'class': 'best-so-far'});
-    add('text', {x: width - 260, y: top + 10, 'font-size': 12, fill: '#1f77b4'}, 'best feasible so far');
-    add('text', {x: width - 260, y: top + 26, 'font-size': 12, fill: '#c62828'}, 'red: infeasible');
-    chart.replaceChildren(svg);
+    const legend = [['green: feasible', '#2e7d32'], ['red: infeasible', '#c62828']];
+    if (best) legend.push(['line: best feasible so far', '#1f77b4']);
+    if (limit) legend.push(['dashed: the limit applied (in sample: less its margin)', '#b3261e']);
+    let at = left;  // the legend in one line above the plot, clear of the points
+    for (const [label, colour] of legend) {
+      add('text', {x: at, y: 34, 'font-size': 11, fill: colour}, label);
+      at += 7 * label.length + 18;
+    }
+    return svg;
+  }
+
+  function draw_chart() {
+    const chart = document.getElementById('chart');
+    const panels = [];
+    const objective = panel('objective (lower is better)', (e) => e.objective, null, true);
+    if (objective) panels.push(objective);
+    const names = [];
+    for (const e of evaluations) for (const k of e.constraints) if (!names.includes(k.name)) names.push(k.name);
+    for (const name of names) {
+      const find = (e) => e.constraints.find((k) => k.name === name);
+      const svg = panel(`constraint ${name} (at most its limit)`, (e) => (find(e) ? find(e).value : null),
+                        (e) => (find(e) ? find(e).applied_limit : null), false);
+      if (svg) panels.push(svg);
+    }
+    if (!panels.length) { chart.replaceChildren(el('p', 'no evaluation stored yet', 'note')); return; }
+    chart.replaceChildren(...panels);
   }
 
   function evaluation_rows() {
@@ -295,8 +336,9 @@ std::string campaign_live_html(std::int64_t job_id) {
       "<section id=\"verdict\" class=\"verdict-block\">\n<h2>Where the optimiser is: <span id=\"campaign-name\"></span></h2>\n"
       "<p class=\"headline\" id=\"campaign-best\">loading ...</p>\n<p id=\"campaign-progress\"></p>\n"
       "<p id=\"live-status\" class=\"live-note\"></p>\n</section>\n"
-      "<section id=\"objective\">\n<h2>Objective per evaluation</h2>\n<div id=\"chart\"></div>\n"
-      "<p class=\"note\">Green: feasible evaluations; red: infeasible ones; the line: the best feasible objective so far. "
+      "<section id=\"objective\">\n<h2>Objective and constraints per evaluation</h2>\n<div id=\"chart\"></div>\n"
+      "<p class=\"note\">Green: feasible evaluations; red: infeasible ones; the line: the best feasible objective so far; "
+      "dashed: each constraint's limit as applied (in the training stages less its in-sample margin). "
       "The full campaign page (in- and out-of-sample figures, the best gains against the reference): "
       "<a href=\"/campaigns/{0}/report\">/campaigns/{0}/report</a>.</p>\n</section>\n"
       "<section id=\"evaluations\">\n<h2>The last 25 evaluations</h2>\n<div class=\"table-wrap\"><table>\n"
