@@ -9,18 +9,22 @@ constexpr auto kLower = Better::kLower;
 constexpr auto kHigher = Better::kHigher;
 constexpr auto kNeither = Better::kNeither;
 
+OutputInfo entry(OutputKind kind, std::string name, std::string unit, std::string label, std::string description, Better better,
+                 bool flag = false) {
+  return {std::move(name), kind, std::move(unit), std::move(label), std::move(description), better, flag, true};
+}
 OutputInfo run(std::string name, std::string unit, std::string label, std::string description, Better better,
                bool flag = false) {
-  return {std::move(name), OutputKind::kRunMetric, std::move(unit), std::move(label), std::move(description), better, flag, true};
+  return entry(OutputKind::kRunMetric, std::move(name), std::move(unit), std::move(label), std::move(description), better, flag);
 }
 OutputInfo level(std::string name, std::string unit, std::string label, std::string description, Better better) {
-  return {std::move(name), OutputKind::kLevelMetric, std::move(unit), std::move(label), std::move(description), better, false, true};
+  return entry(OutputKind::kLevelMetric, std::move(name), std::move(unit), std::move(label), std::move(description), better);
 }
 OutputInfo series(std::string name, std::string unit, std::string label, std::string description) {
-  return {std::move(name), OutputKind::kSeries, std::move(unit), std::move(label), std::move(description), kNeither, false, true};
+  return entry(OutputKind::kSeries, std::move(name), std::move(unit), std::move(label), std::move(description), kNeither);
 }
 OutputInfo solver(std::string name, std::string unit, std::string label, std::string description, Better better) {
-  return {std::move(name), OutputKind::kSolver, std::move(unit), std::move(label), std::move(description), better, false, true};
+  return entry(OutputKind::kSolver, std::move(name), std::move(unit), std::move(label), std::move(description), better);
 }
 
 }  // namespace

@@ -34,13 +34,19 @@ std::string sampled_mode(const std::string& parameters_json) {
   return {};
 }
 
+// The runs by run index.
+std::vector<const storage::RunRecord*> in_run_order(const std::vector<storage::RunRecord>& runs) {
+  std::vector<const storage::RunRecord*> ordered;
+  for (const storage::RunRecord& run : runs) ordered.push_back(&run);
+  std::stable_sort(ordered.begin(), ordered.end(), [](const auto* a, const auto* b) { return a->run_index < b->run_index; });
+  return ordered;
+}
+
 }  // namespace
 
 std::vector<FlownLaw> flown_laws(const std::vector<storage::RunRecord>& runs, const std::string& spec_text) {
   const std::string fallback = spec_mode(spec_text);
-  std::vector<const storage::RunRecord*> ordered;
-  for (const storage::RunRecord& run : runs) ordered.push_back(&run);
-  std::stable_sort(ordered.begin(), ordered.end(), [](const auto* a, const auto* b) { return a->run_index < b->run_index; });
+  const std::vector<const storage::RunRecord*> ordered = in_run_order(runs);
   std::vector<FlownLaw> laws;
   std::map<std::string, std::size_t> index_of;
   for (const storage::RunRecord* run : ordered) {
@@ -70,9 +76,7 @@ std::vector<FlownLaw> compared_values(const std::vector<storage::RunRecord>& run
     keys.clear();
   }
   if (keys.empty()) return flown_laws(runs, spec_text);
-  std::vector<const storage::RunRecord*> ordered;
-  for (const storage::RunRecord& run : runs) ordered.push_back(&run);
-  std::stable_sort(ordered.begin(), ordered.end(), [](const auto* a, const auto* b) { return a->run_index < b->run_index; });
+  const std::vector<const storage::RunRecord*> ordered = in_run_order(runs);
   std::vector<FlownLaw> groups;
   std::map<std::string, std::size_t> index_of;
   for (const storage::RunRecord* run : ordered) {

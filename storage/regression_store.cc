@@ -308,47 +308,46 @@ std::int64_t store_regression(ResultsStore& store, const RegressionRecord& regre
   return id;
 }
 
+namespace {
+
+constexpr const char* kRegressionColumns =
+    "SELECT id, baseline_name, suite_name, suite_hash, created_at, provenance_json, baseline_provenance_json, verdict, "
+    "pass_count, diff_count, fail_count FROM regression ";
+
+// One row of kRegressionColumns, without its cases.
+RegressionRecord regression_row(const Statement& select) {
+  RegressionRecord regression;
+  regression.id = select.column_int(0);
+  regression.baseline_name = select.column_text(1);
+  regression.suite_name = select.column_text(2);
+  regression.suite_hash = select.column_text(3);
+  regression.created_at = select.column_double(4);
+  regression.provenance_json = column_text_or_empty(select, 5);
+  regression.baseline_provenance_json = column_text_or_empty(select, 6);
+  regression.verdict = select.column_text(7);
+  regression.pass_count = select.column_int(8);
+  regression.diff_count = select.column_int(9);
+  regression.fail_count = select.column_int(10);
+  return regression;
+}
+
+}  // namespace
+
 std::vector<RegressionRecord> list_regressions(Database& database, std::int64_t limit) {
   std::vector<RegressionRecord> list;
-  Statement select(database,
-                   "SELECT id, baseline_name, suite_name, suite_hash, created_at, verdict, pass_count, diff_count, fail_count "
-                   "FROM regression ORDER BY id DESC LIMIT ?1");
+  Statement select(database, std::string(kRegressionColumns) + "ORDER BY id DESC LIMIT ?1");
   select.bind(1, limit);
-  while (select.step()) {
-    RegressionRecord regression;
-    regression.id = select.column_int(0);
-    regression.baseline_name = select.column_text(1);
-    regression.suite_name = select.column_text(2);
-    regression.suite_hash = select.column_text(3);
-    regression.created_at = select.column_double(4);
-    regression.verdict = select.column_text(5);
-    regression.pass_count = select.column_int(6);
-    regression.diff_count = select.column_int(7);
-    regression.fail_count = select.column_int(8);
-    list.push_back(std::move(regression));
-  }
+  while (select.step()) list.push_back(regression_row(select));
   return list;
 }
 
 std::optional<RegressionRecord> find_regression(Database& database, std::int64_t id) {
   RegressionRecord regression;
   {
-    Statement select(database,
-                     "SELECT id, baseline_name, suite_name, suite_hash, created_at, provenance_json, "
-                     "baseline_provenance_json, verdict, pass_count, diff_count, fail_count FROM regression WHERE id = ?1");
+    Statement select(database, std::string(kRegressionColumns) + "WHERE id = ?1");
     select.bind(1, id);
     if (!select.step()) return std::nullopt;
-    regression.id = select.column_int(0);
-    regression.baseline_name = select.column_text(1);
-    regression.suite_name = select.column_text(2);
-    regression.suite_hash = select.column_text(3);
-    regression.created_at = select.column_double(4);
-    regression.provenance_json = column_text_or_empty(select, 5);
-    regression.baseline_provenance_json = column_text_or_empty(select, 6);
-    regression.verdict = select.column_text(7);
-    regression.pass_count = select.column_int(8);
-    regression.diff_count = select.column_int(9);
-    regression.fail_count = select.column_int(10);
+    regression = regression_row(select);
   }
   Statement cases(database,
                   "SELECT case_name, kind, verdict, message, job_id, bitwise_identical, worst_name, worst_relative "
