@@ -4,6 +4,7 @@
 #include "jobs/results_service.h"
 
 #include <gtest/gtest.h>
+#include <unistd.h>
 
 #include <atomic>
 #include <chrono>
@@ -69,7 +70,8 @@ json body_of(const httplib::Result& result) {
 class ServiceApi : public ::testing::Test {
  protected:
   static void SetUpTestSuite() {
-    dir_ = fresh_directory("service-api");
+    // Per process: CTest runs each test of the suite in its own process, side by side.
+    dir_ = fresh_directory("service-api-" + std::to_string(::getpid()));
     write_text(dir_ + "/hostile.toml", hostile_spec(3, 10.0));
     db_ = dir_ + "/R.db";
     ASSERT_EQ(cli({"submit", dir_ + "/hostile.toml", "--db", db_}).exit_code, 0);
