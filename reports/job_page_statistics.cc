@@ -113,36 +113,71 @@ void ReportBuilder::kpi_sections() {
 
 void ReportBuilder::failure_section() {
   begin_section("failures", "Failure rates");
+  // Per value compared (laws, or another each key's values), never pooled.
+  const auto [groups, noun] = compared_groups();
+  const bool per_value = groups.size() > 1;
   CsvTable table{"failures", {"event", "count", "trials", "rate", "wilson_lower", "wilson_upper", "confidence"}, {}};
+  if (per_value) table.columns.insert(table.columns.begin(), noun);
   std::vector<std::vector<std::string>> html;
+  std::string label;
   auto add = [&](const std::string& event, const std::string& meaning, std::int64_t count, std::int64_t trials) {
     const Interval interval = wilson_interval(count, trials, options_.confidence);
     const double rate = trials > 0 ? static_cast<double>(count) / static_cast<double>(trials) : kNaN;
-    table.rows.push_back({event, std::to_string(count), std::to_string(trials), csv_number(rate), csv_number(interval.lower),
-                          csv_number(interval.upper), csv_number(options_.confidence)});
-    html.push_back({"<code>" + html_escape(event) + "</code>", html_escape(meaning), std::to_string(count),
-                    std::to_string(trials), html_escape(display(rate)),
-                    html_escape("[" + display(interval.lower) + ", " + display(interval.upper) + "]")});
+    std::vector<std::string> row = {event, std::to_string(count), std::to_string(trials), csv_number(rate), csv_number(interval.lower),
+                                    csv_number(interval.upper), csv_number(options_.confidence)};
+    std::vector<std::string> shown = {"<code>" + html_escape(event) + "</code>", html_escape(meaning), std::to_string(count),
+                                      std::to_string(trials), html_escape(display(rate)),
+                                      html_escape("[" + display(interval.lower) + ", " + display(interval.upper) + "]")};
+    if (per_value) {
+      row.insert(row.begin(), label);
+      shown.insert(shown.begin(), "<code>" + html_escape(label) + "</code>");
+    }
+    table.rows.push_back(std::move(row));
+    html.push_back(std::move(shown));
   };
-  std::int64_t failed = 0;
-  for (const RunRecord& run : data_.runs) failed += run.status == RunStatus::kFailed;
-  add("run_failed", "run status 'failed' (any reason)", failed, data_.finished);
-  for (const std::string& name : data_.metric_names) {
-    if (!name.starts_with("failed_")) continue;
-    const auto values = data_.values(name);
-    std::int64_t count = 0;
-    for (const auto& [index, value] : values) count += value > 0.5;
-    add(name, "flag " + name.substr(7) + " set", count, static_cast<std::int64_t>(values.size()));
+  for (std::size_t g = 0; g < (per_value ? groups.size() : 1); ++g) {
+    std::set<std::int64_t> members;
+    if (per_value) {
+      label = groups[g].mode;
+      members.insert(groups[g].runs.begin(), groups[g].runs.end());
+    }
+    const auto in_group = [&](std::int64_t run) { return !per_value || members.count(run) > 0; };
+    std::int64_t failed = 0, finished = 0;
+    for (const RunRecord& run : data_.runs) {
+      if (!in_group(run.run_index)) continue;
+      failed += run.status == RunStatus::kFailed;
+      finished += JobData::is_finished(run) ? 1 : 0;
+    }
+    add("run_failed", "run status 'failed' (any reason)", failed, finished);
+    for (const std::string& name : data_.metric_names) {
+      if (!name.starts_with("failed_")) continue;
+      std::int64_t count = 0, trials = 0;
+      for (const auto& [index, value] : data_.values(name)) {
+        if (!in_group(index)) continue;
+        count += value > 0.5;
+        ++trials;
+      }
+      add(name, "flag " + name.substr(7) + " set", count, trials);
+    }
+    if (data_.has_metric("time_above_tension_limit_s")) {
+      std::int64_t count = 0, trials = 0;
+      for (const auto& [index, value] : data_.values("time_above_tension_limit_s")) {
+        if (!in_group(index)) continue;
+        count += value > 0.0;
+        ++trials;
+      }
+      add("tension_above_limit", "P(max tension > limit): time_above_tension_limit_s > 0", count, trials);
+    }
   }
-  if (data_.has_metric("time_above_tension_limit_s")) {
-    const auto values = data_.values("time_above_tension_limit_s");
-    std::int64_t count = 0;
-    for (const auto& [index, value] : values) count += value > 0.0;
-    add("tension_above_limit", "P(max tension > limit): time_above_tension_limit_s > 0", count,
-        static_cast<std::int64_t>(values.size()));
+  std::vector<std::string> header = {"event", "meaning", "runs", "of", "rate", fmt::format("Wilson {:g} % CI", 100 * options_.confidence)};
+  std::vector<std::string> classes = {"text", "text"};
+  if (per_value) {
+    header.insert(header.begin(), noun);
+    classes.insert(classes.begin(), "text");
   }
-  add_table(table, html, {"event", "meaning", "runs", "of", "rate", fmt::format("Wilson {:g} % CI", 100 * options_.confidence)},
-            {"text", "text"}, "Failure and constraint-violation rates with Wilson score intervals.");
+  add_table(table, html, header, classes,
+            std::string("Failure and constraint-violation rates with Wilson score intervals") +
+                (per_value ? ", per " + noun + " (never pooled)." : "."));
 
   std::vector<std::pair<std::string, std::int64_t>> failed_runs;
   for (const RunRecord& run : data_.runs) {
@@ -298,20 +333,30 @@ void ReportBuilder::distribution_section() {
                                         laws.size() > 1 ? fmt::format(", one colour per {0} (common bins), each {0}'s median dashed", noun) : "",
                                         tension ? fmt::format(", with the tension limit {} N", display(limit)) : ""));
 
-    const std::vector<ExceedancePoint> curve = exceedance_curve(values);
+    // The exceedance curve: one per value compared (colour as in the histogram), else of all runs.
     PlotRequest exceed;
-    Datablock points{"e", {}};
-    // Every point of the upper tail (the last kMaximumPlotPoints / 2), every k-th point below it.
-    const std::size_t tail_from = curve.size() > kMaximumPlotPoints ? curve.size() - kMaximumPlotPoints / 2 : 0;
-    const std::size_t stride = tail_from > 0 ? (tail_from + kMaximumPlotPoints / 2 - 1) / (kMaximumPlotPoints / 2) : 1;
-    for (std::size_t k = 0; k < curve.size(); ++k) {
-      if (k < tail_from && k % stride != 0) continue;
-      points.rows.push_back({curve[k].value, curve[k].probability});
+    std::vector<Line> exceed_lines;
+    std::size_t smallest_sample = values.size();
+    for (std::size_t l = 0; l < (laws.size() > 1 ? laws.size() : 1); ++l) {
+      const std::vector<double> mine = laws.size() > 1 ? law_values(laws[l], name) : values;
+      if (mine.empty()) continue;
+      smallest_sample = std::min(smallest_sample, mine.size());
+      const std::vector<ExceedancePoint> curve = exceedance_curve(mine);
+      Datablock points{fmt::format("e{}", l), {}};
+      // Every point of the upper tail (the last kMaximumPlotPoints / 2), every k-th point below it.
+      const std::size_t tail_from = curve.size() > kMaximumPlotPoints ? curve.size() - kMaximumPlotPoints / 2 : 0;
+      const std::size_t stride = tail_from > 0 ? (tail_from + kMaximumPlotPoints / 2 - 1) / (kMaximumPlotPoints / 2) : 1;
+      for (std::size_t k = 0; k < curve.size(); ++k) {
+        if (k < tail_from && k % stride != 0) continue;
+        points.rows.push_back({curve[k].value, curve[k].probability});
+      }
+      exceed.data.push_back(points);
+      const std::string colour = laws.size() > 1 ? page::colour(l) : "#1f77b4";
+      exceed_lines.push_back({points.name, laws.size() > 1 ? fmt::format("{} (n = {})", laws[l].mode, mine.size()) : "empirical P(X >= x)",
+                              fmt::format("with fsteps lw 1.8 lc rgb '{}'", colour)});
+      exceed_lines.push_back({points.name, "", fmt::format("with points pt 7 ps 0.55 lc rgb '{}'", colour)});
     }
-    exceed.data = {points};
-    const double floor_probability = 1.0 / static_cast<double>(values.size());
-    std::vector<Line> exceed_lines = {{"e", "empirical P(X >= x)", "with fsteps lw 1.8 lc rgb '#1f77b4'"},
-                                      {"e", "", "with points pt 7 ps 0.55 lc rgb '#1f77b4'"}};
+    const double floor_probability = 1.0 / static_cast<double>(std::max<std::size_t>(smallest_sample, 1));
     if (tension) {
       exceed.data.push_back(Datablock{"limit", {{limit, floor_probability * 0.7}, {limit, 1.15}}});
       exceed_lines.push_back({"limit", fmt::format("limit {} N", display(limit)), "with lines lw 2.5 lc rgb '#b3261e'"});
@@ -322,9 +367,10 @@ void ReportBuilder::distribution_section() {
                                                  "0.0001, 0.00005, 0.00002, 0.00001)\n",
                                                  floor_probability * 0.7),
                                  exceed_lines);
-    figure(std::move(exceed), fmt::format("Exceedance curve of {} ({}), log scale: the fraction of runs at or above each value; "
+    figure(std::move(exceed), fmt::format("Exceedance curve of {} ({}), log scale{}: the fraction of runs at or above each value; "
                                           "the smallest fraction {} runs can show is 1/{} = {}.",
-                                          metric_label(name), name, values.size(), values.size(), display(floor_probability)));
+                                          metric_label(name), name, laws.size() > 1 ? fmt::format(", one per {}", noun) : "",
+                                          smallest_sample, smallest_sample, display(floor_probability)));
   }
   end_figures();
   end_section();

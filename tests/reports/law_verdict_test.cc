@@ -129,6 +129,12 @@ TEST(LawVerdict, TheJobPageNamesTheBetterLawPerKpiAndWhereItLoses) {
   EXPECT_NE(std::find(runs[0].begin(), runs[0].end(), "parameter:controller.mode"), runs[0].end());
   EXPECT_NE(html.find("<section id=\"sensitivity-2\">"), std::string::npos) << "the sensitivity within each law, not across them";
   EXPECT_EQ(html.find("<section id=\"sensitivity\">"), std::string::npos);
+  const auto failures = test_support::parse_csv(read(csv_path_for(page, "failures")));
+  ASSERT_GT(failures.size(), 2u);
+  EXPECT_EQ(failures[0][0], "law");
+  EXPECT_EQ(failures[1][0], "adaptive");
+  EXPECT_EQ(failures[1][1], "run_failed");
+  EXPECT_EQ(failures[1][2], "2") << "2 of the adaptive law's 6 flights failed";
   const auto levels = test_support::parse_csv(read(csv_path_for(page, "levels")));
   ASSERT_GT(levels.size(), 2u);
   EXPECT_EQ(levels[0][3], "law");
