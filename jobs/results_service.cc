@@ -399,7 +399,11 @@ struct ResultsService::Impl {
                                        std::string state;
                                        for (const storage::JobSummary& summary : db.job_summaries()) {
                                          json job = job_json(db, summary, now_s);
-                                         state += fingerprint(db, summary.job.id);
+                                         // The cursor: what the dashboard shows of each job, from the answer itself.
+                                         state += json{job["id"], job["status"], job["pending"], job["running"], job["done"],
+                                                       job["failed"], job["cancelled"], job["finished_at"],
+                                                       job.contains("campaign") ? job["campaign"]["evaluations"] : json(nullptr)}
+                                                      .dump();
                                          for (const json& lease : job["running_runs"]) {
                                            state += fmt::format("|{}:{}", lease["owner"].get<std::string>(),
                                                                 lease["owner_state"].get<std::string>());
