@@ -1,7 +1,6 @@
 #include "jobs/results_service.h"
 
 #include <fmt/format.h>
-#include <fmt/ranges.h>
 #include <stdlib.h>
 
 #include <cmath>
@@ -328,7 +327,9 @@ struct ResultsService::Impl {
                                    allowed.push_back(request.get_param_value("allow", k));
                                  }
                                  std::string key = fmt::format("compare-{}-{}", a, b);
-                                 if (!allowed.empty()) key += "-" + storage::sha256_hex(fmt::format("{}", fmt::join(allowed, "\n"))).substr(0, 12);
+                                 std::string allowed_text;  // (fmt::join trips GCC 12's -Wstringop-overflow)
+                                 for (const std::string& allow : allowed) allowed_text += allow + "\n";
+                                 if (!allowed.empty()) key += "-" + storage::sha256_hex(allowed_text).substr(0, 12);
                                  const std::string html = page(key, print, [&](const std::string& path) {
                                    try {
                                      write_comparison_page(options.database_path, a, b, path, 0.95, options.plot_threads, allowed);

@@ -3,7 +3,6 @@
 // and their time above it, the flights below mu_min, the settled deficits per level and law with
 // their intervals beside the true and the constrained maxima, and the law flown; for one flight
 // the same numbers of that flight.
-#include <fmt/ranges.h>
 #include <toml++/toml.h>
 
 #include <cctype>
@@ -338,6 +337,17 @@ std::pair<std::vector<FlownLaw>, std::string> ReportBuilder::compared_groups() c
   return {std::move(groups), are_laws ? "law" : "value"};
 }
 
+namespace {
+
+// "a; b; c" (fmt::join trips GCC 12's -Wstringop-overflow with fmt 9 at -O3).
+std::string joined(const std::vector<std::string>& parts, const std::string& separator) {
+  std::string text;
+  for (const std::string& part : parts) text += (text.empty() ? "" : separator) + part;
+  return text;
+}
+
+}  // namespace
+
 bool ReportBuilder::law_comparison_verdict(const std::vector<FlownLaw>& laws, page::Verdict& verdict, const std::string& noun) const {
   // The finished runs of each law by seed (the design point: each law flies every point once).
   struct LawRuns {
@@ -478,7 +488,7 @@ bool ReportBuilder::law_comparison_verdict(const std::vector<FlownLaw>& laws, pa
   verdict.points.push_back(fmt::format("<b>The better {}: <code>{}</code></b>{}; {}.", noun, html_escape(name),
                                        decided_by.empty() ? fmt::format(" (by its mean; no paired interval separates the {}s)", noun)
                                                           : " (decided by the " + html_escape(decided_by) + ")",
-                                       fmt::format("{}", fmt::join(against, "; "))));
+                                       joined(against, "; ")));
   if (!losses.empty()) {
     std::string list;
     for (const std::string& loss : losses) list += (list.empty() ? "" : "; ") + html_escape(loss);
