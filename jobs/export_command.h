@@ -18,9 +18,10 @@
 // Exit codes: 0 success; 2 bad input (an unknown job: the message lists the jobs the file holds; a
 // request the job cannot answer, e.g. --series of a campaign or --run of a run that does not exist:
 // the message says what the job has; a database that is missing or not an autogyro file; an
-// unwritable output path, or one that is the database). Outputs are checked before any is written,
-// and each is written to a temporary file renamed into place (jobs/output_files.h), so a failed
-// export leaves no partial file.
+// unwritable output path, or one that is the database or another output). Outputs are checked
+// before any is written, then written together, each to a temporary file renamed into place
+// (storage/output_files.h), so a failed export leaves every earlier file whole. A campaign's
+// constraints carry the limit applied to them (in sample: less the margin) and met against it.
 //
 // run_export throws std::invalid_argument / storage::StorageError for bad input; the CLI
 // (jobs/cli.cc) prints "autogyro export: <message>" and exits 2.

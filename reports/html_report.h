@@ -19,6 +19,13 @@
 //                   z_max, constrained beta_c and z_c, flown pitch, settled deficits with intervals,
 //                   settled time above the limit. One flight: the same numbers of the flight.
 //                   State fail when a flight failed or exceeded the tension limit, else pass.
+//                   A job that compares values (several laws, or any "each" key's values:
+//                   reports/law_notes.h compared_values) opens instead with the better value on the
+//                   settled deficit below the constrained maximum, the time above the tension limit
+//                   and the failure rate, with paired differences (runs paired by seed) and their
+//                   intervals, and where it loses (a KPI, a level); the pooled figures follow,
+//                   labelled. Its KPI, failure, per-level, distribution, band and sensitivity tables
+//                   and figures are per value, never pooled.
 //   side-by-side    (a paired job: a [[vary]] distribution = "each", found from the runs by
 //                   reports/comparison.h): one column per value (combination) of the compared keys;
 //                   rows runs, failed runs (count, rate with its Wilson interval) and the mean with
