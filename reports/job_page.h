@@ -344,6 +344,28 @@ struct JobData {
     return out;
   }
 
+  // The same over the finished runs among `run_indices` (a group of the job: a law, an "each"
+  // value), in their order.
+  std::vector<double> plain_values(const std::string& name, const std::vector<std::int64_t>& run_indices) const {
+    std::vector<double> out;
+    for (const std::int64_t index : run_indices) {
+      const RunRecord* record = run(index);
+      if (record == nullptr || !is_finished(*record)) continue;
+      if (const auto value = metric(index, name)) out.push_back(*value);
+    }
+    return out;
+  }
+
+  // How many of `run_indices` are finished.
+  std::int64_t finished_count(const std::vector<std::int64_t>& run_indices) const {
+    std::int64_t count = 0;
+    for (const std::int64_t index : run_indices) {
+      const RunRecord* record = run(index);
+      count += record != nullptr && is_finished(*record) ? 1 : 0;
+    }
+    return count;
+  }
+
   bool has_metric(const std::string& name) const {
     return std::binary_search(metric_names.begin(), metric_names.end(), name);
   }
@@ -437,14 +459,15 @@ class ReportBuilder {
   // Per level and law: the true and constrained maxima beside the flown pitch and the settled
   // deficits (mean with its t interval over `runs`; one run: its values).
   void level_verdict_table(const std::vector<FlownLaw>& laws, bool intervals);
+  // What the page compares and its noun: the runs per "each" value (reports/law_notes.h
+  // compared_values) and "law" when those are the laws flown, else "value". Computed once per page.
+  const std::pair<std::vector<FlownLaw>, std::string>& compared_groups() const { return compared_; }
+  static std::pair<std::vector<FlownLaw>, std::string> compared_groups_of(const JobData& data);
   // For a job that flies several laws: the verdict names the better law on the KPIs that matter
   // first (settled deficit below the constrained maximum, time above the tension limit, failure
   // rate), with paired differences (runs paired by seed: the same design point) and their
   // intervals, and where the better law loses (a KPI, a level). Sets `verdict`'s headline and state
   // and appends its points; false (nothing set) for fewer than two laws with finished runs.
-  // What the page compares and its noun: the runs per "each" value (reports/law_notes.h
-  // compared_values) and "law" when those are the laws flown, else "value".
-  std::pair<std::vector<FlownLaw>, std::string> compared_groups() const;
   // `noun` names what is compared: "law" when the groups are the laws flown, else "value" (of the
   // job's "each" keys).
   bool law_comparison_verdict(const std::vector<FlownLaw>& laws, page::Verdict& verdict, const std::string& noun = "law") const;
@@ -465,6 +488,7 @@ class ReportBuilder {
 
   page::ReportPage page_{out_html_, options_.plot_threads};
   JobLimits limits_ = job_limits(data_.job.spec_text);
+  std::pair<std::vector<FlownLaw>, std::string> compared_ = compared_groups_of(data_);
 };
 
 }  // namespace autogyro::reports::job_page

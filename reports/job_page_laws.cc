@@ -28,12 +28,7 @@ void ReportBuilder::laws_section(const std::vector<std::int64_t>& only_runs) {
   for (const FlownLaw& law : laws) {
     // The mean over this law's finished runs of a metric (NaN when none has it).
     auto law_mean = [&](const std::string& name) {
-      std::vector<double> values;
-      for (std::int64_t run : law.runs) {
-        if (const RunRecord* record = data_.run(run); record && JobData::is_finished(*record)) {
-          if (const auto value = data_.metric(run, name)) values.push_back(*value);
-        }
-      }
+      const std::vector<double> values = data_.plain_values(name, law.runs);
       return std::pair{mean(values), values.size()};
     };
     auto count_flag = [&](const std::string& name) {

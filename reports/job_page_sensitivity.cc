@@ -79,11 +79,6 @@ void ReportBuilder::sensitivity_of(const FlownLaw* group, const std::string& nou
     end_section();
     return;
   }
-  const auto finished_in_group = [&] {
-    std::int64_t count = 0;
-    for (const RunRecord& run : data_.runs) count += JobData::is_finished(run) && in_group(run.run_index) ? 1 : 0;
-    return count;
-  };
   const std::vector<std::string> metrics = sensitivity_metrics(data_);
   auto pairs = [&](const std::string& parameter, const std::string& metric) {
     std::vector<double> x, y;
@@ -169,7 +164,7 @@ void ReportBuilder::sensitivity_of(const FlownLaw* group, const std::string& nou
                          "two-sided p beside each bar (exact by enumeration for n <= 9 untied, the Edgeworth series of AS 89 "
                          "for larger untied samples, else Student's t); n = {} finished runs. Bars to the right: the KPI "
                          "grows with the input{}.",
-                         shown == 1 ? short_label(metrics[0]) : "key KPIs", group == nullptr ? data_.finished : finished_in_group(),
+                         shown == 1 ? short_label(metrics[0]) : "key KPIs", group == nullptr ? data_.finished : data_.finished_count(group->runs),
                          group == nullptr ? std::string() : fmt::format("; the runs of {} {} only", noun, group->mode)));
     }
   }

@@ -29,22 +29,10 @@ void ReportBuilder::kpi_table(const std::string& id, const std::string& title, c
   std::vector<std::vector<std::string>> html;
   for (const std::string& name : metrics) {
     for (std::size_t group = 0; group < (per_law ? laws.size() : 1); ++group) {
-      std::vector<double> values;
-      if (per_law) {
-        for (const std::int64_t run : laws[group].runs) {
-          const RunRecord* record = data_.run(run);
-          if (record == nullptr || !JobData::is_finished(*record)) continue;
-          if (const auto value = data_.metric(run, name); value && std::isfinite(*value)) values.push_back(*value);
-        }
-      } else {
-        values = data_.plain_values(name);
-      }
+      const std::vector<double> values = per_law ? data_.plain_values(name, laws[group].runs) : data_.plain_values(name);
       const Summary s = summarize(values, kProbabilities, options_.confidence);
       const std::string unit = metric_unit(name);
-      const std::int64_t finished = per_law ? static_cast<std::int64_t>(std::count_if(laws[group].runs.begin(), laws[group].runs.end(), [&](std::int64_t run) {
-        const RunRecord* record = data_.run(run);
-        return record != nullptr && JobData::is_finished(*record);
-      })) : data_.finished;
+      const std::int64_t finished = per_law ? data_.finished_count(laws[group].runs) : data_.finished;
       std::vector<std::string> row = {name,
                                       unit,
                                       std::to_string(s.n),
@@ -142,13 +130,9 @@ void ReportBuilder::failure_section() {
       members.insert(groups[g].runs.begin(), groups[g].runs.end());
     }
     const auto in_group = [&](std::int64_t run) { return !per_value || members.count(run) > 0; };
-    std::int64_t failed = 0, finished = 0;
-    for (const RunRecord& run : data_.runs) {
-      if (!in_group(run.run_index)) continue;
-      failed += run.status == RunStatus::kFailed;
-      finished += JobData::is_finished(run) ? 1 : 0;
-    }
-    add("run_failed", "run status 'failed' (any reason)", failed, finished);
+    std::int64_t failed = 0;
+    for (const RunRecord& run : data_.runs) failed += in_group(run.run_index) && run.status == RunStatus::kFailed;
+    add("run_failed", "run status 'failed' (any reason)", failed, per_value ? data_.finished_count(groups[g].runs) : data_.finished);
     for (const std::string& name : data_.metric_names) {
       if (!name.starts_with("failed_")) continue;
       std::int64_t count = 0, trials = 0;
@@ -255,15 +239,7 @@ void ReportBuilder::distribution_section() {
   const std::string deficit = data_.has_metric("settled_deficit_mean_m") ? "settled_deficit_mean_m" : "altitude_deficit_mean_m";
   // A job that flies several laws draws each law's histogram in its own colour over common bins.
   const auto [laws, noun] = compared_groups();  // per "each" value (the laws flown, or another key's values)
-  const auto law_values = [&](const FlownLaw& law, const std::string& name) {
-    std::vector<double> values;
-    for (const std::int64_t run : law.runs) {
-      const RunRecord* record = data_.run(run);
-      if (record == nullptr || !JobData::is_finished(*record)) continue;
-      if (const auto value = data_.metric(run, name); value && std::isfinite(*value)) values.push_back(*value);
-    }
-    return values;
-  };
+  const auto law_values = [&](const FlownLaw& law, const std::string& name) { return data_.plain_values(name, law.runs); };
   for (const std::string& name : {std::string("tension_max_n"), std::string("time_above_tension_limit_s"), deficit}) {
     const std::vector<double> values = data_.plain_values(name);
     const std::string axis = with_unit(metric_label(name), metric_unit(name));
@@ -401,14 +377,7 @@ void ReportBuilder::levels_section() {
   const bool per_law = laws.size() > 1;
   if (per_law) table.columns.insert(table.columns.begin() + 3, noun);
   const auto values_of = [&](const std::string& name, const FlownLaw* law) {
-    if (law == nullptr) return data_.plain_values(name);
-    std::vector<double> values;
-    for (const std::int64_t run : law->runs) {
-      const RunRecord* record = data_.run(run);
-      if (record == nullptr || !JobData::is_finished(*record)) continue;
-      if (const auto value = data_.metric(run, name); value && std::isfinite(*value)) values.push_back(*value);
-    }
-    return values;
+    return law == nullptr ? data_.plain_values(name) : data_.plain_values(name, law->runs);
   };
   for (const auto& [level, quantities] : levels) {
     const std::string prefix = "level_" + std::to_string(level) + "_";

@@ -136,15 +136,7 @@ void ReportBuilder::level_verdict_table(const std::vector<FlownLaw>& laws, bool 
                  {}};
   std::vector<std::vector<std::string>> html;
   for (const FlownLaw& law : laws) {
-    auto sample = [&](const std::string& name) {
-      std::vector<double> values;
-      for (std::int64_t run : law.runs) {
-        const RunRecord* record = data_.run(run);
-        if (record == nullptr || !JobData::is_finished(*record)) continue;
-        if (const auto value = data_.metric(run, name)) values.push_back(*value);
-      }
-      return values;
-    };
+    const auto sample = [&](const std::string& name) { return data_.plain_values(name, law.runs); };
     for (int level = 1; level <= levels; ++level) {
       const std::string prefix = fmt::format("level_{}_", level);
       const std::vector<double> deficit = sample(prefix + "altitude_deficit_mean_m");
@@ -272,18 +264,8 @@ void ReportBuilder::batch_verdict() {
   const auto [groups, noun] = compared_groups();
   const bool groups_are_laws = noun == "law";
   for (const FlownLaw& law : laws) {
-    auto law_sample = [&](const std::string& name) {
-      std::vector<double> values;
-      for (std::int64_t run : law.runs) {
-        const RunRecord* record = data_.run(run);
-        if (record != nullptr && JobData::is_finished(*record)) {
-          if (const auto value = data_.metric(run, name)) values.push_back(*value);
-        }
-      }
-      return values;
-    };
-    const std::vector<double> deficit = law_sample("settled_deficit_mean_m");
-    const std::vector<double> constrained = law_sample("settled_constrained_deficit_mean_m");
+    const std::vector<double> deficit = data_.plain_values("settled_deficit_mean_m", law.runs);
+    const std::vector<double> constrained = data_.plain_values("settled_constrained_deficit_mean_m", law.runs);
     if (deficit.empty() && constrained.empty()) continue;
     verdict.points.push_back(fmt::format(
         "<b>Law <code>{}</code></b> ({} runs): settled deficit, mean over the levels, {} m below the true maximum "
@@ -328,9 +310,9 @@ void ReportBuilder::batch_verdict() {
   level_verdict_table(laws, true);
 }
 
-std::pair<std::vector<FlownLaw>, std::string> ReportBuilder::compared_groups() const {
-  std::vector<FlownLaw> groups = compared_values(data_.runs, data_.job.spec_text);
-  const std::vector<FlownLaw> laws = flown_laws(data_.runs, data_.job.spec_text);
+std::pair<std::vector<FlownLaw>, std::string> ReportBuilder::compared_groups_of(const JobData& data) {
+  std::vector<FlownLaw> groups = compared_values(data.runs, data.job.spec_text);
+  const std::vector<FlownLaw> laws = flown_laws(data.runs, data.job.spec_text);
   const bool are_laws = groups.size() == laws.size() && std::equal(groups.begin(), groups.end(), laws.begin(), [](const FlownLaw& a, const FlownLaw& b) {
     return a.mode == b.mode && a.runs == b.runs;
   });
