@@ -486,6 +486,17 @@ core::ClosedLoopScenario scenario_for_point(const CampaignSpec& spec, const std:
   return scenario;
 }
 
+std::optional<CampaignSpec> stored_campaign_spec(storage::ResultsReader& reader, std::int64_t job_id) {
+  try {
+    if (const std::optional<storage::JobRecord> job = reader.job(job_id)) {
+      return parse_campaign_spec(job->spec_text, "the stored spec of campaign " + std::to_string(job_id));
+    }
+  } catch (const std::exception&) {
+    // a spec this version cannot read
+  }
+  return std::nullopt;
+}
+
 std::vector<double> applied_constraint_limits(const CampaignSpec* spec, const storage::CampaignEvaluationRecord& evaluation) {
   std::vector<double> applied;
   const bool in_sample = spec != nullptr && evaluation.stage < static_cast<std::int64_t>(spec->stages.size());

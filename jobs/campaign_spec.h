@@ -42,6 +42,7 @@
 #pragma once
 
 #include <cstdint>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -99,6 +100,10 @@ bool is_run_metric(const std::string& name, std::size_t level_count);
 // The values of the variables in the seed paper (core defaults) or in the [scenario].
 std::vector<double> reference_point(const CampaignSpec& spec);
 std::vector<double> initial_point(const CampaignSpec& spec);
+
+// The spec of a stored campaign, or nullopt when the job is not stored or its spec does not parse
+// with this version (callers then fall back to what the store holds).
+std::optional<CampaignSpec> stored_campaign_spec(storage::ResultsReader& reader, std::int64_t job_id);
 
 // The limit the optimiser and the campaign's page applied to each stored constraint of an
 // evaluation: in a training stage the spec's limit less its in-sample margin, in validation the

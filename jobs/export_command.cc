@@ -152,12 +152,7 @@ struct EvaluationTable {
 EvaluationTable read_evaluations(storage::ResultsReader& reader, std::int64_t job_id, bool with_runs) {
   EvaluationTable table;
   table.evaluations = reader.campaign_evaluations(job_id, with_runs);
-  std::optional<CampaignSpec> spec;
-  try {
-    if (const std::optional<storage::JobRecord> job = reader.job(job_id)) spec = parse_campaign_spec(job->spec_text, "the stored campaign spec");
-  } catch (const std::exception&) {
-    spec.reset();  // a spec this version cannot read: the stored limits
-  }
+  const std::optional<CampaignSpec> spec = stored_campaign_spec(reader, job_id);  // none: the stored limits
   for (const storage::CampaignEvaluationRecord& evaluation : table.evaluations) {
     table.applied_limits.push_back(applied_constraint_limits(spec ? &*spec : nullptr, evaluation));
   }

@@ -46,16 +46,10 @@ CampaignProgress campaign_progress(storage::ResultsReader& reader, const storage
   CampaignProgress progress;
   const std::vector<storage::CampaignEvaluationRecord> evaluations = reader.campaign_evaluations(summary.job.id);
   progress.evaluations = static_cast<std::int64_t>(evaluations.size());
-  std::optional<CampaignSpec> spec;
-  try {
-    const std::optional<storage::JobRecord> job = reader.job(summary.job.id);
-    if (job) {
-      spec = parse_campaign_spec(job->spec_text, fmt::format("the stored spec of campaign {}", job->id));
-      for (const std::int64_t cap : spec->max_evaluations) progress.budget += cap;
-      progress.objective_name = spec->objective.describe();
-    }
-  } catch (const std::exception&) {
-    spec.reset();  // a spec this version cannot read: no budget, the stored limits
+  const std::optional<CampaignSpec> spec = stored_campaign_spec(reader, summary.job.id);  // none: no budget, the stored limits
+  if (spec) {
+    for (const std::int64_t cap : spec->max_evaluations) progress.budget += cap;
+    progress.objective_name = spec->objective.describe();
   }
   std::optional<double> first_at;
   for (const storage::CampaignEvaluationRecord& evaluation : evaluations) {

@@ -1,6 +1,7 @@
 // ResultsReader: the read-only connection reports and status commands read through.
 #include <algorithm>
 #include <functional>
+#include <limits>
 #include <optional>
 #include <string>
 #include <utility>
@@ -149,13 +150,7 @@ MetricTable ResultsReader::metrics_of_runs(std::int64_t job_id, std::int64_t fir
 }
 
 MetricTable ResultsReader::metrics(std::int64_t job_id) {
-  Statement select(database_, "SELECT run_index, name, value FROM metric WHERE job_id = ?1");
-  select.bind(1, job_id);
-  MetricTable table;
-  while (select.step()) {
-    table[select.column_int(0)][select.column_text(1)] = column_optional_double(select, 2);
-  }
-  return table;
+  return metrics_of_runs(job_id, 0, std::numeric_limits<std::int64_t>::max());
 }
 
 std::vector<LeaseRecord> ResultsReader::leases(std::optional<std::int64_t> job_id) {
