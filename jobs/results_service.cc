@@ -81,14 +81,6 @@ void send_json(httplib::Response& response, int status, const json& body) {
   response.set_content(body.dump(-1, ' ', false, json::error_handler_t::replace), "application/json");
 }
 
-std::string page_shell(const std::string& title, const std::string& body) {
-  return fmt::format(
-      "<!DOCTYPE html>\n<html lang=\"en\">\n<head>\n<meta charset=\"utf-8\">\n<title>{0} - autogyro serve</title>\n"
-      "<style>{1}</style>\n</head>\n<body>\n<header>\n<h1>{0}</h1>\n</header>\n<nav><a href=\"/\">Dashboard</a>"
-      "<a href=\"/regression\">Regression history</a></nav>\n<main>\n{2}</main>\n</body>\n</html>\n",
-      reports::html_escape(title), reports::page::style_sheet(), body);
-}
-
 std::string read_file(const fs::path& path) {
   std::ifstream in(path, std::ios::binary);
   std::ostringstream text;
@@ -179,7 +171,7 @@ struct ResultsService::Impl {
       auto fail = [&](int status, const std::string& message) {
         if (html) {
           response.status = status;
-          response.set_content(page_shell(fmt::format("Error {}", status), "<section><p class=\"warning\">" +
+          response.set_content(reports::service_page_html(fmt::format("Error {}", status), "<section><p class=\"warning\">" +
                                                                                reports::html_escape(message) + "</p></section>\n"),
                                "text/html; charset=utf-8");
         } else {
@@ -505,12 +497,7 @@ struct ResultsService::Impl {
                        throw RequestError{404, fmt::format("job {} is not a tuning campaign: it has runs (/api/jobs/{}/runs)", id, id)};
                      }
                      const std::vector<storage::CampaignEvaluationRecord> all = db.campaign_evaluations(id);
-                     std::optional<CampaignSpec> spec;
-                     try {
-                       if (const auto job = db.job(id)) spec = parse_campaign_spec(job->spec_text, "the stored campaign spec");
-                     } catch (const std::exception&) {
-                       spec.reset();  // the stored limits
-                     }
+                     const std::optional<CampaignSpec> spec = stored_campaign_spec(db, id);  // none: the stored limits
                      json evaluations = json::array();
                      for (std::int64_t k = offset; k < static_cast<std::int64_t>(all.size()) && k < offset + limit; ++k) {
                        const storage::CampaignEvaluationRecord& e = all[static_cast<std::size_t>(k)];
@@ -663,7 +650,7 @@ struct ResultsService::Impl {
                      : fmt::format("The latest regression run ({}, suite {}) says {}: {} PASS, {} DIFF, {} FAIL.",
                                    iso8601_utc(list.front().created_at), list.front().suite_name, list.front().verdict,
                                    list.front().pass_count, list.front().diff_count, list.front().fail_count);
-    return page_shell(
+    return reports::service_page_html(
         "Regression history",
         fmt::format("<section id=\"verdict\" class=\"verdict-block {}\">\n<h2>Verdict</h2>\n<p class=\"headline\">{}</p>\n"
                     "<p>Oldest to newest: {}</p>\n</section>\n<section>\n<h2>Every stored regression run, newest first</h2>\n"

@@ -21,18 +21,23 @@ td.reasons { max-width: 26rem; white-space: normal; font-size: 0.78rem; }
 form.compare select { min-width: 12rem; }
 )css";
 
-// The page shell: header, navigation, a main with the given sections, the script.
-std::string shell(const std::string& title, const std::string& subtitle, const std::string& body, const std::string& page_kind,
+// The frame of every page of the service: head, header, navigation, a main with the given
+// sections; a live page (a non-empty page_kind) adds its subtitle, footer and script.
+std::string frame(const std::string& title, const std::string& subtitle, const std::string& body, const std::string& page_kind,
                   const std::string& attributes) {
+  const bool live = !page_kind.empty();
   return fmt::format(
       "<!DOCTYPE html>\n<html lang=\"en\">\n<head>\n<meta charset=\"utf-8\">\n"
       "<meta name=\"viewport\" content=\"width=device-width, initial-scale=1\">\n<title>{0} - autogyro serve</title>\n"
-      "<style>{1}{2}</style>\n</head>\n<body data-page=\"{3}\"{4}>\n<header>\n<h1>{0}</h1>\n<p>{5}</p>\n</header>\n"
+      "<style>{1}{2}</style>\n</head>\n<body{3}>\n<header>\n<h1>{0}</h1>\n{4}</header>\n"
       "<nav><a href=\"/\">Dashboard</a><a href=\"/regression\">Regression history</a><a href=\"/api/jobs\">API: jobs</a>"
-      "<a href=\"/api/outputs\">API: outputs registry</a></nav>\n<main>\n{6}</main>\n"
-      "<footer>autogyro serve: this page polls the JSON API (docs/api.md) and updates in place.</footer>\n"
-      "<script src=\"/static/live.js\"></script>\n</body>\n</html>\n",
-      html_escape(title), page::style_sheet(), kLiveStyle, page_kind, attributes, html_escape(subtitle), body);
+      "<a href=\"/api/outputs\">API: outputs registry</a></nav>\n<main>\n{5}</main>\n{6}</body>\n</html>\n",
+      html_escape(title), page::style_sheet(), kLiveStyle,
+      live ? fmt::format(" data-page=\"{}\"{}", page_kind, attributes) : std::string(),
+      live ? "<p>" + html_escape(subtitle) + "</p>\n" : std::string(), body,
+      live ? "<footer>autogyro serve: this page polls the JSON API (docs/api.md) and updates in place.</footer>\n"
+             "<script src=\"/static/live.js\"></script>\n"
+           : std::string());
 }
 
 const char* const kScript = R"js(
@@ -328,7 +333,7 @@ std::string dashboard_html(const std::string& title) {
       "<section id=\"compare\">\n<h2>Compare two jobs flown over the same design</h2>\n"
       "<form id=\"compare-form\" class=\"compare\"><label>A <select id=\"compare-a\"></select></label> "
       "<label>B <select id=\"compare-b\"></select></label> <button type=\"submit\">Compare</button></form>\n</section>\n";
-  return shell(title, "Jobs, campaigns and their progress, live", body, "dashboard", "");
+  return frame(title, "Jobs, campaigns and their progress, live", body, "dashboard", "");
 }
 
 std::string campaign_live_html(std::int64_t job_id) {
@@ -346,9 +351,11 @@ std::string campaign_live_html(std::int64_t job_id) {
       "<th class=\"text\">gains</th><th class=\"text\">constraints</th></tr></thead>\n<tbody id=\"evaluations-body\"></tbody>"
       "</table></div>\n</section>\n",
       job_id);
-  return shell(fmt::format("Campaign {}", job_id), "a tuning campaign, live", body, "campaign",
+  return frame(fmt::format("Campaign {}", job_id), "a tuning campaign, live", body, "campaign",
                fmt::format(" data-job=\"{}\"", job_id));
 }
+
+std::string service_page_html(const std::string& title, const std::string& body) { return frame(title, "", body, "", ""); }
 
 const std::string& live_script() {
   static const std::string script = kScript;

@@ -18,6 +18,9 @@ namespace autogyro::reports {
 std::string dashboard_html(const std::string& title);
 // A campaign's live page, served at "/campaigns/<id>".
 std::string campaign_live_html(std::int64_t job_id);
+// A page of the service without a script (an error, the regression history) in the same frame:
+// `title` is plain text (escaped here), `body` HTML sections (the caller escapes).
+std::string service_page_html(const std::string& title, const std::string& body);
 // The script both pages load from "/static/live.js".
 const std::string& live_script();
 
